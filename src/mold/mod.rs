@@ -1,0 +1,1 @@
+//! mold (to be written).

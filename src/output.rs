@@ -1,0 +1,1 @@
+//! Writing result files atomically (to be written).
