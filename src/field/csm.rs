@@ -1,0 +1,311 @@
+//! The charge simulation core shared by the 2-D and 3-D solvers (SPEC 4.2, [5.6]–[5.11]).
+//!
+//! Each electrode is replaced by fictitious sources whose strengths make the potential equal the
+//! electrode's at collocation (contour) points. Only relative voltages are known: electrode e
+//! sits at `V_e + φ0` with one unknown φ0 common to all [5.10], fixed by charge neutrality
+//! Σq = 0 [5.11]. The bordered system
+//!
+//! ```text
+//! [ P  −1 ] [ q  ]   [ V ]
+//! [ 1ᵀ  0 ] [ φ0 ] = [ 0 ]
+//! ```
+//!
+//! is LU-factorised once per layout and solved for one unit pattern per electrode (1 V on it,
+//! 0 V elsewhere). Any pattern is then a superposition; floating electrodes add a small
+//! Schur-complement solve on the unit solutions' net charges, never a refactorisation.
+
+use nalgebra::{DMatrix, DVector, Point3, Vector3};
+
+use super::images::{ImagePlanes, Mirror, ZMap};
+use super::layout::{Layout, Potential};
+use super::{FieldError, FieldSolver, MILLIAMPS_PER_AMP, Sample, check_point};
+
+/// The potential and field of a unit-strength source; 2-D line charges and 3-D patches.
+pub trait Kernel: std::fmt::Debug {
+    type Source: Clone + Mirror + std::fmt::Debug;
+
+    /// Potential at `p` of a unit source, in the kernel's own (consistent) units.
+    fn potential(&self, s: &Self::Source, p: &Point3<f64>) -> f64;
+
+    /// Potential and E = −∇φ at `p` of a unit source.
+    fn potential_and_field(&self, s: &Self::Source, p: &Point3<f64>) -> (f64, Vector3<f64>);
+
+    /// For 2-D kernels, the long axis along which nothing varies (inside tests ignore it).
+    fn invariant_axis(&self) -> Option<Vector3<f64>> {
+        None
+    }
+}
+
+/// A kernel's discretisation of a layout: one source and one collocation point per unknown.
+#[derive(Debug, Clone)]
+pub struct Discretised<S> {
+    pub sources: Vec<S>,
+    pub collocation: Vec<Point3<f64>>,
+    /// Electrode index of each source.
+    pub owner: Vec<usize>,
+    /// Points on electrode surfaces between collocation points, with their electrode index,
+    /// where the boundary condition is checked.
+    pub test_points: Vec<(usize, Point3<f64>)>,
+}
+
+/// A factorised layout: unit solutions for every electrode, ready for any voltage pattern.
+#[derive(Debug, Clone)]
+pub struct ChargeSystem<K: Kernel> {
+    kernel: K,
+    layout: Layout,
+    planes: ImagePlanes,
+    disc: Discretised<K::Source>,
+    /// Every source and its images, with the index of the unknown it copies.
+    copies: Vec<(usize, K::Source)>,
+    /// Column e: source strengths for 1 V on electrode e, 0 V elsewhere.
+    unit_q: DMatrix<f64>,
+    /// φ0 of each unit solution.
+    unit_phi0: DVector<f64>,
+    /// net[(f, e)]: net charge on electrode f in unit solution e.
+    net: DMatrix<f64>,
+}
+
+impl<K: Kernel> ChargeSystem<K> {
+    /// Assembles, factorises and solves the unit patterns.
+    pub fn new(
+        kernel: K,
+        layout: Layout,
+        planes: ImagePlanes,
+        disc: Discretised<K::Source>,
+    ) -> Result<Self, FieldError> {
+        let n = disc.sources.len();
+        let ne = layout.electrodes.len();
+        if n == 0 || disc.collocation.len() != n || disc.owner.len() != n {
+            return Err(FieldError::BadDiscretisation(
+                "no sources or mismatched collocation points".into(),
+            ));
+        }
+        let maps: Vec<ZMap> = planes.maps();
+        let copies: Vec<(usize, K::Source)> = maps
+            .iter()
+            .flat_map(|m| {
+                disc.sources
+                    .iter()
+                    .enumerate()
+                    .map(|(j, s)| (j, s.map_z(m)))
+            })
+            .collect();
+
+        let mut a = DMatrix::<f64>::zeros(n + 1, n + 1);
+        for (j, s) in &copies {
+            let j = *j;
+            for (i, c) in disc.collocation.iter().enumerate() {
+                a[(i, j)] += kernel.potential(s, c);
+            }
+        }
+        for i in 0..n {
+            a[(i, n)] = -1.0;
+            a[(n, i)] = 1.0;
+        }
+        let mut rhs = DMatrix::<f64>::zeros(n + 1, ne);
+        for (i, &e) in disc.owner.iter().enumerate() {
+            rhs[(i, e)] = 1.0;
+        }
+        let lu = a.lu();
+        let u = lu.u();
+        let diag = u.diagonal().map(f64::abs);
+        let (dmax, dmin) = (diag.max(), diag.min());
+        if dmin.is_nan() || dmin <= dmax * 1e-13 {
+            return Err(FieldError::Singular(format!(
+                "collocation matrix ({} unknowns) is singular or nearly so (pivot ratio {:e}); \
+                 are two electrodes coincident or the discretisation degenerate?",
+                n + 1,
+                if dmax > 0.0 { dmin / dmax } else { 0.0 }
+            )));
+        }
+        let sol = lu
+            .solve(&rhs)
+            .ok_or_else(|| FieldError::Singular("LU solve failed".into()))?;
+        if sol.iter().any(|v| !v.is_finite()) {
+            return Err(FieldError::Singular("unit solutions are not finite".into()));
+        }
+        let unit_q = sol.rows(0, n).into_owned();
+        let unit_phi0 = sol.row(n).transpose();
+        let mut net = DMatrix::<f64>::zeros(ne, ne);
+        for (j, &f) in disc.owner.iter().enumerate() {
+            for e in 0..ne {
+                net[(f, e)] += unit_q[(j, e)];
+            }
+        }
+        Ok(ChargeSystem {
+            kernel,
+            layout,
+            planes,
+            disc,
+            copies,
+            unit_q,
+            unit_phi0,
+            net,
+        })
+    }
+
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    pub fn planes(&self) -> &ImagePlanes {
+        &self.planes
+    }
+
+    pub fn kernel(&self) -> &K {
+        &self.kernel
+    }
+
+    pub fn discretised(&self) -> &Discretised<K::Source> {
+        &self.disc
+    }
+
+    /// Number of unknown source strengths (without φ0).
+    pub fn unknowns(&self) -> usize {
+        self.disc.sources.len()
+    }
+
+    /// The field of one voltage pattern, by superposition of the unit solutions.
+    pub fn with_pattern(&self, pattern: &[Potential]) -> Result<PatternField<'_, K>, FieldError> {
+        let ne = self.layout.electrodes.len();
+        if pattern.len() != ne {
+            return Err(FieldError::PatternLength {
+                expected: ne,
+                got: pattern.len(),
+            });
+        }
+        let mut coef = DVector::<f64>::zeros(ne);
+        let mut fixed = Vec::new();
+        let mut floating = Vec::new();
+        for (e, p) in pattern.iter().enumerate() {
+            match *p {
+                Potential::Fixed(v) if v.is_finite() => {
+                    coef[e] = v;
+                    fixed.push(e);
+                }
+                Potential::Fixed(v) => {
+                    return Err(FieldError::BadVoltage {
+                        label: self.layout.electrodes[e].label.clone(),
+                        value: v,
+                    });
+                }
+                Potential::Floating => floating.push(e),
+            }
+        }
+        if !floating.is_empty() && !fixed.is_empty() {
+            // Floating potentials U solve net[G,G] U = −net[G,F] V_F: zero net charge on each.
+            let g = floating.len();
+            let mut m = DMatrix::<f64>::zeros(g, g);
+            let mut b = DVector::<f64>::zeros(g);
+            for (r, &f) in floating.iter().enumerate() {
+                for (c, &h) in floating.iter().enumerate() {
+                    m[(r, c)] = self.net[(f, h)];
+                }
+                b[r] = -fixed
+                    .iter()
+                    .map(|&e| self.net[(f, e)] * coef[e])
+                    .sum::<f64>();
+            }
+            let u = m.lu().solve(&b).filter(|u| u.iter().all(|v| v.is_finite()));
+            let u = u.ok_or_else(|| {
+                FieldError::Singular("floating-electrode system is singular".into())
+            })?;
+            for (r, &f) in floating.iter().enumerate() {
+                coef[f] = u[r];
+            }
+        }
+        // With every electrode floating nothing drives a current: coef stays 0, no field.
+        let q = &self.unit_q * &coef;
+        let phi0 = self.unit_phi0.dot(&coef);
+        Ok(PatternField {
+            system: self,
+            q: q.iter().copied().collect(),
+            phi0,
+            electrode_potential: coef.iter().copied().collect(),
+        })
+    }
+}
+
+/// The field of one voltage pattern on a factorised layout.
+#[derive(Debug, Clone)]
+pub struct PatternField<'a, K: Kernel> {
+    system: &'a ChargeSystem<K>,
+    q: Vec<f64>,
+    phi0: f64,
+    electrode_potential: Vec<f64>,
+}
+
+impl<K: Kernel> PatternField<'_, K> {
+    /// The potential every electrode ends up at (floating ones solved for), V.
+    pub fn electrode_potentials(&self) -> &[f64] {
+        &self.electrode_potential
+    }
+
+    /// Source strengths (kernel units), one per unknown.
+    pub fn charges(&self) -> &[f64] {
+        &self.q
+    }
+
+    /// The book's φ0: the absolute potential of the 0 V level.
+    pub fn phi0(&self) -> f64 {
+        self.phi0
+    }
+
+    fn inside(&self, p: &Point3<f64>) -> Option<usize> {
+        let layout = &self.system.layout;
+        match self.system.kernel.invariant_axis() {
+            None => layout.electrode_containing(p),
+            Some(axis) => layout
+                .electrodes
+                .iter()
+                .position(|e| e.as_plate().contains_ignoring(p, &axis)),
+        }
+    }
+}
+
+impl<K: Kernel> FieldSolver for PatternField<'_, K> {
+    fn try_sample(&self, p: &Point3<f64>) -> Result<Sample, FieldError> {
+        check_point(p)?;
+        if let Some(i) = self.inside(p) {
+            return Err(FieldError::PointInsideElectrode {
+                label: self.system.layout.electrodes[i].label.clone(),
+                x: p.x,
+                y: p.y,
+                z: p.z,
+            });
+        }
+        let mut phi = 0.0;
+        let mut e = Vector3::zeros();
+        for (j, s) in &self.system.copies {
+            let qj = self.q[*j];
+            if qj != 0.0 {
+                let (ph, f) = self.system.kernel.potential_and_field(s, p);
+                phi += qj * ph;
+                e += f * qj;
+            }
+        }
+        let i = e * (self.system.layout.conductivity * MILLIAMPS_PER_AMP);
+        let sample = Sample {
+            phi: phi - self.phi0,
+            current_density: i,
+        };
+        if sample.phi.is_finite() && i.iter().all(|v| v.is_finite()) {
+            Ok(sample)
+        } else {
+            Err(FieldError::Singular(format!(
+                "field at ({}, {}, {}) is not finite (on a source?)",
+                p.x, p.y, p.z
+            )))
+        }
+    }
+
+    fn fallback(&self, p: &Point3<f64>) -> Sample {
+        Sample {
+            phi: self
+                .inside(p)
+                .map(|i| self.electrode_potential[i])
+                .unwrap_or(0.0),
+            current_density: Vector3::zeros(),
+        }
+    }
+}

@@ -1,0 +1,300 @@
+//! Electrode layouts as the field solvers see them: thin rectangular plates with labels, the
+//! solution's conductivity, per-electrode voltage patterns and the discretisation settings.
+
+use nalgebra::{Point3, Vector3};
+
+use super::FieldError;
+
+/// Platinum plates in the book are 0.2 mm thick (SPEC 4.1).
+pub const DEFAULT_THICKNESS: f64 = 0.2;
+/// 0.6 S/m, typical of 0.03 M sodium sulphate (SPEC 2.1); a default to calibrate.
+pub const DEFAULT_CONDUCTIVITY: f64 = 6e-4;
+
+/// A thin rectangular plate: the box `center ± s·half_u ± t·half_v ± r·normal·thickness/2`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plate {
+    pub center: Point3<f64>,
+    /// In-plane half extent, mm (a vector from the centre to the middle of one edge).
+    pub half_u: Vector3<f64>,
+    /// The other in-plane half extent, mm; must be perpendicular to `half_u`.
+    pub half_v: Vector3<f64>,
+    /// Plate thickness, mm.
+    pub thickness: f64,
+}
+
+impl Plate {
+    /// An axis-aligned plate of size `a × b` in the plane perpendicular to `normal_axis`
+    /// (0 = x, 1 = y, 2 = z); `a` runs along the first remaining axis in x, y, z order.
+    pub fn axis_aligned(center: Point3<f64>, size: [f64; 2], normal_axis: usize) -> Plate {
+        let (iu, iv) = match normal_axis {
+            0 => (1, 2),
+            1 => (0, 2),
+            _ => (0, 1),
+        };
+        let mut half_u = Vector3::zeros();
+        let mut half_v = Vector3::zeros();
+        half_u[iu] = size[0] / 2.0;
+        half_v[iv] = size[1] / 2.0;
+        Plate {
+            center,
+            half_u,
+            half_v,
+            thickness: DEFAULT_THICKNESS,
+        }
+    }
+
+    /// Unit normal `half_u × half_v`.
+    pub fn normal(&self) -> Vector3<f64> {
+        self.half_u.cross(&self.half_v).normalize()
+    }
+
+    /// The box's three half-extent vectors.
+    pub fn half_axes(&self) -> [Vector3<f64>; 3] {
+        [
+            self.half_u,
+            self.half_v,
+            self.normal() * (self.thickness / 2.0),
+        ]
+    }
+
+    /// True strictly inside the plate's box. Points on the faces count as outside, so the
+    /// boundary condition can be checked on the surface.
+    pub fn contains(&self, p: &Point3<f64>) -> bool {
+        let d = p - self.center;
+        self.half_axes().iter().all(|h| {
+            let len2 = h.norm_squared();
+            (d.dot(h)).abs() < len2 * (1.0 - 1e-9)
+        })
+    }
+
+    fn validate(&self, label: &str) -> Result<(), FieldError> {
+        let bad = |reason: &str| FieldError::BadElectrode {
+            label: label.to_string(),
+            reason: reason.to_string(),
+        };
+        let finite = self.center.coords.iter().all(|c| c.is_finite())
+            && self.half_u.iter().all(|c| c.is_finite())
+            && self.half_v.iter().all(|c| c.is_finite())
+            && self.thickness.is_finite();
+        if !finite {
+            return Err(bad("non-finite centre, size or thickness"));
+        }
+        let (u, v) = (self.half_u.norm(), self.half_v.norm());
+        if u <= 0.0 || v <= 0.0 {
+            return Err(bad(&format!("zero size ({} × {} mm)", 2.0 * u, 2.0 * v)));
+        }
+        if self.thickness <= 0.0 {
+            return Err(bad(&format!(
+                "thickness must be positive, got {} mm",
+                self.thickness
+            )));
+        }
+        if self.half_u.dot(&self.half_v).abs() > 1e-9 * u * v {
+            return Err(bad("the two in-plane extents are not perpendicular"));
+        }
+        Ok(())
+    }
+
+    /// Separating-axis test for two boxes; touching faces do not overlap.
+    fn overlaps(&self, other: &Plate) -> bool {
+        let a = self.half_axes();
+        let b = other.half_axes();
+        let d = other.center - self.center;
+        let mut axes: Vec<Vector3<f64>> = Vec::with_capacity(15);
+        axes.extend(a.iter().map(|h| h.normalize()));
+        axes.extend(b.iter().map(|h| h.normalize()));
+        for ha in &a {
+            for hb in &b {
+                let c = ha.cross(hb);
+                if c.norm() > 1e-12 * ha.norm() * hb.norm() {
+                    axes.push(c.normalize());
+                }
+            }
+        }
+        axes.iter().all(|ax| {
+            let ra: f64 = a.iter().map(|h| h.dot(ax).abs()).sum();
+            let rb: f64 = b.iter().map(|h| h.dot(ax).abs()).sum();
+            d.dot(ax).abs() < (ra + rb) * (1.0 - 1e-9)
+        })
+    }
+}
+
+/// One electrode's shape. An enum so that cylinders (the sea anemone's carbon rod) can join.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Shape {
+    Plate(Plate),
+}
+
+/// A labelled electrode.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Electrode {
+    /// The name users know it by: "1", "E23", "upper".
+    pub label: String,
+    pub shape: Shape,
+}
+
+impl Electrode {
+    pub fn plate(label: impl Into<String>, plate: Plate) -> Electrode {
+        Electrode {
+            label: label.into(),
+            shape: Shape::Plate(plate),
+        }
+    }
+
+    pub fn as_plate(&self) -> &Plate {
+        match &self.shape {
+            Shape::Plate(p) => p,
+        }
+    }
+
+    pub fn contains(&self, p: &Point3<f64>) -> bool {
+        self.as_plate().contains(p)
+    }
+}
+
+/// The electrodes and the solution they sit in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Layout {
+    pub electrodes: Vec<Electrode>,
+    /// Solution conductivity, S/mm.
+    pub conductivity: f64,
+}
+
+impl Layout {
+    pub fn new(electrodes: Vec<Electrode>) -> Layout {
+        Layout {
+            electrodes,
+            conductivity: DEFAULT_CONDUCTIVITY,
+        }
+    }
+
+    /// Rejects empty layouts, degenerate plates, overlaps and bad conductivity.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        if self.electrodes.is_empty() {
+            return Err(FieldError::EmptyLayout);
+        }
+        if !(self.conductivity.is_finite() && self.conductivity > 0.0) {
+            return Err(FieldError::BadConductivity(self.conductivity));
+        }
+        for e in &self.electrodes {
+            e.as_plate().validate(&e.label)?;
+        }
+        for (i, a) in self.electrodes.iter().enumerate() {
+            for b in &self.electrodes[i + 1..] {
+                if a.label == b.label {
+                    return Err(FieldError::BadElectrode {
+                        label: a.label.clone(),
+                        reason: "label used twice".into(),
+                    });
+                }
+                if a.as_plate().overlaps(b.as_plate()) {
+                    return Err(FieldError::Overlap {
+                        a: a.label.clone(),
+                        b: b.label.clone(),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The electrode containing `p`, if any.
+    pub fn electrode_containing(&self, p: &Point3<f64>) -> Option<usize> {
+        self.electrodes.iter().position(|e| e.contains(p))
+    }
+
+    /// The index of the electrode with this label.
+    pub fn index_of(&self, label: &str) -> Option<usize> {
+        self.electrodes.iter().position(|e| e.label == label)
+    }
+}
+
+/// What one electrode does in a voltage pattern.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Potential {
+    /// Held at this voltage, V (relative: only differences matter).
+    Fixed(f64),
+    /// Disconnected: unknown potential, zero net charge.
+    Floating,
+}
+
+/// Discretisation of the charge simulations.
+///
+/// The 2-D defaults are the book's (SPEC 4.2: spacing 0.1, set-back 0.12, read as mm); with them
+/// the potential between contour points stays within 1 % of the applied voltage (VALIDATION.md).
+/// 3-D patches sit on the plate's mid-surface, so there is no set-back; they are graded toward
+/// the edges, where the surface charge is singular.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Discretisation {
+    /// 2-D: contour point spacing along every edge of a strip's cross-section, mm.
+    pub spacing: f64,
+    /// 2-D: set-back of each line charge behind its contour point, as a ratio of `spacing`.
+    pub setback_ratio: f64,
+    /// 2-D: the spacing halves this many times toward every corner of a cross-section.
+    pub corner_levels: u32,
+    /// 3-D: largest patch side, mm.
+    pub patch_size: f64,
+    /// 3-D: grading of patch edges toward the plate edges, 0 = uniform, 1 = Chebyshev.
+    pub grading: f64,
+    /// 3-D: beyond this many patch diagonals a patch acts as a point charge at its centre.
+    pub far_ratio: f64,
+}
+
+impl Default for Discretisation {
+    fn default() -> Self {
+        Discretisation {
+            spacing: 0.1,
+            setback_ratio: 1.2,
+            corner_levels: 3,
+            patch_size: 2.0,
+            grading: 0.5,
+            far_ratio: 4.0,
+        }
+    }
+}
+
+impl Discretisation {
+    pub(crate) fn validate(&self) -> Result<(), FieldError> {
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        if !pos(self.spacing) || !pos(self.setback_ratio) || !pos(self.patch_size) {
+            return Err(FieldError::BadDiscretisation(format!(
+                "spacing ({}), setback_ratio ({}) and patch_size ({}) must be positive",
+                self.spacing, self.setback_ratio, self.patch_size
+            )));
+        }
+        if self.corner_levels > 8 {
+            return Err(FieldError::BadDiscretisation(format!(
+                "corner_levels must be at most 8, got {}",
+                self.corner_levels
+            )));
+        }
+        if !(0.0..=1.0).contains(&self.grading) {
+            return Err(FieldError::BadDiscretisation(format!(
+                "grading must be within 0..1, got {}",
+                self.grading
+            )));
+        }
+        if !(self.far_ratio.is_finite() && self.far_ratio >= 1.0) {
+            return Err(FieldError::BadDiscretisation(format!(
+                "far_ratio must be at least 1, got {}",
+                self.far_ratio
+            )));
+        }
+        Ok(())
+    }
+}
+
+impl Plate {
+    /// Like [`Plate::contains`] for an infinitely long strip along `axis` (2-D model).
+    pub fn contains_ignoring(&self, p: &Point3<f64>, axis: &Vector3<f64>) -> bool {
+        let mut d = p - self.center;
+        d -= axis * d.dot(axis);
+        self.half_axes().iter().all(|h| {
+            let len2 = h.norm_squared();
+            if h.cross(axis).norm() < 1e-9 * h.norm() {
+                return true;
+            }
+            (d.dot(h)).abs() < len2 * (1.0 - 1e-9)
+        })
+    }
+}

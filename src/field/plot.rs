@@ -1,0 +1,1 @@
+//! Figures of a field on a plane: potential map with contours, current arrows, electrodes.
