@@ -5,7 +5,7 @@
 use nalgebra::{Point3, Vector3};
 
 use super::FieldError;
-use super::csm::{ChargeSystem, Discretised, Kernel};
+use super::csm::{ChargeSystem, Discretised, Kernel, graded_cuts};
 use super::images::{ImagePlanes, Mirror, ZMap};
 use super::layout::{Discretisation, Layout};
 
@@ -132,7 +132,7 @@ fn discretise(
             let (a, b) = (corners[k], corners[(k + 1) % 4]);
             let len = (b - a).norm();
             let dir = (b - a) / len;
-            let cuts = edge_cuts(len, disc.spacing, disc.corner_levels);
+            let cuts = graded_cuts(len, disc.spacing, disc.corner_levels);
             for w in cuts.windows(2) {
                 let t = 0.5 * (w[0] + w[1]);
                 let cp = a + dir * t;
@@ -163,40 +163,4 @@ fn discretise(
         }
     }
     Ok(out)
-}
-
-/// Segment boundaries along an edge of length `len`: spacing `h`, halved `levels` times toward
-/// both corners (h/8, h/8, h/4, h/2 for three levels: the graded zone is one spacing long).
-/// A strip's end is a pair of 90° corners, where the exact potential varies like r^(2/3); with
-/// equal spacing the error there stays near 1.6 % of V however fine the spacing, because the
-/// thickness, not the spacing, sets the scale. Grading resolves the corner.
-fn edge_cuts(len: f64, h: f64, levels: u32) -> Vec<f64> {
-    let mut zone = vec![0.0];
-    let mut x = 0.0;
-    for k in 0..=levels {
-        let s = if k == 0 {
-            h / f64::from(1u32 << levels)
-        } else {
-            h / f64::from(1u32 << (levels + 1 - k))
-        };
-        x += s;
-        zone.push(x);
-    }
-    let graded = *zone.last().unwrap_or(&0.0);
-    if len < 2.0 * graded * (1.0 - 1e-9) {
-        let fine = h / f64::from(1u32 << levels);
-        let m = ((len / fine).round() as usize).max(1);
-        return (0..=m).map(|i| len * i as f64 / m as f64).collect();
-    }
-    let mid = len - 2.0 * graded;
-    let m = (mid / h).round() as usize;
-    let mut cuts = zone.clone();
-    for i in 1..=m {
-        cuts.push(graded + mid * i as f64 / m as f64);
-    }
-    for z in zone.iter().rev() {
-        cuts.push(len - z);
-    }
-    cuts.dedup_by(|a, b| (*a - *b).abs() < 1e-12 * len);
-    cuts
 }

@@ -3,18 +3,24 @@
 //! The book's point charges set back behind the surface do not fit a 0.2 mm plate: the ripple
 //! of the potential between contour points decays like exp(−2π·setback/spacing), and the
 //! set-back cannot exceed the thickness, so spacings of ~0.15 mm (thousands of unknowns per
-//! 10 mm square) would be needed. Instead each plate is its mid-surface, divided into patches
-//! carrying uniform surface charge, collocated at the patch centres; a uniformly charged
-//! rectangle has a closed-form potential and field, so nothing is singular on the plate. Beyond
-//! `far_ratio` patch diagonals a patch acts as a point charge at its centre (1/r kernel): a
-//! rectangle's monopole term, with a relative error below (size/distance)²/24.
+//! 10 mm square) would be needed. Instead the plate's surface is divided into patches carrying
+//! uniform surface charge, collocated at the patch centres: both faces and the rims (the
+//! 0.2 mm side faces, two layers). A uniformly charged rectangle has a closed-form potential and
+//! field, so nothing is singular on the plate; further away a patch is four Gauss point charges,
+//! and beyond `far_ratio` diagonals a single point charge at its centre (the 1/r kernel).
+//! Modelling the plate as its mid-surface alone is cheaper but misses the charge on the rims,
+//! which moves the field near a 2 mm gap by 4–7 % (VALIDATION.md); `box_faces = false` keeps
+//! that option.
 
 use nalgebra::{Point3, Vector3};
 
 use super::FieldError;
-use super::csm::{ChargeSystem, Discretised, Kernel};
+use super::csm::{ChargeSystem, Discretised, Kernel, graded_cuts};
 use super::images::{ImagePlanes, Mirror, ZMap};
 use super::layout::{Discretisation, Layout};
+
+/// Below this many patch diagonals the closed form is used.
+const MIDDLE_RATIO: f64 = 1.5;
 
 /// A rectangle `center ± a·e1 ± b·e2` with unit total charge spread uniformly.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -74,10 +80,32 @@ impl PatchKernel {
         (d.dot(&s.e1), d.dot(&s.e2), d.dot(&n))
     }
 
+    /// 0 = near (closed form), 1 = middle (2 × 2 Gauss points), 2 = far (one point).
     #[inline]
-    fn is_far(&self, s: &Patch, d2: f64) -> bool {
+    fn zone(&self, s: &Patch, d2: f64) -> u8 {
         let diag2 = 4.0 * (s.a * s.a + s.b * s.b);
-        d2 > self.far_ratio * self.far_ratio * diag2
+        if d2 > self.far_ratio * self.far_ratio * diag2 {
+            2
+        } else if d2 > MIDDLE_RATIO * MIDDLE_RATIO * diag2 {
+            1
+        } else {
+            0
+        }
+    }
+
+    /// The 2 × 2 Gauss points of the patch, each carrying a quarter of the charge: exact for
+    /// cubic densities, so the error falls like (size/distance)⁴ — ~1e-4 at 1.5 diagonals —
+    /// at a tenth of the closed form's cost, which dominates the matrix fill.
+    #[inline]
+    fn gauss(s: &Patch) -> [Point3<f64>; 4] {
+        let g = 1.0 / 3f64.sqrt();
+        let (da, db) = (s.e1 * (s.a * g), s.e2 * (s.b * g));
+        [
+            s.center - da - db,
+            s.center + da - db,
+            s.center - da + db,
+            s.center + da + db,
+        ]
     }
 
     fn near_potential(s: &Patch, x: f64, y: f64, z: f64) -> f64 {
@@ -127,27 +155,48 @@ impl Kernel for PatchKernel {
     fn potential(&self, s: &Patch, p: &Point3<f64>) -> f64 {
         let d = p - s.center;
         let d2 = d.norm_squared();
-        if self.is_far(s, d2) {
-            return 1.0 / d2.sqrt();
+        match self.zone(s, d2) {
+            2 => 1.0 / d2.sqrt(),
+            1 => {
+                0.25 * Self::gauss(s)
+                    .iter()
+                    .map(|g| 1.0 / (p - g).norm())
+                    .sum::<f64>()
+            }
+            _ => {
+                let (x, y, z) = Self::local(s, p);
+                Self::near_potential(s, x, y, z)
+            }
         }
-        let (x, y, z) = Self::local(s, p);
-        Self::near_potential(s, x, y, z)
     }
 
     #[inline]
     fn potential_and_field(&self, s: &Patch, p: &Point3<f64>) -> (f64, Vector3<f64>) {
         let d = p - s.center;
         let d2 = d.norm_squared();
-        if self.is_far(s, d2) {
-            let r = d2.sqrt();
-            let inv = 1.0 / r;
-            return (inv, d * (inv * inv * inv));
+        let point = |d: Vector3<f64>| {
+            let inv = 1.0 / d.norm();
+            (inv, d * (inv * inv * inv))
+        };
+        match self.zone(s, d2) {
+            2 => point(d),
+            1 => {
+                let (mut phi, mut e) = (0.0, Vector3::zeros());
+                for g in Self::gauss(s) {
+                    let (ph, f) = point(p - g);
+                    phi += ph;
+                    e += f;
+                }
+                (0.25 * phi, e * 0.25)
+            }
+            _ => {
+                let (x, y, z) = Self::local(s, p);
+                (
+                    Self::near_potential(s, x, y, z),
+                    Self::near_field(s, x, y, z),
+                )
+            }
         }
-        let (x, y, z) = Self::local(s, p);
-        (
-            Self::near_potential(s, x, y, z),
-            Self::near_field(s, x, y, z),
-        )
     }
 }
 
@@ -176,19 +225,6 @@ impl ChargeSystem<PatchKernel> {
     }
 }
 
-/// Patch edges on [−1, 1], blending uniform and Chebyshev spacing: the surface charge of a plate
-/// grows like d^(−1/2) toward its edges, so patches shrink there.
-fn edges(m: usize, grading: f64) -> Vec<f64> {
-    (0..=m)
-        .map(|k| {
-            let t = k as f64 / m as f64;
-            let uniform = -1.0 + 2.0 * t;
-            let cheb = -(std::f64::consts::PI * t).cos();
-            (1.0 - grading) * uniform + grading * cheb
-        })
-        .collect()
-}
-
 fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
     let mut out = Discretised {
         sources: Vec::new(),
@@ -200,22 +236,62 @@ fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
         let p = el.as_plate();
         let (lu, lv) = (p.half_u.norm(), p.half_v.norm());
         let (e1, e2) = (p.half_u / lu, p.half_v / lv);
-        let count = |len: f64| (((2.0 * len) / disc.patch_size).ceil() as usize).max(2);
-        let eu = edges(count(lu), disc.grading);
-        let ev = edges(count(lv), disc.grading);
-        for wu in eu.windows(2) {
-            for wv in ev.windows(2) {
-                let (cu, cv) = (0.5 * (wu[0] + wu[1]) * lu, 0.5 * (wv[0] + wv[1]) * lv);
-                let center = p.center + e1 * cu + e2 * cv;
-                out.sources.push(Patch {
-                    center,
-                    e1,
-                    e2,
-                    a: 0.5 * (wu[1] - wu[0]) * lu,
-                    b: 0.5 * (wv[1] - wv[0]) * lv,
-                });
-                out.collocation.push(center);
-                out.owner.push(e);
+        // Cuts on [−1, 1] along each side.
+        // At least two patches per side, so a narrow strip still resolves its two edges.
+        let cuts = |half: f64| -> Vec<f64> {
+            graded_cuts(2.0 * half, disc.patch_size.min(half), disc.edge_levels)
+                .iter()
+                .map(|c| c / half - 1.0)
+                .collect()
+        };
+        let (eu, ev) = (cuts(lu), cuts(lv));
+        let half_t = p.thickness / 2.0;
+        let n = p.normal();
+        let sheets: &[f64] = if disc.box_faces { &[-1.0, 1.0] } else { &[0.0] };
+        for &sheet in sheets {
+            for wu in eu.windows(2) {
+                for wv in ev.windows(2) {
+                    let (cu, cv) = (0.5 * (wu[0] + wu[1]) * lu, 0.5 * (wv[0] + wv[1]) * lv);
+                    let center = p.center + e1 * cu + e2 * cv + n * (sheet * half_t);
+                    out.sources.push(Patch {
+                        center,
+                        e1,
+                        e2,
+                        a: 0.5 * (wu[1] - wu[0]) * lu,
+                        b: 0.5 * (wv[1] - wv[0]) * lv,
+                    });
+                    out.collocation.push(center);
+                    out.owner.push(e);
+                }
+            }
+        }
+        if disc.rim {
+            // The plate's side faces, one patch per sheet cell along each edge: the 0.2 mm
+            // rims facing a 2 mm gap carry enough charge to move the field 4–6 % (VALIDATION.md).
+            let layers: &[f64] = if disc.box_faces { &[-0.5, 0.5] } else { &[0.0] };
+            let rim_b = half_t / layers.len() as f64;
+            for (along, cuts_along, len_along, across, len_across) in
+                [(e2, &ev, lv, e1, lu), (e1, &eu, lu, e2, lv)]
+            {
+                for side in [-1.0, 1.0] {
+                    for w in cuts_along.windows(2) {
+                        for &layer in layers {
+                            let center = p.center
+                                + across * (side * len_across)
+                                + along * (0.5 * (w[0] + w[1]) * len_along)
+                                + n * (layer * half_t);
+                            out.sources.push(Patch {
+                                center,
+                                e1: along,
+                                e2: n,
+                                a: 0.5 * (w[1] - w[0]) * len_along,
+                                b: rim_b,
+                            });
+                            out.collocation.push(center);
+                            out.owner.push(e);
+                        }
+                    }
+                }
             }
         }
         // Boundary check on the upper face, at patch corners and mid-edges: the points furthest

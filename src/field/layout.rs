@@ -220,10 +220,14 @@ pub enum Potential {
 
 /// Discretisation of the charge simulations.
 ///
-/// The 2-D defaults are the book's (SPEC 4.2: spacing 0.1, set-back 0.12, read as mm); with them
-/// the potential between contour points stays within 1 % of the applied voltage (VALIDATION.md).
-/// 3-D patches sit on the plate's mid-surface, so there is no set-back; they are graded toward
-/// the edges, where the surface charge is singular.
+/// 2-D defaults are the book's (SPEC 4.2: spacing 0.1, set-back 0.12, read as mm) plus five
+/// halvings of the spacing toward every corner; with them the potential between contour points
+/// stays within 1 % of the largest applied voltage (VALIDATION.md).
+///
+/// 3-D defaults are chosen for the speed budget (the 4 × 4 matrix factorised in under 50 ms):
+/// 5 mm patches on both faces and the rims, 384 unknowns for the matrix; the current density
+/// 15 mm below is then within ~3 % of a converged run, and `patch_size = 5, edge_levels = 1`
+/// brings it to ~1 % at five times the cost (VALIDATION.md tabulates the trade).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Discretisation {
     /// 2-D: contour point spacing along every edge of a strip's cross-section, mm.
@@ -234,8 +238,12 @@ pub struct Discretisation {
     pub corner_levels: u32,
     /// 3-D: largest patch side, mm.
     pub patch_size: f64,
-    /// 3-D: grading of patch edges toward the plate edges, 0 = uniform, 1 = Chebyshev.
-    pub grading: f64,
+    /// 3-D: the patch size halves this many times toward every plate edge.
+    pub edge_levels: u32,
+    /// 3-D: also put patches on the plates' side faces (their thickness).
+    pub rim: bool,
+    /// 3-D: patches on both faces of each plate instead of its mid-surface.
+    pub box_faces: bool,
     /// 3-D: beyond this many patch diagonals a patch acts as a point charge at its centre.
     pub far_ratio: f64,
 }
@@ -245,9 +253,11 @@ impl Default for Discretisation {
         Discretisation {
             spacing: 0.1,
             setback_ratio: 1.2,
-            corner_levels: 3,
-            patch_size: 2.0,
-            grading: 0.5,
+            corner_levels: 5,
+            patch_size: 5.0,
+            edge_levels: 0,
+            rim: true,
+            box_faces: true,
             far_ratio: 4.0,
         }
     }
@@ -268,15 +278,15 @@ impl Discretisation {
                 self.corner_levels
             )));
         }
-        if !(0.0..=1.0).contains(&self.grading) {
+        if self.edge_levels > 8 {
             return Err(FieldError::BadDiscretisation(format!(
-                "grading must be within 0..1, got {}",
-                self.grading
+                "edge_levels must be at most 8, got {}",
+                self.edge_levels
             )));
         }
-        if !(self.far_ratio.is_finite() && self.far_ratio >= 1.0) {
+        if !(self.far_ratio.is_finite() && self.far_ratio >= 1.5) {
             return Err(FieldError::BadDiscretisation(format!(
-                "far_ratio must be at least 1, got {}",
+                "far_ratio must be at least 1.5, got {}",
                 self.far_ratio
             )));
         }
