@@ -121,42 +121,92 @@ fn main() {
         patch_size: 2.5,
         edge_levels: 2,
         box_faces: true,
+        rim_layers: 2,
+        far_ratio: 8.0,
         ..Default::default()
     };
     let (nr, tr, ra, rb) = run(&reference);
     println!(
-        "Reference: patch 2.5 mm, edge levels 2, both faces and two-layer rims: {nr} unknowns, set-up {tr:.0} ms.\n"
+        "Reference: patch 2.5 mm, edge levels 2, both faces, two-layer rims, far ratio 8: {nr} unknowns, set-up {tr:.0} ms.\n"
     );
     println!(
-        "| faces | rim | patch mm | edge levels | unknowns | set-up ms | max Δi / max i at z = 0 | at z = 10 mm (5 mm below) |"
+        "| faces | rim layers | patch mm | edge levels | far ratio | unknowns | set-up ms (wall) | max Δi / max i at z = 0 | at z = 10 mm (5 mm below) |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
-    for (bx, rim, ps, lv) in [
-        (false, false, 5.0, 1),
-        (false, false, 2.0, 1),
-        (false, true, 5.0, 1),
-        (false, true, 3.4, 1),
-        (false, true, 2.0, 1),
-        (true, true, 10.0, 1),
-        (true, true, 5.0, 1),
-        (true, true, 5.0, 0),
-        (true, true, 3.4, 1),
-        (true, true, 5.0, 2),
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for (bx, rim, ps, lv, far) in [
+        (false, 0, 5.0, 1, 4.0),
+        (false, 0, 2.0, 1, 4.0),
+        (false, 1, 5.0, 1, 4.0),
+        (false, 1, 2.0, 1, 4.0),
+        (true, 1, 5.0, 0, 4.0),
+        (true, 1, 5.0, 0, 8.0),
+        (true, 2, 5.0, 0, 4.0),
+        (true, 1, 5.0, 1, 4.0),
+        (true, 2, 5.0, 1, 4.0),
+        (true, 1, 3.4, 1, 4.0),
+        (true, 2, 5.0, 2, 4.0),
     ] {
         let d = Discretisation {
             patch_size: ps,
             edge_levels: lv,
-            rim,
+            rim_layers: rim,
             box_faces: bx,
+            far_ratio: far,
             ..Default::default()
         };
         let (n, el, a, b) = run(&d);
         println!(
-            "| {} | {} | {ps} | {lv} | {n} | {el:.0} | {:.4} | {:.4} |",
+            "| {} | {} | {ps} | {lv} | {far} | {n} | {el:.0} | {:.4} | {:.4} |",
             if bx { "both" } else { "mid" },
             rim,
             max_rel(&a, &ra),
             max_rel(&b, &rb)
         );
     }
+
+    speed(&layout);
+}
+
+/// On-CPU time of this thread, ns, from /proc/thread-self/schedstat (first field): unlike wall
+/// time it does not count waiting for a core on a shared machine.
+fn cpu_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
+
+fn speed(layout: &Layout) {
+    let disc = Discretisation::default();
+    let reps = 40;
+    let (w0, c0) = (Instant::now(), cpu_ns());
+    for _ in 0..reps {
+        std::hint::black_box(Csm3d::plates(layout.clone(), &disc, ImagePlanes::none()).unwrap());
+    }
+    let (w1, c1) = (w0.elapsed().as_secs_f64() * 1e3 / reps as f64, cpu_ns());
+    let sys = Csm3d::plates(layout.clone(), &disc, ImagePlanes::none()).unwrap();
+    let points: Vec<Point3<f64>> = (0..40)
+        .flat_map(|i| {
+            (0..25).map(move |j| Point3::new(-30.0 + 1.5 * i as f64, -18.0 + 1.5 * j as f64, 1.0))
+        })
+        .collect();
+    let (w2, c2) = (Instant::now(), cpu_ns());
+    for k in 0..reps {
+        let pattern: Vec<Potential> = (0..16)
+            .map(|e| Potential::Fixed(if (e / 4 + k) % 2 == 0 { 10.0 } else { -10.0 }))
+            .collect();
+        let f = sys.with_pattern(&pattern).unwrap();
+        std::hint::black_box(f.try_sample_many(&points).unwrap());
+    }
+    let (w3, c3) = (w2.elapsed().as_secs_f64() * 1e3 / reps as f64, cpu_ns());
+    let ms = |a: Option<u64>, b: Option<u64>| match (a, b) {
+        (Some(a), Some(b)) => format!("{:.2}", (b - a) as f64 / 1e6 / reps as f64),
+        _ => "n/a".into(),
+    };
+    println!(
+        "\n### Speed at the default discretisation ({} unknowns)\n",
+        sys.unknowns()
+    );
+    println!("| operation | wall ms | on-CPU ms |");
+    println!("|---|---|---|");
+    println!("| factorise the 4 × 4 matrix | {w1:.2} | {} |", ms(c0, c1));
+    println!("| new pattern + 1,000 points | {w3:.2} | {} |", ms(c2, c3));
 }

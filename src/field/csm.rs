@@ -34,6 +34,23 @@ pub trait Kernel: std::fmt::Debug {
     fn invariant_axis(&self) -> Option<Vector3<f64>> {
         None
     }
+
+    /// Where the source sits for its far form.
+    fn anchor(&self, s: &Self::Source) -> Point3<f64>;
+
+    /// Squared distance from the anchor beyond which [`Kernel::far`] is accurate enough.
+    fn far_radius2(&self, s: &Self::Source) -> f64;
+
+    /// The cheap form (potential and E of a unit source) at offset `d` from the anchor; it
+    /// carries most evaluations, so it is kept branch-free and inlinable.
+    fn far(&self, d: &Vector3<f64>) -> (f64, Vector3<f64>);
+}
+
+/// A source's anchor and far radius, flat for the evaluation loop.
+#[derive(Debug, Clone, Copy)]
+struct Anchor {
+    at: [f64; 3],
+    far2: f64,
 }
 
 /// A kernel's discretisation of a layout: one source and one collocation point per unknown.
@@ -57,6 +74,7 @@ pub struct ChargeSystem<K: Kernel> {
     disc: Discretised<K::Source>,
     /// Every source and its images, with the index of the unknown it copies.
     copies: Vec<(usize, K::Source)>,
+    anchors: Vec<Anchor>,
     /// Column e: source strengths for 1 V on electrode e, 0 V elsewhere.
     unit_q: DMatrix<f64>,
     /// φ0 of each unit solution.
@@ -132,12 +150,23 @@ impl<K: Kernel> ChargeSystem<K> {
                 net[(f, e)] += unit_q[(j, e)];
             }
         }
+        let anchors = copies
+            .iter()
+            .map(|(_, s)| {
+                let a = kernel.anchor(s);
+                Anchor {
+                    at: [a.x, a.y, a.z],
+                    far2: kernel.far_radius2(s),
+                }
+            })
+            .collect();
         Ok(ChargeSystem {
             kernel,
             layout,
             planes,
             disc,
             copies,
+            anchors,
             unit_q,
             unit_phi0,
             net,
@@ -217,8 +246,10 @@ impl<K: Kernel> ChargeSystem<K> {
         // With every electrode floating nothing drives a current: coef stays 0, no field.
         let q = &self.unit_q * &coef;
         let phi0 = self.unit_phi0.dot(&coef);
+        let copy_q = self.copies.iter().map(|(j, _)| q[*j]).collect();
         Ok(PatternField {
             system: self,
+            copy_q,
             q: q.iter().copied().collect(),
             phi0,
             electrode_potential: coef.iter().copied().collect(),
@@ -230,6 +261,8 @@ impl<K: Kernel> ChargeSystem<K> {
 #[derive(Debug, Clone)]
 pub struct PatternField<'a, K: Kernel> {
     system: &'a ChargeSystem<K>,
+    /// Strength of every copy (source or image), aligned with `system.copies`.
+    copy_q: Vec<f64>,
     q: Vec<f64>,
     phi0: f64,
     electrode_potential: Vec<f64>,
@@ -276,13 +309,22 @@ impl<K: Kernel> FieldSolver for PatternField<'_, K> {
         }
         let mut phi = 0.0;
         let mut e = Vector3::zeros();
-        for (j, s) in &self.system.copies {
-            let qj = self.q[*j];
-            if qj != 0.0 {
-                let (ph, f) = self.system.kernel.potential_and_field(s, p);
-                phi += qj * ph;
-                e += f * qj;
-            }
+        let kernel = &self.system.kernel;
+        for ((a, (_, s)), &qj) in self
+            .system
+            .anchors
+            .iter()
+            .zip(&self.system.copies)
+            .zip(&self.copy_q)
+        {
+            let d = Vector3::new(p.x - a.at[0], p.y - a.at[1], p.z - a.at[2]);
+            let (ph, f) = if d.norm_squared() > a.far2 {
+                kernel.far(&d)
+            } else {
+                kernel.potential_and_field(s, p)
+            };
+            phi += qj * ph;
+            e += f * qj;
         }
         let i = e * (self.system.layout.conductivity * MILLIAMPS_PER_AMP);
         let sample = Sample {

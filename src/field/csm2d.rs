@@ -49,6 +49,22 @@ impl Kernel for LineKernel {
     fn invariant_axis(&self) -> Option<Vector3<f64>> {
         Some(self.axis)
     }
+
+    fn anchor(&self, s: &Point3<f64>) -> Point3<f64> {
+        *s
+    }
+
+    /// The line kernel is exact everywhere: always the inlined path.
+    fn far_radius2(&self, _s: &Point3<f64>) -> f64 {
+        -1.0
+    }
+
+    #[inline]
+    fn far(&self, d: &Vector3<f64>) -> (f64, Vector3<f64>) {
+        let d = d - self.axis * d.dot(&self.axis);
+        let r2 = d.norm_squared();
+        (-r2.ln(), d * (2.0 / r2))
+    }
 }
 
 /// A factorised 2-D layout; [`ChargeSystem::with_pattern`] gives the field of a pattern.

@@ -6,7 +6,7 @@
 //! 10 mm square) would be needed. Instead the plate's surface is divided into patches carrying
 //! uniform surface charge, collocated at the patch centres: both faces and the rims (the
 //! 0.2 mm side faces, two layers). A uniformly charged rectangle has a closed-form potential and
-//! field, so nothing is singular on the plate; further away a patch is four Gauss point charges,
+//! field, so nothing is singular on the plate; further away a point charge with the patch's quadrupole,
 //! and beyond `far_ratio` diagonals a single point charge at its centre (the 1/r kernel).
 //! Modelling the plate as its mid-surface alone is cheaper but misses the charge on the rims,
 //! which moves the field near a 2 mm gap by 4–7 % (VALIDATION.md); `box_faces = false` keeps
@@ -80,11 +80,23 @@ impl PatchKernel {
         (d.dot(&s.e1), d.dot(&s.e2), d.dot(&n))
     }
 
-    /// 0 = near (closed form), 1 = middle (2 × 2 Gauss points), 2 = far (one point).
+    /// Squared distance beyond which the patch is a plain point charge. A square patch has no
+    /// quadrupole, so its monopole is good to (size/distance)⁴ from `MIDDLE_RATIO` diagonals;
+    /// an elongated one (a rim) needs `far_ratio` diagonals, scaled by its anisotropy.
+    #[inline]
+    fn far2(&self, s: &Patch) -> f64 {
+        let (a2, b2) = (s.a * s.a, s.b * s.b);
+        let diag2 = 4.0 * (a2 + b2);
+        let anisotropy = (a2 - b2).abs() / (a2 + b2);
+        (MIDDLE_RATIO * MIDDLE_RATIO * diag2)
+            .max(self.far_ratio * self.far_ratio * diag2 * anisotropy)
+    }
+
+    /// 0 = near (closed form), 1 = middle (point + quadrupole), 2 = far (one point).
     #[inline]
     fn zone(&self, s: &Patch, d2: f64) -> u8 {
         let diag2 = 4.0 * (s.a * s.a + s.b * s.b);
-        if d2 > self.far_ratio * self.far_ratio * diag2 {
+        if d2 > self.far2(s) {
             2
         } else if d2 > MIDDLE_RATIO * MIDDLE_RATIO * diag2 {
             1
@@ -93,19 +105,32 @@ impl PatchKernel {
         }
     }
 
-    /// The 2 × 2 Gauss points of the patch, each carrying a quarter of the charge: exact for
-    /// cubic densities, so the error falls like (size/distance)⁴ — ~1e-4 at 1.5 diagonals —
-    /// at a tenth of the closed form's cost, which dominates the matrix fill.
+    /// Point charge plus the rectangle's quadrupole: the octupole vanishes by symmetry, so the
+    /// error falls like (size/distance)⁴ — ~0.5 % of the field at 1.5 diagonals for the long
+    /// thin rim patches, far less for square ones — at a fraction of the closed form's cost.
     #[inline]
-    fn gauss(s: &Patch) -> [Point3<f64>; 4] {
-        let g = 1.0 / 3f64.sqrt();
-        let (da, db) = (s.e1 * (s.a * g), s.e2 * (s.b * g));
-        [
-            s.center - da - db,
-            s.center + da - db,
-            s.center - da + db,
-            s.center + da + db,
-        ]
+    fn quadrupole(s: &Patch, d: &Vector3<f64>, with_field: bool) -> (f64, Vector3<f64>) {
+        let n = s.e1.cross(&s.e2);
+        let (u, v, w) = (d.dot(&s.e1), d.dot(&s.e2), d.dot(&n));
+        let (a2, b2) = (s.a * s.a, s.b * s.b);
+        // Traceless second moments of a uniform rectangle of unit charge.
+        let (q11, q22, q33) = (
+            (2.0 * a2 - b2) / 3.0,
+            (2.0 * b2 - a2) / 3.0,
+            -(a2 + b2) / 3.0,
+        );
+        let r2 = d.norm_squared();
+        let inv = 1.0 / r2.sqrt();
+        let inv2 = inv * inv;
+        let inv5 = inv2 * inv2 * inv;
+        let quad = q11 * u * u + q22 * v * v + q33 * w * w;
+        let phi = inv + 0.5 * quad * inv5;
+        if !with_field {
+            return (phi, Vector3::zeros());
+        }
+        let grad_quad = s.e1 * (q11 * u) + s.e2 * (q22 * v) + n * (q33 * w);
+        let e = d * (inv2 * inv + 2.5 * quad * inv5 * inv2) - grad_quad * inv5;
+        (phi, e)
     }
 
     fn near_potential(s: &Patch, x: f64, y: f64, z: f64) -> f64 {
@@ -151,18 +176,27 @@ impl PatchKernel {
 impl Kernel for PatchKernel {
     type Source = Patch;
 
+    fn anchor(&self, s: &Patch) -> Point3<f64> {
+        s.center
+    }
+
+    fn far_radius2(&self, s: &Patch) -> f64 {
+        self.far2(s)
+    }
+
+    #[inline]
+    fn far(&self, d: &Vector3<f64>) -> (f64, Vector3<f64>) {
+        let inv = 1.0 / d.norm_squared().sqrt();
+        (inv, d * (inv * inv * inv))
+    }
+
     #[inline]
     fn potential(&self, s: &Patch, p: &Point3<f64>) -> f64 {
         let d = p - s.center;
         let d2 = d.norm_squared();
         match self.zone(s, d2) {
             2 => 1.0 / d2.sqrt(),
-            1 => {
-                0.25 * Self::gauss(s)
-                    .iter()
-                    .map(|g| 1.0 / (p - g).norm())
-                    .sum::<f64>()
-            }
+            1 => Self::quadrupole(s, &d, false).0,
             _ => {
                 let (x, y, z) = Self::local(s, p);
                 Self::near_potential(s, x, y, z)
@@ -180,15 +214,7 @@ impl Kernel for PatchKernel {
         };
         match self.zone(s, d2) {
             2 => point(d),
-            1 => {
-                let (mut phi, mut e) = (0.0, Vector3::zeros());
-                for g in Self::gauss(s) {
-                    let (ph, f) = point(p - g);
-                    phi += ph;
-                    e += f;
-                }
-                (0.25 * phi, e * 0.25)
-            }
+            1 => Self::quadrupole(s, &d, true),
             _ => {
                 let (x, y, z) = Self::local(s, p);
                 (
@@ -265,17 +291,20 @@ fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
                 }
             }
         }
-        if disc.rim {
+        if disc.rim_layers > 0 {
             // The plate's side faces, one patch per sheet cell along each edge: the 0.2 mm
             // rims facing a 2 mm gap carry enough charge to move the field 4–6 % (VALIDATION.md).
-            let layers: &[f64] = if disc.box_faces { &[-0.5, 0.5] } else { &[0.0] };
-            let rim_b = half_t / layers.len() as f64;
+            let nl = disc.rim_layers as usize;
+            let layers: Vec<f64> = (0..nl)
+                .map(|k| -1.0 + (2 * k + 1) as f64 / nl as f64)
+                .collect();
+            let rim_b = half_t / nl as f64;
             for (along, cuts_along, len_along, across, len_across) in
                 [(e2, &ev, lv, e1, lu), (e1, &eu, lu, e2, lv)]
             {
                 for side in [-1.0, 1.0] {
                     for w in cuts_along.windows(2) {
-                        for &layer in layers {
+                        for &layer in &layers {
                             let center = p.center
                                 + across * (side * len_across)
                                 + along * (0.5 * (w[0] + w[1]) * len_along)

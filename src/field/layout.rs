@@ -240,8 +240,8 @@ pub struct Discretisation {
     pub patch_size: f64,
     /// 3-D: the patch size halves this many times toward every plate edge.
     pub edge_levels: u32,
-    /// 3-D: also put patches on the plates' side faces (their thickness).
-    pub rim: bool,
+    /// 3-D: layers of patches across each plate's side faces (its thickness); 0 = none.
+    pub rim_layers: u32,
     /// 3-D: patches on both faces of each plate instead of its mid-surface.
     pub box_faces: bool,
     /// 3-D: beyond this many patch diagonals a patch acts as a point charge at its centre.
@@ -256,7 +256,7 @@ impl Default for Discretisation {
             corner_levels: 5,
             patch_size: 5.0,
             edge_levels: 0,
-            rim: true,
+            rim_layers: 1,
             box_faces: true,
             far_ratio: 4.0,
         }
@@ -278,15 +278,21 @@ impl Discretisation {
                 self.corner_levels
             )));
         }
+        if self.rim_layers > 8 {
+            return Err(FieldError::BadDiscretisation(format!(
+                "rim_layers must be at most 8, got {}",
+                self.rim_layers
+            )));
+        }
         if self.edge_levels > 8 {
             return Err(FieldError::BadDiscretisation(format!(
                 "edge_levels must be at most 8, got {}",
                 self.edge_levels
             )));
         }
-        if !(self.far_ratio.is_finite() && self.far_ratio >= 1.5) {
+        if !(self.far_ratio.is_finite() && self.far_ratio >= 2.0) {
             return Err(FieldError::BadDiscretisation(format!(
-                "far_ratio must be at least 1.5, got {}",
+                "far_ratio must be at least 2, got {}",
                 self.far_ratio
             )));
         }

@@ -1,0 +1,61 @@
+//! Field solver speed (issue "[field]", item 2): factorising the 4 × 4 matrix at the default
+//! discretisation, and the current density at 1,000 points for a new voltage pattern.
+//! `cargo bench --bench field`; numbers in docs/PERFORMANCE.md.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use gelcad::field::*;
+use nalgebra::Point3;
+
+/// The book's 4 × 4 matrix: 10 mm squares, 5 mm gaps, in the plane z = 15 mm.
+fn matrix_4x4() -> Layout {
+    let mut els = Vec::new();
+    for r in 0..4 {
+        for c in 0..4 {
+            let (x, y) = (-22.5 + 15.0 * c as f64, 22.5 - 15.0 * r as f64);
+            els.push(Electrode::plate(
+                format!("E{}{}", r + 1, c + 1),
+                Plate::axis_aligned(Point3::new(x, y, 15.0), [10.0, 10.0], 2),
+            ));
+        }
+    }
+    Layout::new(els)
+}
+
+fn bench(c: &mut Criterion) {
+    let layout = matrix_4x4();
+    let disc = Discretisation::default();
+    c.bench_function("field/setup_4x4_matrix", |b| {
+        b.iter(|| Csm3d::plates(black_box(layout.clone()), &disc, ImagePlanes::none()).unwrap())
+    });
+
+    let sys = Csm3d::plates(layout.clone(), &disc, ImagePlanes::none()).unwrap();
+    // A 40 × 25 grid on the gel plane 1 mm above the floor, 14 mm below the electrodes.
+    let points: Vec<Point3<f64>> = (0..40)
+        .flat_map(|i| {
+            (0..25).map(move |j| Point3::new(-30.0 + 1.5 * i as f64, -18.0 + 1.5 * j as f64, 1.0))
+        })
+        .collect();
+    let mut k = 0u32;
+    c.bench_function("field/pattern_1000_points", |b| {
+        b.iter(|| {
+            // A different pattern every iteration: the north operator shifted by k.
+            k = k.wrapping_add(1);
+            let pattern: Vec<Potential> = (0..16)
+                .map(|e| {
+                    Potential::Fixed(if (e / 4 + k as usize) % 2 == 0 {
+                        10.0
+                    } else {
+                        -10.0
+                    })
+                })
+                .collect();
+            let f = sys.with_pattern(&pattern).unwrap();
+            black_box(f.try_sample_many(&points).unwrap())
+        })
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
