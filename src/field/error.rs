@@ -34,4 +34,8 @@ pub enum FieldError {
     Singular(String),
     #[error("bad uniform field: {0}")]
     BadUniform(String),
+    #[error("plot: {0}")]
+    Plot(String),
+    #[error("cannot write {0}")]
+    Io(String),
 }

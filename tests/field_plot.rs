@@ -1,0 +1,88 @@
+//! The field figure and grid CSV: deterministic bytes, the documented header, no NaN even
+//! where the plane cuts an electrode.
+
+use gelcad::field::plot::*;
+use gelcad::field::*;
+use nalgebra::{Point3, Vector3};
+
+fn array() -> (Layout, Vec<Potential>) {
+    let layout = Layout::new(
+        (0..4)
+            .map(|k| {
+                Electrode::plate(
+                    format!("{}", k + 1),
+                    Plate::axis_aligned(
+                        Point3::new(-9.0 + 6.0 * k as f64, 0.0, 15.0),
+                        [4.0, 20.0],
+                        2,
+                    ),
+                )
+            })
+            .collect(),
+    );
+    let pattern = [10.0, 0.0, 0.0, -10.0].map(Potential::Fixed).to_vec();
+    (layout, pattern)
+}
+
+#[test]
+fn figure_and_csv_are_deterministic_and_finite() {
+    let (layout, pattern) = array();
+    let sys = Csm3d::plates(
+        layout.clone(),
+        &Discretisation::default(),
+        ImagePlanes::none(),
+    )
+    .unwrap();
+    let f = sys.with_pattern(&pattern).unwrap();
+    // The plane y = 0 passes through all four strips: inside points must not become NaN.
+    let plane = PlotPlane {
+        origin: Point3::origin(),
+        u: Vector3::x(),
+        v: Vector3::z(),
+        u_range: (-20.0, 20.0),
+        v_range: (-2.0, 20.0),
+        nu: 81,
+        nv: 45,
+        u_label: "x (mm)".into(),
+        v_label: "z (mm)".into(),
+    };
+    let grid = sample_grid(&f, &plane).unwrap();
+    let csv = grid_csv(&grid);
+    assert!(csv.starts_with("u,v,x,y,z,phi,ix,iy,iz\n"));
+    assert_eq!(csv.lines().count(), 1 + 81 * 45);
+    assert!(!csv.to_lowercase().contains("nan") && !csv.contains("inf"));
+
+    let dir = tempfile::tempdir().unwrap();
+    let figure = Figure {
+        title: "test".into(),
+        electrodes: plot_electrodes(&layout, &pattern),
+        gel_outline: Some(vec![(-8.0, 0.0), (8.0, 0.0), (8.0, 1.0), (-8.0, 1.0)]),
+    };
+    let (a, b) = (dir.path().join("a.png"), dir.path().join("b.png"));
+    render_png(&grid, &figure, &a).unwrap();
+    render_png(&grid, &figure, &b).unwrap();
+    let (ba, bb) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    assert!(ba.starts_with(b"\x89PNG"), "not a PNG");
+    assert_eq!(ba, bb, "same input must give the same bytes");
+    // Only the two figures remain: the temporary files were renamed away.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+}
+
+#[test]
+fn bad_plane_is_rejected() {
+    let u =
+        UniformField::galvanostatic(Vector3::new(0.0, -0.1, 0.0), 6e-4, Point3::origin()).unwrap();
+    let plane = PlotPlane {
+        origin: Point3::origin(),
+        u: Vector3::x(),
+        v: Vector3::x(),
+        u_range: (0.0, 1.0),
+        v_range: (0.0, 1.0),
+        nu: 3,
+        nv: 3,
+        u_label: String::new(),
+        v_label: String::new(),
+    };
+    let err = sample_grid(&u, &plane).unwrap_err();
+    assert_eq!(err.to_string(), "plot: plane axes must be orthonormal");
+}
