@@ -1,1 +1,4 @@
-fn main(){}
+fn main() {
+    let d = gelcad::design::load_default(&[]);
+    println!("{d:?}");
+}

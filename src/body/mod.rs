@@ -1,1 +1,4 @@
-//! body (to be written).
+//! Mechanical models turning adsorption into shape: the kinematic multi-link chain
+//! (fixed-ended strips, SPEC 3.1) and, later, the 3-D mass-spring lattice (SPEC 3.2).
+
+pub mod kinematic;

@@ -1,1 +1,129 @@
-//! design (to be written).
+//! Design files: the TOML schema, material presets, `--set` overrides and validation, with
+//! errors that name the file, line, column and key.
+//!
+//! Loading runs in one direction: bytes → UTF-8 → TOML table → overrides applied → typed
+//! [`Design`] → semantic checks. Every stage reports into the same [`Diagnostic`] form.
+
+pub mod error;
+pub mod material;
+mod electrodes;
+mod overrides;
+mod schema;
+pub(crate) mod tagged;
+pub mod validate;
+
+use std::path::Path;
+
+pub use electrodes::PlateBox;
+pub use error::{DesignError, Diagnostic, Location};
+pub use material::{Material, MaterialSpec, Preset, Swelling};
+pub use overrides::Override;
+pub use schema::*;
+
+/// The design `gelcad run` uses when given none, compiled into the binary.
+pub const DEFAULT_DESIGN: (&str, &str) = (
+    "beam-uniform.toml",
+    include_str!("../../designs/beam-uniform.toml"),
+);
+
+/// A design read and checked, with what it was made from.
+#[derive(Debug, Clone)]
+pub struct LoadedDesign {
+    pub design: Design,
+    /// The resolved material (preset with overrides applied).
+    pub material: Material,
+    /// Where the design came from (a path, or `<embedded beam-uniform.toml>`).
+    pub source: String,
+    /// The `--set` arguments applied, as given.
+    pub overrides: Vec<String>,
+}
+
+/// Reads and checks the design file at `path`.
+pub fn load_file(path: &Path, overrides: &[Override]) -> Result<LoadedDesign, DesignError> {
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| DesignError::Io {
+        path: name.clone(),
+        source,
+    })?;
+    load_bytes(&name, &bytes, overrides)
+}
+
+/// The embedded default design.
+pub fn load_default(overrides: &[Override]) -> Result<LoadedDesign, DesignError> {
+    let name = format!("<embedded {}>", DEFAULT_DESIGN.0);
+    load_bytes(&name, DEFAULT_DESIGN.1.as_bytes(), overrides)
+}
+
+/// Reads and checks a design from bytes; `name` is used in messages.
+pub fn load_bytes(
+    name: &str,
+    bytes: &[u8],
+    overrides: &[Override],
+) -> Result<LoadedDesign, DesignError> {
+    let text = match std::str::from_utf8(bytes) {
+        Ok(t) => t,
+        Err(e) => {
+            let valid = &bytes[..e.valid_up_to()];
+            // Safe: the prefix up to valid_up_to is UTF-8 by definition.
+            let prefix = std::str::from_utf8(valid).unwrap_or("");
+            return Err(DesignError::Invalid(vec![Diagnostic {
+                location: error::location_of(name, prefix, prefix.len()..prefix.len()),
+                key: None,
+                message: "the file is not valid UTF-8 text".into(),
+            }]));
+        }
+    };
+    let index = error::SpanIndex::new(
+        name,
+        text,
+        overrides
+            .iter()
+            .map(|o| (o.path.clone(), o.argument.clone()))
+            .collect(),
+    );
+    let mut table: toml::Table = match toml::from_str(text) {
+        Ok(t) => t,
+        Err(e) => {
+            let span = e.span().unwrap_or(0..0);
+            let message = format!("invalid TOML: {}", e.message().trim());
+            return Err(DesignError::Invalid(vec![index.at_span(span, None, message)]));
+        }
+    };
+    for o in overrides {
+        o.apply(&mut table).map_err(|message| {
+            DesignError::Invalid(vec![Diagnostic {
+                location: Location::Override {
+                    file: name.to_string(),
+                    argument: o.argument.clone(),
+                },
+                key: Some(error::display_path(&o.path)),
+                message,
+            }])
+        })?;
+    }
+    let design: Design = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(
+        |e| {
+            let message = e.inner().message().to_string();
+            DesignError::Invalid(vec![error::from_serde(
+                &index,
+                &e.path().to_string(),
+                &message,
+            )])
+        },
+    )?;
+    let problems = validate::check(&design);
+    if !problems.is_empty() {
+        return Err(DesignError::Invalid(
+            problems
+                .into_iter()
+                .map(|p| index.at_path(&p.path, p.message))
+                .collect(),
+        ));
+    }
+    Ok(LoadedDesign {
+        material: design.material.resolve(),
+        design,
+        source: name.to_string(),
+        overrides: overrides.iter().map(|o| o.argument.clone()).collect(),
+    })
+}

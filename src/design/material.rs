@@ -1,0 +1,133 @@
+//! Gel materials: the book's presets and the resolution of a design's overrides against them.
+//!
+//! PAMPS values are SPEC 2.4 (table 3.1 averages) and 3.4 (E, ν). The copolymer
+//! (AMPS:SA:AA = 20:5:75) is only described as stronger and less swollen; its values here are
+//! assumptions, flagged as such in `docs/design-format.md`.
+
+use serde::{Deserialize, Serialize};
+
+/// A named starting point for a material.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Preset {
+    #[default]
+    Pamps,
+    PampsCopolymer,
+}
+
+/// Swelling of the gel from mold to solution: one factor, or one per gel axis [x, y, z].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Swelling {
+    Isotropic(f64),
+    PerAxis([f64; 3]),
+}
+
+impl Swelling {
+    pub fn factors(self) -> [f64; 3] {
+        match self {
+            Swelling::Isotropic(s) => [s; 3],
+            Swelling::PerAxis(v) => v,
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Swelling {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let v = toml::Value::deserialize(d)?;
+        let err = || D::Error::custom("invalid swelling, expected a number or [x, y, z]");
+        match v {
+            toml::Value::Float(f) => Ok(Swelling::Isotropic(f)),
+            toml::Value::Integer(i) => Ok(Swelling::Isotropic(i as f64)),
+            toml::Value::Array(_) => <[f64; 3]>::deserialize(v)
+                .map(Swelling::PerAxis)
+                .map_err(|_| err()),
+            _ => Err(err()),
+        }
+    }
+}
+
+/// The `[material]` table as written: a preset and optional overrides of any of its values.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSpec {
+    #[serde(default)]
+    pub preset: Preset,
+    /// Young's modulus E, Pa.
+    pub youngs_modulus: Option<f64>,
+    /// Poisson's ratio ν.
+    pub poisson_ratio: Option<f64>,
+    /// Density of the swollen gel, mg/mm³.
+    pub density: Option<f64>,
+    /// Adsorption coefficient a of [2.7], per s per mA/mm².
+    pub adsorption: Option<f64>,
+    /// Dissociation rate d of [2.7], 1/s.
+    pub dissociation: Option<f64>,
+    /// Curvature normalisation b (p_dv of [2.26]): curvature per unit adsorption × thickness.
+    pub curvature_normalisation: Option<f64>,
+    /// Swelling factor from mold to solution.
+    pub swelling: Option<Swelling>,
+}
+
+/// A fully resolved material, every value known.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Material {
+    pub preset: Preset,
+    pub youngs_modulus: f64,
+    pub poisson_ratio: f64,
+    pub density: f64,
+    pub adsorption: f64,
+    pub dissociation: f64,
+    pub curvature_normalisation: f64,
+    pub swelling: [f64; 3],
+}
+
+impl Preset {
+    pub fn material(self) -> Material {
+        match self {
+            Preset::Pamps => Material {
+                preset: self,
+                youngs_modulus: 3.5e4,
+                poisson_ratio: 0.5,
+                // The book's 2.2 fits its cantilever table but would leave 55 % of the weight
+                // in solution; the gel is ~98.7 % water. 1.1 is a placeholder to calibrate on
+                // the turning-over scenes (SPEC 3.4).
+                density: 1.1,
+                adsorption: 2.19e-2,
+                dissociation: 2.01e-3,
+                curvature_normalisation: 1.0,
+                swelling: [1.4; 3],
+            },
+            Preset::PampsCopolymer => Material {
+                preset: self,
+                // Assumed: "stronger" with a swelling degree of 20 instead of 79 (SPEC 3.4).
+                youngs_modulus: 1.0e5,
+                poisson_ratio: 0.5,
+                density: 1.1,
+                adsorption: 2.19e-2,
+                dissociation: 2.01e-3,
+                curvature_normalisation: 1.0,
+                swelling: [1.4; 3],
+            },
+        }
+    }
+}
+
+impl MaterialSpec {
+    pub fn resolve(&self) -> Material {
+        let base = self.preset.material();
+        Material {
+            preset: self.preset,
+            youngs_modulus: self.youngs_modulus.unwrap_or(base.youngs_modulus),
+            poisson_ratio: self.poisson_ratio.unwrap_or(base.poisson_ratio),
+            density: self.density.unwrap_or(base.density),
+            adsorption: self.adsorption.unwrap_or(base.adsorption),
+            dissociation: self.dissociation.unwrap_or(base.dissociation),
+            curvature_normalisation: self
+                .curvature_normalisation
+                .unwrap_or(base.curvature_normalisation),
+            swelling: self.swelling.map(Swelling::factors).unwrap_or(base.swelling),
+        }
+    }
+}

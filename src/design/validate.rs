@@ -1,0 +1,668 @@
+//! Semantic checks of a typed design: ranges, physical possibility and consistency between
+//! sections. Each problem carries the key path it is about, so the caller can point at it.
+
+use super::schema::*;
+use crate::geometry::{Frame, GelShape, GeometryError};
+
+/// Observables a step's `until` may watch.
+pub const UNTIL_OBSERVABLES: &[&str] = &[
+    "tip_x",
+    "tip_y",
+    "tip_z",
+    "tip_angle",
+    "center_height",
+    "end_to_end",
+];
+
+/// One problem: the key path (segments) and what is wrong.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    pub path: Vec<String>,
+    pub message: String,
+}
+
+#[derive(Default)]
+struct Checker {
+    problems: Vec<Problem>,
+}
+
+fn p(parts: &[&str]) -> Vec<String> {
+    parts
+        .iter()
+        .flat_map(|s| s.split('.'))
+        .map(str::to_string)
+        .collect()
+}
+
+impl Checker {
+    fn fail(&mut self, path: Vec<String>, message: impl Into<String>) {
+        self.problems.push(Problem {
+            path,
+            message: message.into(),
+        });
+    }
+
+    fn finite(&mut self, path: &[&str], v: f64) -> bool {
+        if v.is_finite() {
+            true
+        } else {
+            self.fail(p(path), format!("must be a finite number, got {v}"));
+            false
+        }
+    }
+
+    /// v > 0.
+    fn positive(&mut self, path: &[&str], v: f64, unit: &str) {
+        if self.finite(path, v) && v <= 0.0 {
+            self.fail(p(path), format!("must be > 0 {unit}, got {v}"));
+        }
+    }
+
+    /// v ≥ 0.
+    fn non_negative(&mut self, path: &[&str], v: f64, unit: &str) {
+        if self.finite(path, v) && v < 0.0 {
+            self.fail(p(path), format!("must be ≥ 0 {unit}, got {v}"));
+        }
+    }
+
+    fn within(&mut self, path: &[&str], v: f64, lo: f64, hi: f64, why: &str) {
+        if self.finite(path, v) && !(lo..=hi).contains(&v) {
+            self.fail(
+                p(path),
+                format!("must be between {lo} and {hi} ({why}), got {v}"),
+            );
+        }
+    }
+
+    fn vec(&mut self, path: &[&str], v: &[f64]) {
+        for (k, x) in v.iter().enumerate() {
+            let idx = k.to_string();
+            let mut full = path.to_vec();
+            full.push(&idx);
+            self.finite(&full, *x);
+        }
+    }
+}
+
+/// Every problem with `design`; empty when it can be simulated and molded.
+pub fn check(design: &Design) -> Vec<Problem> {
+    let mut c = Checker::default();
+    check_name(&mut c, &design.name);
+    check_material(&mut c, &design.material);
+    let s = &design.solution;
+    c.positive(&["solution.conductivity"], s.conductivity, "S/m");
+    c.positive(&["solution.density"], s.density, "mg/mm³");
+    c.non_negative(&["solution.viscosity"], s.viscosity, "Pa·s");
+    let shape = check_gel(&mut c, &design.gel);
+    check_electrodes(&mut c, &design.electrodes);
+    if let Some(shape) = &shape {
+        check_clearance(&mut c, design, shape);
+    }
+    check_program(&mut c, design);
+    check_field(&mut c, design);
+    check_environment(&mut c, &design.environment);
+    check_simulate(&mut c, design, shape.as_ref());
+    let m = &design.mold;
+    c.positive(&["mold.wall"], m.wall, "mm");
+    c.positive(&["mold.tool_radius"], m.tool_radius, "mm");
+    c.positive(&["mold.surface_resolution"], m.surface_resolution, "mm");
+    if let Some(r) = m.printer_resolution {
+        c.positive(&["mold.printer_resolution"], r, "mm");
+    }
+    c.problems
+}
+
+fn check_name(c: &mut Checker, name: &str) {
+    let ok = !name.is_empty()
+        && name
+            .chars()
+            .all(|ch| ch.is_ascii_alphanumeric() || "-_.".contains(ch))
+        && !name.starts_with('.');
+    if !ok {
+        c.fail(
+            p(&["name"]),
+            format!(
+                "`{name}` cannot name an output folder: use letters, digits, '-', '_' and '.'"
+            ),
+        );
+    }
+}
+
+fn check_material(c: &mut Checker, m: &super::MaterialSpec) {
+    let r = m.resolve();
+    let path = |k: &'static str| ["material", k];
+    if m.youngs_modulus.is_some() {
+        c.positive(&path("youngs_modulus"), r.youngs_modulus, "Pa");
+    }
+    if m.poisson_ratio.is_some() && c.finite(&path("poisson_ratio"), r.poisson_ratio) {
+        let v = r.poisson_ratio;
+        if v <= -1.0 || v > 0.5 {
+            c.fail(
+                p(&path("poisson_ratio")),
+                format!("must be in (-1, 0.5] (0.5: incompressible), got {v}"),
+            );
+        }
+    }
+    if m.density.is_some() {
+        c.positive(&path("density"), r.density, "mg/mm³");
+    }
+    if m.adsorption.is_some() {
+        c.within(
+            &path("adsorption"),
+            r.adsorption,
+            0.0,
+            10.0,
+            "per s per mA/mm²; the model is erratic from 1 and untested beyond 10",
+        );
+    }
+    if m.dissociation.is_some() {
+        c.within(&path("dissociation"), r.dissociation, 0.0, 1.0, "1/s");
+    }
+    if m.curvature_normalisation.is_some() {
+        c.positive(&path("curvature_normalisation"), r.curvature_normalisation, "");
+    }
+    if m.swelling.is_some() {
+        for (k, f) in r.swelling.iter().enumerate() {
+            let idx = k.to_string();
+            let full: Vec<&str> = match m.swelling {
+                Some(super::Swelling::PerAxis(_)) => vec!["material", "swelling", &idx],
+                _ => vec!["material", "swelling"],
+            };
+            if c.finite(&full, *f) && *f <= 0.0 {
+                c.fail(
+                    p(&full),
+                    format!("swelling factor must be > 0 (the gel is 1.4× its mold by default), got {f}"),
+                );
+            }
+        }
+    }
+}
+
+fn check_shape(c: &mut Checker, path: &str, shape: &Shape) {
+    let at = |k: &str| format!("{path}.{k}");
+    match shape {
+        Shape::Rectangle(r) => {
+            c.positive(&[&at("length")], r.length, "mm");
+            c.positive(&[&at("width")], r.width, "mm");
+            c.vec(&[&at("center")], &r.center);
+        }
+        Shape::Square(s) => c.positive(&[&at("side")], s.side, "mm"),
+        Shape::Circle(ci) => {
+            c.positive(&[&at("radius")], ci.radius, "mm");
+            if ci.segments < 8 {
+                c.fail(p(&[&at("segments")]), "must be at least 8");
+            }
+        }
+        Shape::Cross(x) => {
+            c.positive(&[&at("tentacle_length")], x.tentacle_length, "mm");
+            c.positive(&[&at("tentacle_width")], x.tentacle_width, "mm");
+        }
+        Shape::Star(s) => {
+            if s.rays < 3 {
+                c.fail(p(&[&at("rays")]), format!("a star needs at least 3 rays, got {}", s.rays));
+            }
+            c.positive(&[&at("inner_radius")], s.inner_radius, "mm");
+            c.positive(&[&at("root_width")], s.root_width, "mm");
+            c.non_negative(&[&at("tip_width")], s.tip_width, "mm");
+            if s.outer_radius <= s.inner_radius {
+                c.fail(
+                    p(&[&at("outer_radius")]),
+                    format!(
+                        "must be larger than inner_radius = {} mm (the rays reach from inner to outer), got {}",
+                        s.inner_radius, s.outer_radius
+                    ),
+                );
+            }
+            if s.tip_width > s.root_width {
+                c.fail(
+                    p(&[&at("tip_width")]),
+                    format!("must not exceed root_width = {} mm, got {}", s.root_width, s.tip_width),
+                );
+            }
+        }
+        Shape::RegularPolygon(r) => {
+            if r.sides < 3 {
+                c.fail(p(&[&at("sides")]), format!("must be at least 3, got {}", r.sides));
+            }
+            c.positive(&[&at("radius")], r.radius, "mm");
+        }
+        Shape::Polygon(poly) => {
+            if poly.points.len() < 3 {
+                c.fail(
+                    p(&[&at("points")]),
+                    format!("a polygon needs at least 3 points, got {}", poly.points.len()),
+                );
+            }
+            for (k, pt) in poly.points.iter().enumerate() {
+                c.vec(&[&at("points"), &k.to_string()], pt);
+            }
+            if poly.points.len() >= 3 && self_intersects(&poly.points) {
+                c.fail(p(&[&at("points")]), "the polygon's edges cross each other");
+            }
+        }
+    }
+}
+
+/// Whether two non-adjacent edges of the closed polygon cross.
+fn self_intersects(pts: &[[f64; 2]]) -> bool {
+    let n = pts.len();
+    let cross = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+    };
+    for i in 0..n {
+        for j in i + 1..n {
+            if j == i + 1 || (i == 0 && j == n - 1) {
+                continue;
+            }
+            let (a, b) = (pts[i], pts[(i + 1) % n]);
+            let (c2, d) = (pts[j], pts[(j + 1) % n]);
+            let d1 = cross(a, b, c2);
+            let d2 = cross(a, b, d);
+            let d3 = cross(c2, d, a);
+            let d4 = cross(c2, d, b);
+            if d1 * d2 < 0.0 && d3 * d4 < 0.0 {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+fn check_gel(c: &mut Checker, gel: &Gel) -> Option<GelShape> {
+    let before = c.problems.len();
+    check_shape(c, "gel.outline", &gel.outline);
+    for (k, s) in gel.add.iter().enumerate() {
+        check_shape(c, &format!("gel.add.{k}"), s);
+    }
+    for (k, s) in gel.cuts.iter().enumerate() {
+        check_shape(c, &format!("gel.cuts.{k}"), s);
+    }
+    match &gel.thickness {
+        Thickness::Uniform(u) => c.positive(&["gel.thickness.value"], u.value, "mm"),
+        Thickness::Taper(t) => {
+            c.positive(&["gel.thickness.from"], t.from, "mm");
+            c.positive(&["gel.thickness.to"], t.to, "mm");
+        }
+        Thickness::Table(t) => {
+            if t.points.is_empty() {
+                c.fail(p(&["gel.thickness.points"]), "needs at least one [coordinate, thickness] point");
+            }
+            for (k, pt) in t.points.iter().enumerate() {
+                let idx = k.to_string();
+                c.vec(&["gel.thickness.points", &idx], pt);
+                if pt[1] <= 0.0 {
+                    c.fail(
+                        p(&["gel.thickness.points", &idx, "1"]),
+                        format!("thickness must be > 0 mm, got {}", pt[1]),
+                    );
+                }
+                if k > 0 && pt[0] <= t.points[k - 1][0] {
+                    c.fail(
+                        p(&["gel.thickness.points", &idx, "0"]),
+                        "coordinates must increase from one point to the next",
+                    );
+                }
+            }
+        }
+        Thickness::Wave(w) => {
+            c.positive(&["gel.thickness.mean"], w.mean, "mm");
+            let mut inward = 0.0;
+            for (side, face) in [("top", &w.top), ("bottom", &w.bottom)] {
+                let Some(f) = face else { continue };
+                let at = |k: &str| format!("gel.thickness.{side}.{k}");
+                if f.ditches == 0 {
+                    c.fail(p(&[&at("ditches")]), "must be at least 1");
+                }
+                c.non_negative(&[&at("ditch_depth")], f.ditch_depth, "mm");
+                c.non_negative(&[&at("ridge_height")], f.ridge_height, "mm");
+                c.positive(&[&at("ditch_radius")], f.ditch_radius, "mm");
+                c.positive(&[&at("ridge_radius")], f.ridge_radius, "mm");
+                if f.axis == Axis::Radial {
+                    c.fail(p(&[&at("axis")]), "a wave face varies along \"x\" or \"y\"");
+                }
+                inward += f.ditch_depth;
+            }
+            if w.mean.is_finite() && inward >= w.mean {
+                c.fail(
+                    p(&["gel.thickness"]),
+                    format!(
+                        "the ditches ({inward} mm deep in all) cut through the {} mm plate: thickness must stay > 0",
+                        w.mean
+                    ),
+                );
+            }
+        }
+    }
+    if c.problems.len() > before {
+        return None;
+    }
+    let shape = match GelShape::from_gel(gel) {
+        Ok(s) => s,
+        Err(e) => {
+            let path = match e {
+                GeometryError::Empty | GeometryError::Pieces(_) => p(&["gel.cuts"]),
+                GeometryError::Wave(_) => p(&["gel.thickness"]),
+                GeometryError::Shape(_) => p(&["gel.outline"]),
+            };
+            c.fail(path, e.to_string());
+            return None;
+        }
+    };
+    if let Fixture::Clamp(cl) = &gel.fixture {
+        c.positive(&["gel.fixture.length"], cl.length, "mm");
+        let (lo, hi) = shape.bounds();
+        let extent = match cl.end {
+            End::MinusX | End::PlusX => hi[0] - lo[0],
+            End::MinusY | End::PlusY => hi[1] - lo[1],
+        };
+        if cl.length >= extent {
+            c.fail(
+                p(&["gel.fixture.length"]),
+                format!(
+                    "the clamp ({} mm) is as long as or longer than the gel ({extent:.3} mm along that axis): nothing would be free",
+                    cl.length
+                ),
+            );
+        }
+    }
+    if let Err(e) = Frame::of(&gel.placement, &shape) {
+        c.fail(p(&["gel.placement"]), e);
+        return None;
+    }
+    match &gel.placement {
+        Placement::Floor(f) => c.vec(&["gel.placement.center"], &f.center),
+        Placement::Held(h) => c.vec(&["gel.placement.origin"], &h.origin),
+    }
+    Some(shape)
+}
+
+fn check_electrodes(c: &mut Checker, e: &Electrodes) {
+    let th = |c: &mut Checker, t: f64| c.positive(&["electrodes.thickness"], t, "mm");
+    match e {
+        Electrodes::Uniform(u) => {
+            if let Some(g) = u.gap {
+                c.positive(&["electrodes.gap"], g, "mm");
+            }
+        }
+        Electrodes::Parallel(pp) => {
+            c.positive(&["electrodes.gap"], pp.gap, "mm");
+            c.positive(&["electrodes.size.0"], pp.size[0], "mm");
+            c.positive(&["electrodes.size.1"], pp.size[1], "mm");
+            th(c, pp.thickness);
+            if pp.gap <= pp.thickness {
+                c.fail(
+                    p(&["electrodes.gap"]),
+                    format!("the plates ({} mm thick) touch across a {} mm gap", pp.thickness, pp.gap),
+                );
+            }
+        }
+        Electrodes::Array(a) => {
+            if a.count == 0 {
+                c.fail(p(&["electrodes.count"]), "must be at least 1");
+            }
+            c.positive(&["electrodes.strip.0"], a.strip[0], "mm");
+            c.positive(&["electrodes.strip.1"], a.strip[1], "mm");
+            c.positive(&["electrodes.gap"], a.gap, "mm (strips must not touch)");
+            c.finite(&["electrodes.height"], a.height);
+            th(c, a.thickness);
+        }
+        Electrodes::Matrix(m) => {
+            if m.rows == 0 || m.cols == 0 {
+                c.fail(p(&["electrodes.rows"]), "rows and cols must be at least 1");
+            }
+            c.positive(&["electrodes.size"], m.size, "mm");
+            c.positive(&["electrodes.gap"], m.gap, "mm (squares must not touch)");
+            c.finite(&["electrodes.height"], m.height);
+            th(c, m.thickness);
+        }
+        Electrodes::Custom(cu) => {
+            if cu.plate.is_empty() {
+                c.fail(p(&["electrodes.plate"]), "needs at least one plate");
+            }
+            for (k, pl) in cu.plate.iter().enumerate() {
+                let idx = k.to_string();
+                c.positive(&["electrodes.plate", &idx, "size.0"], pl.size[0], "mm");
+                c.positive(&["electrodes.plate", &idx, "size.1"], pl.size[1], "mm");
+                c.vec(&["electrodes.plate", &idx, "center"], &pl.center);
+            }
+            th(c, cu.thickness);
+            if c.problems.is_empty() {
+                let plates = e.plates();
+                for i in 0..plates.len() {
+                    for j in i + 1..plates.len() {
+                        if boxes_overlap(
+                            (plates[i].min(), plates[i].max()),
+                            (plates[j].min(), plates[j].max()),
+                        ) {
+                            c.fail(
+                                p(&["electrodes.plate", &j.to_string()]),
+                                format!(
+                                    "electrode {} overlaps electrode {}",
+                                    plates[j].label, plates[i].label
+                                ),
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn boxes_overlap(a: ([f64; 3], [f64; 3]), b: ([f64; 3], [f64; 3])) -> bool {
+    (0..3).all(|k| a.0[k] < b.1[k] && b.0[k] < a.1[k])
+}
+
+/// Electrodes must not cut through the gel, and the gel must not sink into the floor.
+fn check_clearance(c: &mut Checker, design: &Design, shape: &GelShape) {
+    let Ok(frame) = Frame::of(&design.gel.placement, shape) else {
+        return;
+    };
+    let gel_box = frame.world_bounds(shape);
+    for plate in design.electrodes.plates() {
+        if boxes_overlap(gel_box, (plate.min(), plate.max())) {
+            c.fail(
+                p(&["electrodes"]),
+                format!(
+                    "electrode {} (z {:.2}..{:.2} mm) overlaps the gel (z {:.2}..{:.2} mm): move the electrodes or the gel",
+                    plate.label,
+                    plate.min()[2],
+                    plate.max()[2],
+                    gel_box.0[2],
+                    gel_box.1[2]
+                ),
+            );
+            break;
+        }
+    }
+}
+
+fn check_program(c: &mut Checker, design: &Design) {
+    let prog = &design.program;
+    if prog.step.is_empty() {
+        c.fail(p(&["program.step"]), "the program needs at least one [[program.step]]");
+    }
+    if prog.repeat == 0 {
+        c.fail(p(&["program.repeat"]), "must be at least 1");
+    }
+    let uniform = matches!(design.electrodes, Electrodes::Uniform(_));
+    for (k, step) in prog.step.iter().enumerate() {
+        let idx = k.to_string();
+        let at = |key: &'static str| vec!["program", "step", idx.as_str(), key];
+        c.positive(&at("duration"), step.duration, "s");
+        for (key, v) in &step.voltages {
+            let mut path = at("voltages");
+            path.push(key);
+            c.finite(&path, *v);
+            if let Err(e) = design.electrodes.index_of(key) {
+                c.fail(p(&path), e);
+            }
+        }
+        if let Level::Volts(v) = step.default {
+            c.finite(&at("default"), v);
+        }
+        if uniform {
+            match (step.current_density, step.voltage) {
+                (Some(i), None) => {
+                    c.finite(&at("current_density"), i);
+                }
+                (None, Some(v)) => {
+                    c.finite(&at("voltage"), v);
+                    if let Electrodes::Uniform(UniformElectrodes { gap: None, .. }) =
+                        design.electrodes
+                    {
+                        c.fail(
+                            p(&at("voltage")),
+                            "a voltage needs the plate distance: set electrodes.gap (mm), or give current_density instead",
+                        );
+                    }
+                }
+                (Some(_), Some(_)) => c.fail(
+                    p(&at("voltage")),
+                    "give either current_density (galvanostat) or voltage, not both",
+                ),
+                (None, None) => c.fail(
+                    p(&at("duration")),
+                    "a step in a uniform field needs current_density (mA/mm²) or voltage (V)",
+                ),
+            }
+        } else {
+            if step.current_density.is_some() {
+                c.fail(
+                    p(&at("current_density")),
+                    "current_density applies to kind = \"uniform\" electrodes only; set voltages",
+                );
+            }
+            if step.voltage.is_some() {
+                c.fail(
+                    p(&at("voltage")),
+                    "voltage applies to kind = \"uniform\" electrodes only; set voltages = { 1 = 10.0, ... }",
+                );
+            }
+        }
+        if let Some(u) = &step.until {
+            if !UNTIL_OBSERVABLES.contains(&u.observable.as_str()) {
+                c.fail(
+                    p(&[&at("until").join("."), "observable"]),
+                    format!(
+                        "unknown observable `{}`; expected one of {}",
+                        u.observable,
+                        UNTIL_OBSERVABLES.join(", ")
+                    ),
+                );
+            }
+            match (u.above, u.below) {
+                (Some(_), None) | (None, Some(_)) => {}
+                _ => c.fail(p(&at("until")), "give exactly one of `above` or `below`"),
+            }
+        }
+        if let Some(w) = &step.waveform {
+            c.positive(&[&at("waveform").join("."), "frequency"], w.frequency, "Hz");
+            if !(w.duty > 0.0 && w.duty < 1.0) {
+                c.fail(
+                    p(&[&at("waveform").join("."), "duty"]),
+                    format!("must be strictly between 0 and 1, got {}", w.duty),
+                );
+            }
+        }
+    }
+}
+
+fn check_field(c: &mut Checker, design: &Design) {
+    let f = &design.field;
+    if let Some(s) = f.spacing {
+        c.positive(&["field.spacing"], s, "mm");
+    }
+    if let Some(s) = f.setback {
+        c.positive(&["field.setback"], s, "");
+    }
+    if let Some(h) = f.surface_height {
+        c.positive(&["field.surface_height"], h, "mm");
+    }
+    let uniform = matches!(design.electrodes, Electrodes::Uniform(_));
+    match f.solver {
+        FieldSolverChoice::Uniform if !uniform => c.fail(
+            p(&["field.solver"]),
+            "solver = \"uniform\" needs electrodes.kind = \"uniform\"; use \"auto\", \"csm2d\" or \"csm3d\"",
+        ),
+        FieldSolverChoice::Csm2d | FieldSolverChoice::Csm3d if uniform => c.fail(
+            p(&["field.solver"]),
+            "an ideal uniform field has no electrodes to simulate charges on; use \"auto\" or \"uniform\"",
+        ),
+        _ => {}
+    }
+}
+
+fn check_environment(c: &mut Checker, e: &Environment) {
+    c.non_negative(&["environment.gravity_scale"], e.gravity_scale, "");
+    c.non_negative(&["environment.gravity"], e.gravity, "mm/s²");
+    c.non_negative(&["environment.friction"], e.friction, "");
+    for (k, o) in e.obstacles.iter().enumerate() {
+        let idx = k.to_string();
+        match o {
+            Obstacle::Cylinder(cy) => {
+                c.positive(&["environment.obstacles", &idx, "radius"], cy.radius, "mm");
+                c.positive(&["environment.obstacles", &idx, "length"], cy.length, "mm");
+                if !(2..=3).contains(&cy.center.len()) {
+                    c.fail(
+                        p(&["environment.obstacles", &idx, "center"]),
+                        "expected [x, y] (resting on the floor) or [x, y, z], mm",
+                    );
+                }
+                c.vec(&["environment.obstacles", &idx, "center"], &cy.center);
+            }
+            Obstacle::Box(b) => {
+                for a in 0..3 {
+                    c.positive(
+                        &["environment.obstacles", &idx, "size", &a.to_string()],
+                        b.size[a],
+                        "mm",
+                    );
+                }
+                c.vec(&["environment.obstacles", &idx, "center"], &b.center);
+            }
+        }
+    }
+}
+
+fn check_simulate(c: &mut Checker, design: &Design, shape: Option<&GelShape>) {
+    let s = &design.simulate;
+    if let Some(dt) = s.dt {
+        c.positive(&["simulate.dt"], dt, "s");
+    }
+    if let Some(d) = s.duration {
+        c.positive(&["simulate.duration"], d, "s");
+    }
+    c.positive(&["simulate.link_length"], s.link_length, "mm");
+    c.positive(&["simulate.resolution"], s.resolution, "mm");
+    c.positive(&["simulate.snapshot_interval"], s.snapshot_interval, "s");
+    if s.layers < 2 {
+        c.fail(
+            p(&["simulate.layers"]),
+            format!("the body needs at least 2 particle layers through its thickness to bend, got {}", s.layers),
+        );
+    }
+    let clamped = matches!(design.gel.fixture, Fixture::Clamp(_));
+    if s.model == ModelChoice::Kinematic && !clamped {
+        c.fail(
+            p(&["simulate.model"]),
+            "the kinematic model needs a clamped gel (gel.fixture = { kind = \"clamp\", ... }); a free gel needs model = \"lattice\"",
+        );
+    }
+    if let (Some(shape), Fixture::Clamp(cl)) = (shape, &design.gel.fixture) {
+        let (lo, hi) = shape.bounds();
+        let free = match cl.end {
+            End::MinusX | End::PlusX => hi[0] - lo[0],
+            End::MinusY | End::PlusY => hi[1] - lo[1],
+        } - cl.length;
+        if free > 0.0 && s.link_length > free {
+            c.fail(
+                p(&["simulate.link_length"]),
+                format!(
+                    "a {} mm link is longer than the free length of the strip ({free:.3} mm)",
+                    s.link_length
+                ),
+            );
+        }
+    }
+}
