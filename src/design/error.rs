@@ -246,12 +246,11 @@ pub fn location_of(file: &str, text: &str, span: Range<usize>) -> Location {
         .unwrap_or(text.len());
     let line = text[..start].matches('\n').count() + 1;
     let column = text[line_start..start].chars().count() + 1;
-    let snippet = text[line_start..line_end].trim_end_matches('\r').to_string();
+    let snippet = text[line_start..line_end]
+        .trim_end_matches('\r')
+        .to_string();
     let end = span.end.clamp(start, line_end);
-    let width = text
-        .get(start..end)
-        .map(|s| s.chars().count())
-        .unwrap_or(1);
+    let width = text.get(start..end).map(|s| s.chars().count()).unwrap_or(1);
     Location::File {
         file: file.to_string(),
         line,

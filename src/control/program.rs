@@ -1,0 +1,395 @@
+//! Program execution: which voltage pattern (or uniform current density) is applied at a given
+//! time, following the design's `[[program.step]]` list, its `repeat`, each step's `waveform`
+//! and `until` event, and `simulate.duration`.
+//!
+//! Every model steps time the same way:
+//!
+//! ```text
+//! let mut runner = ProgramRunner::new(&design)?;
+//! while let Some(t1) = runner.next_time(t, dt) {   // never straddles a scheduled step end
+//!     let drive = runner.drive(t, t1);             // waveform averaged over [t, t1]
+//!     model.step(&drive, t1 - t);
+//!     t = t1;
+//!     runner.advance(t, &|name| model.observable(name))?;   // `until` events, step ends
+//! }
+//! ```
+//!
+//! Steps end at their `duration` or, earlier, after the first model step at which the watched
+//! observable has reached the `until` threshold. Observation therefore happens at the model's
+//! time step: an event is late by at most one dt, as in the book's 1 s simulations.
+
+use crate::design::{Design, Electrodes, Level, Step, WaveShape, Waveform};
+
+/// The drive applied over an interval.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Drive {
+    /// Nothing applied: the program has ended (or a step sets zero everywhere).
+    Off,
+    /// Ideal uniform field: signed current density along the field axis, mA/mm²; positive
+    /// means the plate on the +axis side is the anode, so the current flows toward −axis.
+    CurrentDensity(f64),
+    /// Electrode potentials, V, by 0-based plate index (`Electrodes::plates` order);
+    /// `None` is a floating (insulated) electrode.
+    Potentials(Vec<Option<f64>>),
+}
+
+impl Drive {
+    /// The current density vector of a uniform drive along `axis_unit`, mA/mm².
+    pub fn uniform_current(&self, axis_unit: [f64; 3]) -> [f64; 3] {
+        match self {
+            Drive::CurrentDensity(i) => axis_unit.map(|c| -i * c),
+            _ => [0.0; 3],
+        }
+    }
+}
+
+/// Why a program cannot be run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ProgramError {
+    #[error("program.step[{step}]: {message}")]
+    Step { step: usize, message: String },
+    #[error(
+        "program.step[{step}].until watches `{observable}`, which the {model} model does not compute"
+    )]
+    UnknownObservable {
+        step: usize,
+        observable: String,
+        model: String,
+    },
+}
+
+/// One step resolved to numbers: its pattern at full amplitude and its timing.
+#[derive(Debug, Clone)]
+struct ResolvedStep {
+    pattern: Drive,
+    duration: f64,
+    waveform: Option<Waveform>,
+    until: Option<(String, Threshold)>,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Threshold {
+    Above(f64),
+    Below(f64),
+}
+
+/// Steps through a design's program in time.
+#[derive(Debug, Clone)]
+pub struct ProgramRunner {
+    steps: Vec<ResolvedStep>,
+    repeat: u32,
+    /// Index into the flattened sequence steps × repeat; `None` once the program has ended.
+    active: Option<usize>,
+    step_start: f64,
+    /// When the run ends, s.
+    end_time: f64,
+    /// Whether the run ends with the program (no `simulate.duration`).
+    ends_with_program: bool,
+}
+
+/// Times closer than this (relative to the time) are equal: guards step ends against rounding.
+const TIME_EPS: f64 = 1e-9;
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= TIME_EPS * a.abs().max(b.abs()).max(1.0)
+}
+
+impl ProgramRunner {
+    /// Resolves every step of `design.program` (electrode keys, voltages to current density for
+    /// uniform fields) and the run's end time.
+    pub fn new(design: &Design) -> Result<ProgramRunner, ProgramError> {
+        let mut steps = Vec::with_capacity(design.program.step.len());
+        for (k, step) in design.program.step.iter().enumerate() {
+            let pattern = resolve_pattern(design, step)
+                .map_err(|message| ProgramError::Step { step: k, message })?;
+            let until = step.until.as_ref().and_then(|u| {
+                let th = match (u.above, u.below) {
+                    (Some(v), _) => Threshold::Above(v),
+                    (None, Some(v)) => Threshold::Below(v),
+                    (None, None) => return None,
+                };
+                Some((u.observable.clone(), th))
+            });
+            if !(step.duration.is_finite() && step.duration > 0.0) {
+                return Err(ProgramError::Step {
+                    step: k,
+                    message: format!("duration must be > 0 s, got {}", step.duration),
+                });
+            }
+            steps.push(ResolvedStep {
+                pattern,
+                duration: step.duration,
+                waveform: step.waveform.clone(),
+                until,
+            });
+        }
+        if steps.is_empty() {
+            return Err(ProgramError::Step {
+                step: 0,
+                message: "the program needs at least one [[program.step]]".into(),
+            });
+        }
+        let repeat = design.program.repeat.max(1);
+        let program_time: f64 = steps.iter().map(|s| s.duration).sum::<f64>() * repeat as f64;
+        let (end_time, ends_with_program) = match design.simulate.duration {
+            Some(d) => (d, false),
+            None => (program_time, true),
+        };
+        Ok(ProgramRunner {
+            steps,
+            repeat,
+            active: Some(0),
+            step_start: 0.0,
+            end_time,
+            ends_with_program,
+        })
+    }
+
+    /// The latest time the run can reach, s (earlier if `until` events end the program first
+    /// and the design gives no `simulate.duration`).
+    pub fn end_time(&self) -> f64 {
+        self.end_time
+    }
+
+    /// The 0-based index into `program.step` of the active step, and the repetition.
+    pub fn active_step(&self) -> Option<(usize, u32)> {
+        self.active
+            .map(|k| (k % self.steps.len(), (k / self.steps.len()) as u32))
+    }
+
+    /// The scheduled end of the active step (before any `until` event), s.
+    pub fn step_end(&self) -> f64 {
+        match self.active {
+            Some(k) => self.step_start + self.steps[k % self.steps.len()].duration,
+            None => f64::INFINITY,
+        }
+    }
+
+    /// The end of the next model step starting at `t` with nominal length `dt`, shortened so
+    /// it lands exactly on a scheduled step end or the run's end; `None` when the run is over.
+    pub fn next_time(&self, t: f64, dt: f64) -> Option<f64> {
+        if self.finished(t) {
+            return None;
+        }
+        let mut t1 = t + dt;
+        for limit in [self.step_end(), self.end_time] {
+            if t1 > limit || close(t1, limit) {
+                t1 = t1.min(limit);
+            }
+        }
+        // A remainder shorter than a millionth of dt is rounding, not a step.
+        if t1 - t <= 1e-6 * dt {
+            return None;
+        }
+        Some(t1)
+    }
+
+    /// Whether the run is over at time `t`.
+    pub fn finished(&self, t: f64) -> bool {
+        t >= self.end_time
+            || close(t, self.end_time)
+            || (self.ends_with_program && self.active.is_none())
+    }
+
+    /// The drive over [t0, t1]: the active step's pattern times the waveform's mean over the
+    /// interval (exact for the adsorption law's linear source term when d·dt ≪ 1).
+    pub fn drive(&self, t0: f64, t1: f64) -> Drive {
+        let Some(k) = self.active else {
+            return Drive::Off;
+        };
+        let step = &self.steps[k % self.steps.len()];
+        let factor = match &step.waveform {
+            None => 1.0,
+            Some(w) => waveform_mean(w, t0 - self.step_start, t1 - self.step_start),
+        };
+        scale(&step.pattern, factor)
+    }
+
+    /// Moves the program on after a model step ending at `t`: ends the active step when its
+    /// duration is over or its `until` event has happened (observables read through `observe`).
+    pub fn advance(
+        &mut self,
+        t: f64,
+        observe: &dyn Fn(&str) -> Option<f64>,
+        model: &str,
+    ) -> Result<(), ProgramError> {
+        let Some(k) = self.active else {
+            return Ok(());
+        };
+        let index = k % self.steps.len();
+        let step = &self.steps[index];
+        let mut ended = t >= self.step_end() || close(t, self.step_end());
+        if let Some((name, th)) = &step.until {
+            let v = observe(name).ok_or_else(|| ProgramError::UnknownObservable {
+                step: index,
+                observable: name.clone(),
+                model: model.to_string(),
+            })?;
+            ended |= match th {
+                Threshold::Above(x) => v >= *x,
+                Threshold::Below(x) => v <= *x,
+            };
+        }
+        if ended {
+            let next = k + 1;
+            self.active = (next < self.steps.len() * self.repeat as usize).then_some(next);
+            self.step_start = t;
+        }
+        Ok(())
+    }
+}
+
+fn scale(pattern: &Drive, factor: f64) -> Drive {
+    match pattern {
+        Drive::Off => Drive::Off,
+        Drive::CurrentDensity(i) => Drive::CurrentDensity(i * factor),
+        Drive::Potentials(v) => {
+            Drive::Potentials(v.iter().map(|x| x.map(|x| x * factor)).collect())
+        }
+    }
+}
+
+/// A step's pattern at full amplitude.
+fn resolve_pattern(design: &Design, step: &Step) -> Result<Drive, String> {
+    match &design.electrodes {
+        Electrodes::Uniform(u) => match (step.current_density, step.voltage) {
+            (Some(i), None) => Ok(Drive::CurrentDensity(i)),
+            (None, Some(v)) => {
+                let gap = u.gap.ok_or(
+                    "a voltage needs the plate distance: set electrodes.gap (mm), or give current_density",
+                )?;
+                // σ [S/m] · 1e-3 → S/mm; · V/gap [V/mm] → A/mm²; · 1e3 → mA/mm².
+                Ok(Drive::CurrentDensity(
+                    design.solution.conductivity * 1e-3 * v / gap * 1e3,
+                ))
+            }
+            (Some(_), Some(_)) => Err("give either current_density or voltage, not both".into()),
+            (None, None) => Err(
+                "a step in a uniform field needs current_density (mA/mm²) or voltage (V)".into(),
+            ),
+        },
+        electrodes => {
+            let n = electrodes.plates().len();
+            let base = match step.default {
+                Level::Volts(v) => Some(v),
+                Level::Float => None,
+            };
+            let mut v = vec![base; n];
+            for (key, volts) in &step.voltages {
+                let i = electrodes.index_of(key)?;
+                v[i] = Some(*volts);
+            }
+            Ok(Drive::Potentials(v))
+        }
+    }
+}
+
+/// The waveform's value at time `tau` after the step started.
+pub fn waveform_value(w: &Waveform, tau: f64) -> f64 {
+    let phase = (tau * w.frequency).rem_euclid(1.0);
+    match w.shape {
+        WaveShape::Square => {
+            if phase < w.duty {
+                1.0
+            } else {
+                -1.0
+            }
+        }
+        WaveShape::Sine => (2.0 * std::f64::consts::PI * phase).sin(),
+        WaveShape::Saw => {
+            if phase < w.duty {
+                phase / w.duty
+            } else {
+                (1.0 - phase) / (1.0 - w.duty)
+            }
+        }
+    }
+}
+
+/// ∫₀^τ of the waveform over one period's phase φ ∈ [0, 1], in units of the period.
+fn period_integral(w: &Waveform, phase: f64) -> f64 {
+    let u = w.duty;
+    match w.shape {
+        WaveShape::Square => {
+            if phase < u {
+                phase
+            } else {
+                u - (phase - u)
+            }
+        }
+        WaveShape::Sine => {
+            (1.0 - (2.0 * std::f64::consts::PI * phase).cos()) / (2.0 * std::f64::consts::PI)
+        }
+        WaveShape::Saw => {
+            if phase < u {
+                phase * phase / (2.0 * u)
+            } else {
+                let r = phase - u;
+                u / 2.0 + r - r * r / (2.0 * (1.0 - u))
+            }
+        }
+    }
+}
+
+/// ∫₀^τ of the waveform, s.
+fn waveform_integral(w: &Waveform, tau: f64) -> f64 {
+    let cycles = tau * w.frequency;
+    let whole = cycles.floor();
+    let period = 1.0 / w.frequency;
+    (whole * period_integral(w, 1.0) + period_integral(w, cycles - whole)) * period
+}
+
+/// Mean of the waveform over [τ0, τ1] (its value at τ0 when the interval is empty).
+pub fn waveform_mean(w: &Waveform, tau0: f64, tau1: f64) -> f64 {
+    if tau1 - tau0 <= 0.0 {
+        return waveform_value(w, tau0);
+    }
+    (waveform_integral(w, tau1) - waveform_integral(w, tau0)) / (tau1 - tau0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn wave(shape: WaveShape, duty: f64) -> Waveform {
+        Waveform {
+            shape,
+            frequency: 0.5,
+            duty,
+        }
+    }
+
+    #[test]
+    fn waveform_means_match_numeric_integration() {
+        for (shape, duty) in [
+            (WaveShape::Square, 0.3),
+            (WaveShape::Sine, 0.5),
+            (WaveShape::Saw, 0.8),
+            (WaveShape::Saw, 0.2),
+        ] {
+            let w = wave(shape, duty);
+            for (a, b) in [(0.0, 2.0), (0.3, 1.7), (1.1, 5.35), (0.0, 0.4)] {
+                let n = 200_000;
+                let h = (b - a) / n as f64;
+                let numeric: f64 = (0..n)
+                    .map(|k| waveform_value(&w, a + (k as f64 + 0.5) * h))
+                    .sum::<f64>()
+                    / n as f64;
+                let exact = waveform_mean(&w, a, b);
+                assert!(
+                    (numeric - exact).abs() < 1e-4,
+                    "{shape:?} [{a}, {b}]: {numeric} vs {exact}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn saw_rises_over_duty_then_falls() {
+        let w = wave(WaveShape::Saw, 0.75);
+        assert_eq!(waveform_value(&w, 0.0), 0.0);
+        assert!((waveform_value(&w, 0.75) - 0.5).abs() < 1e-12); // phase 0.375 of 0.75 rising
+        assert!((waveform_value(&w, 1.5) - 1.0).abs() < 1e-12); // top at phase 0.75
+        assert!((waveform_value(&w, 1.75) - 0.5).abs() < 1e-12); // halfway down
+    }
+}
