@@ -243,11 +243,7 @@ impl KinematicModel {
 
     /// One step of `dt` s in a general field: `normal_current` receives the link midpoints and
     /// link normals ν (world) and writes ν·i at each midpoint (mA/mm²) into its third argument.
-    pub fn step_field(
-        &mut self,
-        dt: f64,
-        normal_current: &mut NormalCurrent<'_>,
-    ) {
+    pub fn step_field(&mut self, dt: f64, normal_current: &mut NormalCurrent<'_>) {
         let n = self.links();
         let pts = self.points();
         let mid: Vec<[f64; 3]> = (0..n)

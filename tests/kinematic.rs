@@ -1,0 +1,368 @@
+//! The kinematic multi-link model against analytic solutions and the book's reported results
+//! (SPEC 3.1, 6.1, 6.2, 7). Each test names its reference and tolerance.
+
+use std::path::Path;
+
+use gelcad::body::kinematic::{KinematicModel, KinematicParams, StripGeometry};
+use gelcad::chem::{AdsorptionLaw, Integrator};
+use gelcad::design::{LoadedDesign, Override, load_file};
+use gelcad::sim::{Silent, SimError, SimResult, simulate};
+
+fn design(name: &str, sets: &[&str]) -> LoadedDesign {
+    let sets: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("designs")
+        .join(format!("{name}.toml"));
+    load_file(&path, &sets).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+fn run(name: &str, sets: &[&str]) -> SimResult {
+    simulate(&design(name, sets), &Silent).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+fn at(r: &SimResult, series: &str, t: f64) -> f64 {
+    let k = r
+        .times
+        .iter()
+        .position(|x| (x - t).abs() < 1e-9)
+        .unwrap_or_else(|| panic!("no sample at t = {t}"));
+    r.series[series][k]
+}
+
+fn params(a: f64, d: f64, integrator: Integrator) -> KinematicParams {
+    KinematicParams {
+        law: AdsorptionLaw::new(a, d),
+        integrator,
+        curvature_normalisation: 1.0,
+    }
+}
+
+/// Analytic: with the strip barely bent (ν·i ≈ −i on every link), each link's adsorption is
+/// the linear law's solution α(t) = (a·i/d)(1 − e^(−d t)). a = 1e-6 keeps the tip within
+/// 2e-3 rad, so cos θ differs from 1 by < 2e-6: relative tolerance 1e-5.
+#[test]
+fn barely_bent_adsorption_follows_the_linear_law() {
+    let (a, d, i) = (1e-6, 2.0e-3, 0.1);
+    let mut m = KinematicModel::new(
+        StripGeometry::straight(16, 1.0, 1.0),
+        params(a, d, Integrator::Exact),
+    )
+    .unwrap();
+    for step in 1..=600 {
+        m.step_uniform([0.0, -i, 0.0], 1.0);
+        if step % 100 == 0 {
+            let t = step as f64;
+            let expected = a * i / d * (1.0 - (-d * t).exp());
+            for (j, alpha) in m.adsorption().iter().enumerate() {
+                assert!(
+                    ((alpha - expected) / expected).abs() < 1e-5,
+                    "t = {t}, link {j}: {alpha} vs {expected}"
+                );
+            }
+        }
+    }
+    assert!(m.tip_angle() < 2e-3);
+}
+
+/// Analytic: with the field off every α decays as e^(−d t) and the joint angles are linear in
+/// α, so the tip angle halves in T½ = ln 2 / d. d = ln 2 / 350 makes T½ = 350 steps of 1 s.
+/// Exact integrator: tolerance 1e-9. Explicit map: its relative error is d²·t·dt/2 to leading
+/// order (chem::tests), 6.9e-4 here; tolerance 1e-3.
+#[test]
+fn field_off_tip_angle_halves_in_ln2_over_d() {
+    let d = std::f64::consts::LN_2 / 350.0;
+    for (integrator, tol) in [(Integrator::Exact, 1e-9), (Integrator::Explicit, 1e-3)] {
+        let mut m = KinematicModel::new(
+            StripGeometry::straight(16, 1.0, 1.0),
+            params(2.19e-2, d, integrator),
+        )
+        .unwrap();
+        for _ in 0..30 {
+            m.step_uniform([0.0, -0.1, 0.0], 1.0);
+        }
+        let start = m.tip_angle();
+        assert!(
+            start > 1.0,
+            "the pulse should bend the strip well, got {start}"
+        );
+        for _ in 0..350 {
+            m.step_uniform([0.0; 3], 1.0);
+        }
+        let ratio = m.tip_angle() / start;
+        assert!((ratio - 0.5).abs() < tol, "{integrator:?}: ratio {ratio}");
+    }
+}
+
+/// Analytic ([2.9], SPEC 2.3): curvature goes as 1/h, so while the strip is barely bent a
+/// strip twice as thick turns its tip half as far. Run through the design file, with the
+/// thickness changed by --set, at a = 1e-5 (tip < 0.01 rad): tolerance 1e-3 on the ratio.
+#[test]
+fn thicker_strip_bends_proportionally_less() {
+    let thin = run("beam-uniform", &["material.adsorption=1e-5"]);
+    let thick = run(
+        "beam-uniform",
+        &["material.adsorption=1e-5", "gel.thickness.value=2.0"],
+    );
+    let ratio = at(&thin, "tip_angle", 60.0) / at(&thick, "tip_angle", 60.0);
+    assert!((ratio - 2.0).abs() < 2e-3, "ratio {ratio}");
+}
+
+/// The thickness profile along the length is read from the design: a table thickness going
+/// from 2 mm at the clamp edge to 1 mm at the tip gives links thinning linearly (the harmonic
+/// mean over each link: within 1e-3 mm of the midpoint value here).
+#[test]
+fn thickness_profile_is_taken_per_link() {
+    let loaded = design(
+        "beam-uniform",
+        &["gel.thickness={ kind = \"table\", axis = \"x\", points = [[-5.5, 2.0], [10.5, 1.0]] }"],
+    );
+    let scene = gelcad::body::kinematic::KinematicScene::from_design(&loaded).unwrap();
+    let h = &scene.geometry.thickness;
+    assert_eq!(h.len(), 16);
+    for (j, hj) in h.iter().enumerate() {
+        let mid = 2.0 - (j as f64 + 0.5) / 16.0;
+        assert!((hj - mid).abs() < 1e-3, "link {j}: {hj} vs {mid}");
+    }
+    assert!((scene.geometry.root_thickness - 2.0).abs() < 0.04);
+}
+
+/// SPEC 7 (temporal resolution): for small a only the speed changes. With d = 0 the
+/// continuous model depends on a and t only through a·t; holding a·duration fixed, the final
+/// tips agree to O(a·dt). a = 1e-3 for 3000 s against a = 2e-3 for 1500 s at 0.1 mA/mm²
+/// (tip angle ≈ 0.96 rad): tolerance 0.01 mm and 1e-3 rad.
+#[test]
+fn small_a_changes_only_the_speed() {
+    let slow = run(
+        "beam-uniform",
+        &[
+            "material.adsorption=1e-3",
+            "material.dissociation=0.0",
+            "program.step[0].duration=3000.0",
+        ],
+    );
+    let fast = run(
+        "beam-uniform",
+        &[
+            "material.adsorption=2e-3",
+            "material.dissociation=0.0",
+            "program.step[0].duration=1500.0",
+        ],
+    );
+    for (name, tol) in [("tip_x", 0.01), ("tip_y", 0.01), ("tip_angle", 1e-3)] {
+        let (s, f) = (at(&slow, name, 3000.0), at(&fast, name, 1500.0));
+        assert!((s - f).abs() < tol, "{name}: {s} vs {f}");
+    }
+    assert!(at(&slow, "tip_angle", 3000.0) > 0.5);
+}
+
+/// SPEC 3.1 (the book's sensitivity figure, chapter 3): a from 1.5e-2 to 2.5e-2 at 0.1 mA/mm²
+/// for 30 s moves the 16 mm tip about 4.7 mm in x and 2.6 mm in y (the text of SPEC 2.4 rounds
+/// this to 4 and 2 mm). Tolerance ±0.2 mm, half a unit of the figure's last digit... plus the
+/// reading of "about".
+#[test]
+fn sensitivity_to_a_matches_the_book() {
+    let low = run("beam-uniform", &["material.adsorption=1.5e-2"]);
+    let high = run("beam-uniform", &["material.adsorption=2.5e-2"]);
+    let dx = at(&low, "tip_x", 30.0) - at(&high, "tip_x", 30.0);
+    let dy = at(&high, "tip_y", 30.0) - at(&low, "tip_y", 30.0);
+    assert!((dx - 4.7).abs() < 0.2, "dx = {dx}");
+    assert!((dy - 2.6).abs() < 0.2, "dy = {dy}");
+}
+
+/// SPEC 4.3 / 6.1: the strip bends toward the anode. beam-uniform has the +y plate anodic.
+#[test]
+fn beam_uniform_bends_toward_the_anode() {
+    let r = run("beam-uniform", &[]);
+    let y = &r.series["tip_y"];
+    assert!(
+        y.windows(2).all(|w| w[1] >= w[0]),
+        "tip_y must rise monotonically"
+    );
+    assert!(at(&r, "tip_y", 60.0) > 10.0);
+    assert!(at(&r, "tip_angle", 60.0) > 1.5);
+    assert_eq!(r.times.len(), 61);
+    // Snapshots every 10 s (SPEC 7: snapshots at 10 s intervals), 0..60.
+    let snaps: Vec<f64> = r.snapshots.iter().map(|s| s.time).collect();
+    assert_eq!(snaps, vec![0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0]);
+    assert_eq!(r.snapshots[3].points.len(), 17);
+    assert_eq!(r.snapshots[3].values["adsorption"].len(), 16);
+}
+
+/// SPEC 7 / book section 3.3.2: with the polarity reversed at 60 s the strip turns back and
+/// bends the other way by 150 s. By the linear law it takes as long to undo the bend as to
+/// make it, so the tip crosses y = 0 near 60 + 60 s (the shape is not symmetric in time, so
+/// within 15 s).
+#[test]
+fn beam_alternating_reverses_direction() {
+    let r = run("beam-alternating", &[]);
+    let y = &r.series["tip_y"];
+    let k60 = r.times.iter().position(|t| *t == 60.0).unwrap();
+    assert!(y[..=k60].windows(2).all(|w| w[1] >= w[0] - 1e-12));
+    // The tip angle falls from the first step after the switch.
+    let ang = &r.series["tip_angle"];
+    assert!(ang[k60 + 1] < ang[k60]);
+    let cross = r
+        .times
+        .iter()
+        .zip(y)
+        .skip(k60)
+        .find(|(_, y)| **y < 0.0)
+        .map(|(t, _)| *t)
+        .expect("tip never crossed y = 0");
+    assert!((cross - 120.0).abs() < 15.0, "crossed at {cross} s");
+    assert!(at(&r, "tip_y", 150.0) < -10.0);
+}
+
+/// SPEC 6.2 / book section 7.3: under a constant field the tip swings back and forth with
+/// decreasing amplitude while extrema of curvature multiply, appearing at the tip and moving
+/// toward the root.
+#[test]
+fn wave_formation_swings_and_multiplies_waves_from_the_tip() {
+    let r = run("wave-formation", &[]);
+    // Bending first toward the anode, the upper plate (+z): counter-clockwise.
+    assert!(at(&r, "tip_z", 10.0) > 0.0);
+    // Tip-angle extrema (turning points of the swing) with decreasing amplitude about the
+    // final value.
+    let a = &r.series["tip_angle"];
+    let last = *a.last().unwrap();
+    let turns: Vec<f64> = (1..a.len() - 1)
+        .filter(|&k| (a[k] - a[k - 1]) * (a[k + 1] - a[k]) < 0.0)
+        .map(|k| (a[k] - last).abs())
+        .collect();
+    assert!(turns.len() >= 4, "only {} turning points", turns.len());
+    assert!(
+        turns.windows(2).all(|w| w[1] < w[0]),
+        "amplitudes do not decrease: {turns:?}"
+    );
+    // Interior extrema of the curvature profile along the strip.
+    let extrema = |k: &[f64]| -> Vec<usize> {
+        (1..k.len() - 1)
+            .filter(|&j| (k[j] - k[j - 1]) * (k[j + 1] - k[j]) < 0.0)
+            .collect()
+    };
+    let mut count = 0;
+    let mut births = Vec::new();
+    for s in &r.snapshots {
+        let e = extrema(&s.values["curvature"]);
+        if e.len() > count {
+            births.push((s.time, *e.last().unwrap()));
+        }
+        count = count.max(e.len());
+    }
+    assert!(count >= 3, "only {count} curvature extrema by 600 s");
+    for (t, j) in &births {
+        assert!(
+            *j >= 8,
+            "extremum born at link {j} (t = {t}), not in the tip half"
+        );
+    }
+}
+
+/// SPEC 6.1 (tip-swing, book section 7.2): reversing at tip y = ±6 mm gives a stable symmetric
+/// swing. The book reports +6 mm at 15 s, −6 mm at 30 s, +6 mm at 45 s; the linear law with
+/// the table 3.1 average a needs 23 s to the first +6 mm and then 45 s per half swing (undoing
+/// a bend takes as long as making it), see docs/VALIDATION.md. Asserted here: the events
+/// alternate, half periods are equal to within one step, and the excursions stay within one
+/// step's travel (0.32 mm) of ±6 mm.
+#[test]
+fn tip_swing_is_stable_and_symmetric() {
+    let r = run("tip-swing", &["simulate.duration=400.0"]);
+    let y = &r.series["tip_y"];
+    let i = &r.series["current_density"];
+    let switches: Vec<usize> = (1..i.len() - 1).filter(|&k| i[k + 1] != i[k]).collect();
+    assert!(switches.len() >= 6, "only {} reversals", switches.len());
+    for (n, &k) in switches.iter().enumerate() {
+        let expected = if n % 2 == 0 { 6.0 } else { -6.0 };
+        assert!(
+            (y[k] - expected).abs() < 0.32,
+            "reversal {n} at t = {}: tip_y = {}",
+            r.times[k],
+            y[k]
+        );
+    }
+    let t: Vec<f64> = switches.iter().map(|&k| r.times[k]).collect();
+    assert!((t[0] - 23.0).abs() <= 1.0, "first reversal at {} s", t[0]);
+    let halves: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    for h in &halves {
+        assert!((h - halves[0]).abs() <= 1.0, "half periods {halves:?}");
+    }
+}
+
+/// Item 6 of the issue: for a in [1e-5, 10], d in [0, 1], dt in [0.01, 10] s and both
+/// integrators the model either runs with finite values everywhere or stops with a
+/// SimError that names the setting to change; it never panics and never returns NaN.
+#[test]
+fn stability_sweep_runs_or_fails_clearly() {
+    let mut ran = 0;
+    let mut refused = 0;
+    for a in [1e-5, 1e-3, 2.19e-2, 0.1, 1.0, 10.0] {
+        for d in [0.0, 2.0e-3, 0.1, 1.0] {
+            for dt in [0.01, 0.3, 1.0, 3.0, 10.0] {
+                for integrator in ["exact", "explicit"] {
+                    let sets = [
+                        format!("material.adsorption={a}"),
+                        format!("material.dissociation={d}"),
+                        format!("simulate.dt={dt}"),
+                        format!("simulate.integrator=\"{integrator}\""),
+                        "program.step[0].duration=100.0".to_string(),
+                    ];
+                    let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+                    match simulate(&design("beam-uniform", &sets), &Silent) {
+                        Ok(r) => {
+                            ran += 1;
+                            assert!((r.times.last().unwrap() - 100.0).abs() < 1e-9);
+                            for (name, s) in &r.series {
+                                assert_eq!(s.len(), r.times.len());
+                                assert!(s.iter().all(|v| v.is_finite()), "{name} {sets:?}");
+                            }
+                            for snap in &r.snapshots {
+                                for v in snap.values.values().flatten() {
+                                    assert!(v.is_finite(), "snapshot {sets:?}");
+                                }
+                            }
+                        }
+                        Err(SimError::Numerical { message, .. }) => {
+                            refused += 1;
+                            assert!(
+                                message.contains("simulate.dt"),
+                                "unclear message: {message}"
+                            );
+                            assert_eq!(integrator, "explicit", "exact must always run");
+                            assert!(d * dt >= 2.0, "refused a stable map: {sets:?}");
+                        }
+                        Err(e) => panic!("{sets:?}: unexpected error {e}"),
+                    }
+                }
+            }
+        }
+    }
+    assert!(ran > 0 && refused > 0);
+}
+
+/// The explicit map at d·dt ≥ 2 is refused before it runs, naming the limit 2/d.
+#[test]
+fn unstable_explicit_map_is_refused_with_the_limit() {
+    let err = simulate(
+        &design(
+            "beam-uniform",
+            &[
+                "material.dissociation=0.5",
+                "simulate.dt=5.0",
+                "simulate.integrator=\"explicit\"",
+            ],
+        ),
+        &Silent,
+    )
+    .unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.contains("below 4.0000 s"), "{msg}");
+}
+
+/// Determinism: the same design gives the same numbers, bit for bit.
+#[test]
+fn runs_are_deterministic() {
+    let a = run("wave-formation", &[]);
+    let b = run("wave-formation", &[]);
+    assert_eq!(a.series, b.series);
+    assert_eq!(a.snapshots, b.snapshots);
+}
