@@ -19,5 +19,6 @@ pub mod field;
 pub mod geometry;
 pub mod mold;
 pub mod output;
+pub mod pipeline;
 pub mod report;
 pub mod sim;

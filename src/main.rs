@@ -1,4 +1,439 @@
-fn main() {
-    let d = gelcad::design::load_default(&[]);
-    println!("{d:?}");
+//! The `gelcad` command line: parses arguments, calls the library, prints. No physics here.
+//!
+//! Exit codes: 0 success, 1 a run that failed (or a capability that is missing), 2 bad input.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+use gelcad::design::{self, LoadedDesign, Override};
+use gelcad::output::Artifacts;
+use gelcad::pipeline::{self, StageStatus};
+use gelcad::sim::{Progress, Silent};
+
+#[derive(Parser)]
+#[command(
+    name = "gelcad",
+    version,
+    about = "Design, simulate and mold electroactive polymer gel robots",
+    long_about = "Design, simulate and mold electroactive polymer gel robots.\n\n\
+        Exit codes: 0 success, 1 a failed run, 2 bad input (the message names file, line and key)."
+)]
+struct Cli {
+    /// No progress bars or summaries on stderr (errors are still printed).
+    #[arg(long, short, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Args, Clone, Default)]
+struct SetArgs {
+    /// Override a design value: dotted.path=value in TOML syntax (repeatable),
+    /// e.g. --set simulate.dt=0.5 --set material.adsorption=2.4e-2
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// The main job: simulate, plot and emit molds for DESIGN (or the embedded default design)
+    /// into ./gelcad-out/<name>/.
+    Run {
+        /// Design file (TOML). Without it, the embedded default design (beam-uniform) runs.
+        design: Option<PathBuf>,
+        /// Output folder [default: ./gelcad-out/<design name>]
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        set: SetArgs,
+    },
+    /// Check design files and report every problem with file, line and column.
+    Check {
+        #[arg(required = true)]
+        designs: Vec<PathBuf>,
+        #[command(flatten)]
+        set: SetArgs,
+    },
+    /// Simulate DESIGN and write result.json (plus CSV and plots) into --out.
+    Simulate {
+        design: PathBuf,
+        /// Output folder [default: ./gelcad-out/<design name>]
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        set: SetArgs,
+    },
+    /// Write the mold STL files and mold.json for DESIGN.
+    Mold {
+        design: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        /// Fail (exit 1, write nothing) when a manufacturability check fails.
+        #[arg(long)]
+        strict: bool,
+        #[command(flatten)]
+        set: SetArgs,
+    },
+    /// Plot the electric field of a program step, or print it at probe points.
+    Field {
+        design: PathBuf,
+        /// Program step (counted from 1).
+        #[arg(long, default_value_t = 1)]
+        step: usize,
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Points "x,y,z;x,y,z;..." (mm): print x,y,z,phi,ix,iy,iz as CSV on stdout.
+        #[arg(long)]
+        probe: Option<String>,
+        #[command(flatten)]
+        set: SetArgs,
+    },
+    /// Write the 3-D body mesh of DESIGN (VTK) for inspection.
+    Mesh {
+        design: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        set: SetArgs,
+    },
+    /// Simulate several designs and tabulate their final observables side by side.
+    Compare {
+        #[arg(required = true, num_args = 2..)]
+        designs: Vec<PathBuf>,
+        /// Output folder for compare.csv and each design's results.
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        set: SetArgs,
+    },
+    /// Simulate DESIGN for each value of one parameter and tabulate the final observables.
+    Sweep {
+        design: PathBuf,
+        /// Dotted path of the parameter, e.g. material.adsorption
+        #[arg(long)]
+        param: String,
+        /// Values in TOML syntax, comma-separated, e.g. 0.015,0.02,0.025
+        #[arg(long, value_delimiter = ',', required = true)]
+        values: Vec<String>,
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        set: SetArgs,
+    },
+    /// Identify adsorption a and dissociation d from an observed tip time series.
+    Fit {
+        /// CSV with header t,tip_angle or t,tip_x,tip_y
+        obs: PathBuf,
+        #[arg(long)]
+        design: Option<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+        /// One-point calibration, e.g. x@30=12.3 (tip x = 12.3 mm at 30 s), d held fixed.
+        #[arg(long)]
+        one_point: Option<String>,
+    },
+}
+
+/// A failure with its exit code.
+enum Failure {
+    /// Bad input: exit 2.
+    Input(String),
+    /// A run that could not be completed: exit 1.
+    Run(String),
+}
+
+type CmdResult = Result<(), Failure>;
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    let quiet = cli.quiet;
+    let outcome = match cli.command {
+        Command::Run { design, out, set } => cmd_run(design.as_deref(), out, &set, quiet),
+        Command::Check { designs, set } => cmd_check(&designs, &set, quiet),
+        Command::Simulate { design, out, set } => cmd_simulate(&design, out, &set, quiet),
+        Command::Mold { design, set, .. } => {
+            load(Some(&design), &set).and_then(|_| missing("mold", "issue [molds]"))
+        }
+        Command::Field { design, set, .. } => {
+            load(Some(&design), &set).and_then(|_| missing("field", "issue [field]"))
+        }
+        Command::Mesh { design, set, .. } => {
+            load(Some(&design), &set).and_then(|_| missing("mesh", "issue [lattice]"))
+        }
+        Command::Compare { designs, out, set } => cmd_compare(&designs, &out, &set, quiet),
+        Command::Sweep {
+            design,
+            param,
+            values,
+            out,
+            set,
+        } => cmd_sweep(&design, &param, &values, &out, &set, quiet),
+        Command::Fit { .. } => missing("fit", "issue [kinematic]"),
+    };
+    match outcome {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Input(msg)) => {
+            eprintln!("{msg}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Run(msg)) => {
+            eprintln!("{msg}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn missing(verb: &str, issue: &str) -> CmdResult {
+    Err(Failure::Run(format!(
+        "error: gelcad {verb}: this capability is not part of gelcad yet ({issue})"
+    )))
+}
+
+fn overrides(set: &SetArgs) -> Result<Vec<Override>, Failure> {
+    set.set
+        .iter()
+        .map(|s| Override::parse(s).map_err(|e| Failure::Input(format!("error: {e}"))))
+        .collect()
+}
+
+/// Loads DESIGN (or the embedded default) with the --set overrides.
+fn load(path: Option<&Path>, set: &SetArgs) -> Result<LoadedDesign, Failure> {
+    let ov = overrides(set)?;
+    let loaded = match path {
+        Some(p) => design::load_file(p, &ov),
+        None => design::load_default(&ov),
+    };
+    loaded.map_err(|e| Failure::Input(e.to_string()))
+}
+
+fn default_out(out: Option<PathBuf>, loaded: &LoadedDesign) -> PathBuf {
+    out.unwrap_or_else(|| Path::new("gelcad-out").join(&loaded.design.name))
+}
+
+fn write(files: &Artifacts, dir: &Path, quiet: bool) -> CmdResult {
+    let written = files
+        .write_to(dir)
+        .map_err(|e| Failure::Run(format!("error: {e}")))?;
+    if !quiet {
+        for p in written {
+            eprintln!("  wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+fn progress(quiet: bool) -> Box<dyn Progress> {
+    if quiet || !std::io::stderr().is_terminal() {
+        Box::new(Silent)
+    } else {
+        Box::new(Bar::default())
+    }
+}
+
+/// A progress bar on stderr, for terminals only.
+#[derive(Default)]
+struct Bar {
+    bar: std::cell::RefCell<Option<indicatif::ProgressBar>>,
+}
+
+impl Progress for Bar {
+    fn start(&self, total: u64, what: &str) {
+        let bar = indicatif::ProgressBar::new(total);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:40}] {pos}/{len} steps ({eta} left)",
+        ) {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar.set_message(what.to_string());
+        *self.bar.borrow_mut() = Some(bar);
+    }
+    fn advance(&self, steps: u64) {
+        if let Some(b) = &*self.bar.borrow() {
+            b.inc(steps);
+        }
+    }
+    fn finish(&self) {
+        if let Some(b) = self.bar.borrow_mut().take() {
+            b.finish_and_clear();
+        }
+    }
+}
+
+fn cmd_check(paths: &[PathBuf], set: &SetArgs, quiet: bool) -> CmdResult {
+    let ov = overrides(set)?;
+    let mut failures = Vec::new();
+    for p in paths {
+        match design::load_file(p, &ov) {
+            Ok(l) => {
+                if !quiet {
+                    let (model, reason) = gelcad::sim::choose_model(&l.design);
+                    eprintln!("ok: {} ({}: {})", p.display(), model.name(), reason);
+                }
+            }
+            Err(e) => failures.push(e.to_string()),
+        }
+    }
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure::Input(failures.join("\n")))
+    }
+}
+
+fn cmd_simulate(path: &Path, out: Option<PathBuf>, set: &SetArgs, quiet: bool) -> CmdResult {
+    let loaded = load(Some(path), set)?;
+    let dir = default_out(out, &loaded);
+    let bar = progress(quiet);
+    let (result, files) = pipeline::simulate(&loaded, bar.as_ref())
+        .map_err(|e| Failure::Run(format!("error: {}: {e}", loaded.source)))?;
+    if !quiet {
+        eprintln!(
+            "{}: {} model — {}",
+            loaded.design.name,
+            result.model.name(),
+            result.model_reason
+        );
+    }
+    write(&files, &dir, quiet)
+}
+
+fn cmd_run(path: Option<&Path>, out: Option<PathBuf>, set: &SetArgs, quiet: bool) -> CmdResult {
+    let loaded = load(path, set)?;
+    let dir = default_out(out, &loaded);
+    let bar = progress(quiet);
+    let run = pipeline::run(&loaded, bar.as_ref());
+    if !quiet {
+        eprintln!("gelcad run {} ({})", loaded.design.name, loaded.source);
+        for s in &run.stages {
+            let tag = match s.status {
+                StageStatus::Done => "done",
+                StageStatus::Skipped => "skipped",
+                StageStatus::Missing => "MISSING",
+                StageStatus::Failed => "FAILED",
+            };
+            eprintln!("  {:<9} {:<8} {}", s.name, tag, s.detail);
+        }
+    }
+    write(&run.artifacts, &dir, quiet)?;
+    if run.succeeded() {
+        Ok(())
+    } else {
+        Err(Failure::Run(format!(
+            "error: gelcad run {}: not every stage completed (see above and {}/run.json)",
+            loaded.design.name,
+            dir.display()
+        )))
+    }
+}
+
+/// Final observables of several results as CSV: one row per design, one column per observable.
+fn final_table(rows: &[(String, gelcad::sim::SimResult)], first_column: &str) -> String {
+    let mut keys: Vec<&String> = Vec::new();
+    for (_, r) in rows {
+        for k in r.final_values.keys() {
+            if !keys.contains(&k) {
+                keys.push(k);
+            }
+        }
+    }
+    keys.sort();
+    let mut out = format!("{first_column},model");
+    for k in &keys {
+        out.push_str(&format!(",{k}"));
+    }
+    out.push('\n');
+    for (label, r) in rows {
+        out.push_str(&format!("{label},{}", r.model.name()));
+        for k in &keys {
+            match r.final_values.get(*k) {
+                Some(v) => out.push_str(&format!(",{v}")),
+                None => out.push(','),
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
+fn cmd_compare(paths: &[PathBuf], out: &Path, set: &SetArgs, quiet: bool) -> CmdResult {
+    let loaded: Vec<LoadedDesign> = paths
+        .iter()
+        .map(|p| load(Some(p), set))
+        .collect::<Result<_, _>>()?;
+    let mut files = Artifacts::new();
+    let mut rows = Vec::new();
+    for l in &loaded {
+        let bar = progress(quiet);
+        let (result, sim_files) = pipeline::simulate(l, bar.as_ref())
+            .map_err(|e| Failure::Run(format!("error: {}: {e}", l.source)))?;
+        for name in sim_files.names() {
+            files.add(
+                format!("{}/{name}", l.design.name),
+                sim_files.get(name).unwrap_or_default().to_vec(),
+            );
+        }
+        rows.push((l.design.name.clone(), result));
+    }
+    let table = final_table(&rows, "design");
+    if !quiet {
+        print!("{table}");
+    }
+    files.add("compare.csv", table.into_bytes());
+    write(&files, out, quiet)
+}
+
+fn cmd_sweep(
+    path: &Path,
+    param: &str,
+    values: &[String],
+    out: &Path,
+    set: &SetArgs,
+    quiet: bool,
+) -> CmdResult {
+    let mut files = Artifacts::new();
+    let mut rows = Vec::new();
+    for v in values {
+        let mut args = set.clone();
+        args.set.push(format!("{param}={v}"));
+        let l = load(Some(path), &args)?;
+        let bar = progress(quiet);
+        let (result, sim_files) = pipeline::simulate(&l, bar.as_ref())
+            .map_err(|e| Failure::Run(format!("error: {} with {param}={v}: {e}", l.source)))?;
+        let label = format!("{param}={v}");
+        for name in sim_files.names() {
+            files.add(
+                format!("{}/{name}", sanitize(&label)),
+                sim_files.get(name).unwrap_or_default().to_vec(),
+            );
+        }
+        rows.push((v.clone(), result));
+    }
+    let table = final_table(&rows, param);
+    if !quiet {
+        print!("{table}");
+    }
+    files.add("sweep.csv", table.into_bytes());
+    write(&files, out, quiet)
+}
+
+/// A folder name for a parameter value.
+fn sanitize(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "-_.=".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
 }

@@ -130,9 +130,18 @@ impl<'a> SpanIndex<'a> {
 
     /// A diagnostic for the key at `path` (segments; array indices as numbers).
     pub fn at_path(&self, path: &[String], message: String) -> Diagnostic {
+        self.at(path, message, false)
+    }
+
+    /// Like [`at_path`](Self::at_path) but pointing at the key rather than its value.
+    pub fn at_key(&self, path: &[String], message: String) -> Diagnostic {
+        self.at(path, message, true)
+    }
+
+    fn at(&self, path: &[String], message: String, key_span: bool) -> Diagnostic {
         let key = (!path.is_empty()).then(|| display_path(path));
         for (set_path, argument) in &self.overrides {
-            if path.starts_with(set_path) || set_path.starts_with(path) && !path.is_empty() {
+            if path.starts_with(set_path) {
                 return Diagnostic {
                     location: Location::Override {
                         file: self.file.to_string(),
@@ -143,7 +152,7 @@ impl<'a> SpanIndex<'a> {
                 };
             }
         }
-        match self.span_of(path) {
+        match self.span_of(path, key_span) {
             Some(span) => self.at_span(span, key, message),
             None => Diagnostic {
                 location: Location::Whole {
@@ -157,15 +166,21 @@ impl<'a> SpanIndex<'a> {
 
     /// The span of the deepest part of `path` present in the file: the value if the whole path
     /// exists, else the nearest enclosing entry.
-    fn span_of(&self, path: &[String]) -> Option<Range<usize>> {
+    fn span_of(&self, path: &[String], key_span: bool) -> Option<Range<usize>> {
         let doc = self.doc.as_ref()?;
         let mut node = Node::Table(doc.as_table());
         let mut best = None;
-        for seg in path {
-            let Some((span, next)) = node.child(seg) else {
+        for (depth, seg) in path.iter().enumerate() {
+            let Some((value, key, next)) = node.child(seg) else {
                 break;
             };
-            best = span.or(best);
+            let last = depth + 1 == path.len();
+            best = if last && key_span {
+                key.or(value)
+            } else {
+                value.or(key)
+            }
+            .or(best);
             node = next;
         }
         best
@@ -191,25 +206,26 @@ impl<'a> Node<'a> {
         }
     }
 
-    /// The child `seg` and the best span for it (the value's, else its key's).
-    fn child(self, seg: &str) -> Option<(Option<Range<usize>>, Node<'a>)> {
+    /// The child `seg` with the spans of its value and of its key.
+    #[allow(clippy::type_complexity)]
+    fn child(self, seg: &str) -> Option<(Option<Range<usize>>, Option<Range<usize>>, Node<'a>)> {
         let index = seg.parse::<usize>().ok();
         match self {
             Node::Table(t) => {
                 let (k, v) = t.get_key_value(seg)?;
-                Some((v.span().or_else(|| k.span()), Node::from_item(v)?))
+                Some((v.span(), k.span(), Node::from_item(v)?))
             }
             Node::Value(toml_edit::Value::InlineTable(t)) => {
                 let (k, v) = t.get_key_value(seg)?;
-                Some((v.span().or_else(|| k.span()), Node::from_item(v)?))
+                Some((v.span(), k.span(), Node::from_item(v)?))
             }
             Node::Value(toml_edit::Value::Array(a)) => {
                 let v = a.get(index?)?;
-                Some((v.span(), Node::Value(v)))
+                Some((v.span(), None, Node::Value(v)))
             }
             Node::Tables(a) => {
                 let t = a.get(index?)?;
-                Some((t.span(), Node::Table(t)))
+                Some((t.span(), None, Node::Table(t)))
             }
             Node::Value(_) => None,
         }
@@ -246,12 +262,11 @@ pub fn location_of(file: &str, text: &str, span: Range<usize>) -> Location {
         .unwrap_or(text.len());
     let line = text[..start].matches('\n').count() + 1;
     let column = text[line_start..start].chars().count() + 1;
-    let snippet = text[line_start..line_end].trim_end_matches('\r').to_string();
+    let snippet = text[line_start..line_end]
+        .trim_end_matches('\r')
+        .to_string();
     let end = span.end.clamp(start, line_end);
-    let width = text
-        .get(start..end)
-        .map(|s| s.chars().count())
-        .unwrap_or(1);
+    let width = text.get(start..end).map(|s| s.chars().count()).unwrap_or(1);
     Location::File {
         file: file.to_string(),
         line,
@@ -273,9 +288,11 @@ pub fn from_serde(index: &SpanIndex<'_>, outer_path: &str, message: &str) -> Dia
     // toml's own messages end with a location we replace by ours.
     let message = message.trim().to_string();
     if let Some((field, expected)) = parse_unknown(&message, "unknown field `") {
-        path.push(field.clone());
+        if path.last() != Some(&field) {
+            path.push(field.clone());
+        }
         let hint = suggestion(&field, &expected);
-        return index.at_path(
+        return index.at_key(
             &path,
             format!(
                 "unknown key `{field}`{hint}; expected one of {}",

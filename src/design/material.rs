@@ -127,7 +127,10 @@ impl MaterialSpec {
             curvature_normalisation: self
                 .curvature_normalisation
                 .unwrap_or(base.curvature_normalisation),
-            swelling: self.swelling.map(Swelling::factors).unwrap_or(base.swelling),
+            swelling: self
+                .swelling
+                .map(Swelling::factors)
+                .unwrap_or(base.swelling),
         }
     }
 }

@@ -4,9 +4,9 @@
 //! Loading runs in one direction: bytes → UTF-8 → TOML table → overrides applied → typed
 //! [`Design`] → semantic checks. Every stage reports into the same [`Diagnostic`] form.
 
+mod electrodes;
 pub mod error;
 pub mod material;
-mod electrodes;
 mod overrides;
 mod schema;
 pub(crate) mod tagged;
@@ -86,7 +86,9 @@ pub fn load_bytes(
         Err(e) => {
             let span = e.span().unwrap_or(0..0);
             let message = format!("invalid TOML: {}", e.message().trim());
-            return Err(DesignError::Invalid(vec![index.at_span(span, None, message)]));
+            return Err(DesignError::Invalid(vec![
+                index.at_span(span, None, message),
+            ]));
         }
     };
     for o in overrides {
@@ -101,16 +103,15 @@ pub fn load_bytes(
             }])
         })?;
     }
-    let design: Design = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(
-        |e| {
+    let design: Design =
+        serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
             let message = e.inner().message().to_string();
             DesignError::Invalid(vec![error::from_serde(
                 &index,
                 &e.path().to_string(),
                 &message,
             )])
-        },
-    )?;
+        })?;
     let problems = validate::check(&design);
     if !problems.is_empty() {
         return Err(DesignError::Invalid(

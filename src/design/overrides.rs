@@ -93,7 +93,7 @@ fn index(seg: &str, len: usize, path: &str) -> Result<usize, String> {
     match seg.parse::<usize>() {
         Ok(i) if i < len => Ok(i),
         Ok(i) => Err(format!(
-            "`{path}`: index {i} is out of range, the array has {len} elements (counted from 0)"
+            "index {i} is out of range at `{path}`: the array has {len} elements (counted from 0)"
         )),
         Err(_) => Err(format!("`{path}`: expected an array index, got `{seg}`")),
     }

@@ -43,7 +43,10 @@ pub(crate) fn path_segments(path: &str) -> Vec<String> {
             if open > 0 {
                 out.push(part[..open].to_string());
             }
-            let close = part[open..].find(']').map(|c| c + open).unwrap_or(part.len());
+            let close = part[open..]
+                .find(']')
+                .map(|c| c + open)
+                .unwrap_or(part.len());
             out.push(part[open + 1..close].to_string());
             part = &part[(close + 1).min(part.len())..];
         }
@@ -115,7 +118,7 @@ mod tests {
 
     #[test]
     fn nested_marks_concatenate() {
-        let msg = format!("{}", mark("gel.outline", mark("length", "invalid type")));
+        let msg = mark("gel.outline", mark("length", "invalid type"));
         let (segs, rest) = split_path(&msg);
         assert_eq!(segs, vec!["gel", "outline", "length"]);
         assert_eq!(rest, "invalid type");

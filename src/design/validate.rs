@@ -121,9 +121,7 @@ fn check_name(c: &mut Checker, name: &str) {
     if !ok {
         c.fail(
             p(&["name"]),
-            format!(
-                "`{name}` cannot name an output folder: use letters, digits, '-', '_' and '.'"
-            ),
+            format!("`{name}` cannot name an output folder: use letters, digits, '-', '_' and '.'"),
         );
     }
 }
@@ -159,7 +157,11 @@ fn check_material(c: &mut Checker, m: &super::MaterialSpec) {
         c.within(&path("dissociation"), r.dissociation, 0.0, 1.0, "1/s");
     }
     if m.curvature_normalisation.is_some() {
-        c.positive(&path("curvature_normalisation"), r.curvature_normalisation, "");
+        c.positive(
+            &path("curvature_normalisation"),
+            r.curvature_normalisation,
+            "",
+        );
     }
     if m.swelling.is_some() {
         for (k, f) in r.swelling.iter().enumerate() {
@@ -171,7 +173,9 @@ fn check_material(c: &mut Checker, m: &super::MaterialSpec) {
             if c.finite(&full, *f) && *f <= 0.0 {
                 c.fail(
                     p(&full),
-                    format!("swelling factor must be > 0 (the gel is 1.4× its mold by default), got {f}"),
+                    format!(
+                        "swelling factor must be > 0 (the gel is 1.4× its mold by default), got {f}"
+                    ),
                 );
             }
         }
@@ -199,7 +203,10 @@ fn check_shape(c: &mut Checker, path: &str, shape: &Shape) {
         }
         Shape::Star(s) => {
             if s.rays < 3 {
-                c.fail(p(&[&at("rays")]), format!("a star needs at least 3 rays, got {}", s.rays));
+                c.fail(
+                    p(&[&at("rays")]),
+                    format!("a star needs at least 3 rays, got {}", s.rays),
+                );
             }
             c.positive(&[&at("inner_radius")], s.inner_radius, "mm");
             c.positive(&[&at("root_width")], s.root_width, "mm");
@@ -216,13 +223,19 @@ fn check_shape(c: &mut Checker, path: &str, shape: &Shape) {
             if s.tip_width > s.root_width {
                 c.fail(
                     p(&[&at("tip_width")]),
-                    format!("must not exceed root_width = {} mm, got {}", s.root_width, s.tip_width),
+                    format!(
+                        "must not exceed root_width = {} mm, got {}",
+                        s.root_width, s.tip_width
+                    ),
                 );
             }
         }
         Shape::RegularPolygon(r) => {
             if r.sides < 3 {
-                c.fail(p(&[&at("sides")]), format!("must be at least 3, got {}", r.sides));
+                c.fail(
+                    p(&[&at("sides")]),
+                    format!("must be at least 3, got {}", r.sides),
+                );
             }
             c.positive(&[&at("radius")], r.radius, "mm");
         }
@@ -230,7 +243,10 @@ fn check_shape(c: &mut Checker, path: &str, shape: &Shape) {
             if poly.points.len() < 3 {
                 c.fail(
                     p(&[&at("points")]),
-                    format!("a polygon needs at least 3 points, got {}", poly.points.len()),
+                    format!(
+                        "a polygon needs at least 3 points, got {}",
+                        poly.points.len()
+                    ),
                 );
             }
             for (k, pt) in poly.points.iter().enumerate() {
@@ -285,7 +301,10 @@ fn check_gel(c: &mut Checker, gel: &Gel) -> Option<GelShape> {
         }
         Thickness::Table(t) => {
             if t.points.is_empty() {
-                c.fail(p(&["gel.thickness.points"]), "needs at least one [coordinate, thickness] point");
+                c.fail(
+                    p(&["gel.thickness.points"]),
+                    "needs at least one [coordinate, thickness] point",
+                );
             }
             for (k, pt) in t.points.iter().enumerate() {
                 let idx = k.to_string();
@@ -392,7 +411,10 @@ fn check_electrodes(c: &mut Checker, e: &Electrodes) {
             if pp.gap <= pp.thickness {
                 c.fail(
                     p(&["electrodes.gap"]),
-                    format!("the plates ({} mm thick) touch across a {} mm gap", pp.thickness, pp.gap),
+                    format!(
+                        "the plates ({} mm thick) touch across a {} mm gap",
+                        pp.thickness, pp.gap
+                    ),
                 );
             }
         }
@@ -480,7 +502,10 @@ fn check_clearance(c: &mut Checker, design: &Design, shape: &GelShape) {
 fn check_program(c: &mut Checker, design: &Design) {
     let prog = &design.program;
     if prog.step.is_empty() {
-        c.fail(p(&["program.step"]), "the program needs at least one [[program.step]]");
+        c.fail(
+            p(&["program.step"]),
+            "the program needs at least one [[program.step]]",
+        );
     }
     if prog.repeat == 0 {
         c.fail(p(&["program.repeat"]), "must be at least 1");
@@ -522,7 +547,7 @@ fn check_program(c: &mut Checker, design: &Design) {
                     "give either current_density (galvanostat) or voltage, not both",
                 ),
                 (None, None) => c.fail(
-                    p(&at("duration")),
+                    p(&["program", "step", idx.as_str()]),
                     "a step in a uniform field needs current_density (mA/mm²) or voltage (V)",
                 ),
             }
@@ -639,7 +664,10 @@ fn check_simulate(c: &mut Checker, design: &Design, shape: Option<&GelShape>) {
     if s.layers < 2 {
         c.fail(
             p(&["simulate.layers"]),
-            format!("the body needs at least 2 particle layers through its thickness to bend, got {}", s.layers),
+            format!(
+                "the body needs at least 2 particle layers through its thickness to bend, got {}",
+                s.layers
+            ),
         );
     }
     let clamped = matches!(design.gel.fixture, Fixture::Clamp(_));

@@ -61,7 +61,10 @@ pub enum Faces {
 pub enum ThicknessLaw {
     Uniform(f64),
     /// Piecewise linear in `axis` coordinate through `(coordinate, thickness)` points.
-    Table { axis: Axis, points: Vec<[f64; 2]> },
+    Table {
+        axis: Axis,
+        points: Vec<[f64; 2]>,
+    },
 }
 
 impl GelShape {
@@ -257,7 +260,11 @@ pub fn interpolate(points: &[[f64; 2]], s: f64) -> f64 {
             for w in points.windows(2) {
                 if s <= w[1][0] {
                     let span = w[1][0] - w[0][0];
-                    let t = if span > 0.0 { (s - w[0][0]) / span } else { 1.0 };
+                    let t = if span > 0.0 {
+                        (s - w[0][0]) / span
+                    } else {
+                        1.0
+                    };
                     return w[0][1] + t * (w[1][1] - w[0][1]);
                 }
             }

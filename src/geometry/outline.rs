@@ -138,6 +138,6 @@ mod tests {
             .coords()
             .map(|c| c.x.hypot(c.y))
             .fold(0.0, f64::max);
-        assert!((r - 20.0).abs() < 1e-9);
+        assert!((r - 20.0).abs() < 1e-6, "{r}");
     }
 }

@@ -101,9 +101,7 @@ impl WaveProfile {
 
     /// Positions of the ditch bottoms, as distances from the start.
     pub fn ditch_centres(&self, count: u32) -> Vec<f64> {
-        (0..count)
-            .map(|k| (k as f64 + 0.5) * self.period)
-            .collect()
+        (0..count).map(|k| (k as f64 + 0.5) * self.period).collect()
     }
 }
 

@@ -1,0 +1,163 @@
+//! The main job, stage by stage: simulate the design, report it, and emit its molds.
+//!
+//! Each stage either runs for real or says it is missing; nothing is faked. The files of all
+//! stages are gathered in memory and written together by the caller.
+
+use serde::Serialize;
+
+use crate::design::LoadedDesign;
+use crate::output::Artifacts;
+use crate::report;
+use crate::sim::{self, Progress, SimError, SimResult};
+
+/// What became of one stage of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Stage {
+    pub name: &'static str,
+    pub status: StageStatus,
+    pub detail: String,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StageStatus {
+    Done,
+    /// The stage is not needed by this scene.
+    Skipped,
+    /// The capability is not part of gelcad yet.
+    Missing,
+    Failed,
+}
+
+/// The outcome of `gelcad run`.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    pub stages: Vec<Stage>,
+    pub artifacts: Artifacts,
+    pub result: Option<SimResult>,
+}
+
+impl RunOutput {
+    /// A run fails when any stage failed or the simulation could not be done.
+    pub fn succeeded(&self) -> bool {
+        self.stages.iter().all(|s| {
+            s.status != StageStatus::Failed
+                && !(s.name == "simulate" && s.status == StageStatus::Missing)
+        })
+    }
+}
+
+/// Simulates and renders the result files: result.json, series.csv, snapshots.csv and plots.
+pub fn simulate(
+    loaded: &LoadedDesign,
+    progress: &dyn Progress,
+) -> Result<(SimResult, Artifacts), SimError> {
+    let result = sim::simulate(loaded, progress)?;
+    let mut files = Artifacts::new();
+    files.add("result.json", report::result_json(&result));
+    let outputs = &loaded.design.outputs;
+    if outputs.csv {
+        files.add("series.csv", report::series_csv(&result));
+        if !result.snapshots.is_empty() {
+            files.add("snapshots.csv", report::snapshots_csv(&result));
+        }
+    }
+    if outputs.plots {
+        let name = &loaded.design.name;
+        let title = format!("{name} — {} model", result.model.name());
+        let series = report::plot_series(
+            &result,
+            &["tip_x", "tip_y", "tip_z", "tip_angle", "center_height"],
+            &title,
+        )
+        .map_err(SimError::Unsupported)?;
+        files.add("series.png", series);
+        if !result.snapshots.is_empty() {
+            let shapes = report::plot_snapshots(&result, &format!("{name} — shape snapshots"))
+                .map_err(SimError::Unsupported)?;
+            files.add("snapshots.png", shapes);
+        }
+    }
+    Ok((result, files))
+}
+
+/// Runs every stage for `loaded`.
+pub fn run(loaded: &LoadedDesign, progress: &dyn Progress) -> RunOutput {
+    let mut stages = vec![Stage {
+        name: "check",
+        status: StageStatus::Done,
+        detail: format!("{} is valid", loaded.source),
+    }];
+    let mut artifacts = Artifacts::new();
+    let mut result = None;
+    match simulate(loaded, progress) {
+        Ok((r, files)) => {
+            stages.push(Stage {
+                name: "simulate",
+                status: StageStatus::Done,
+                detail: format!(
+                    "{} model, {} steps of {} s; {}",
+                    r.model.name(),
+                    r.times.len().saturating_sub(1),
+                    r.dt,
+                    r.model_reason
+                ),
+            });
+            for name in files.names() {
+                artifacts.add(name, files.get(name).unwrap_or_default().to_vec());
+            }
+            result = Some(r);
+        }
+        Err(e @ SimError::Missing(..)) => stages.push(Stage {
+            name: "simulate",
+            status: StageStatus::Missing,
+            detail: e.to_string(),
+        }),
+        Err(e) => stages.push(Stage {
+            name: "simulate",
+            status: StageStatus::Failed,
+            detail: e.to_string(),
+        }),
+    }
+    stages.push(if loaded.design.outputs.molds {
+        Stage {
+            name: "mold",
+            status: StageStatus::Missing,
+            detail: "mold generation is not part of gelcad yet (issue [molds])".into(),
+        }
+    } else {
+        Stage {
+            name: "mold",
+            status: StageStatus::Skipped,
+            detail: "outputs.molds = false".into(),
+        }
+    });
+    artifacts.add("run.json", run_json(loaded, &stages));
+    RunOutput {
+        stages,
+        artifacts,
+        result,
+    }
+}
+
+/// `run.json`: what the run was made from and what each stage did.
+fn run_json(loaded: &LoadedDesign, stages: &[Stage]) -> Vec<u8> {
+    #[derive(Serialize)]
+    struct RunRecord<'a> {
+        gelcad: &'static str,
+        design: &'a str,
+        source: &'a str,
+        overrides: &'a [String],
+        stages: &'a [Stage],
+    }
+    let mut bytes = serde_json::to_vec_pretty(&RunRecord {
+        gelcad: env!("CARGO_PKG_VERSION"),
+        design: &loaded.design.name,
+        source: &loaded.source,
+        overrides: &loaded.overrides,
+        stages,
+    })
+    .unwrap_or_default();
+    bytes.push(b'\n');
+    bytes
+}

@@ -1,0 +1,182 @@
+//! PNG plots of a result: observables over time and the body's shape at each snapshot.
+//!
+//! Rendered into memory with plotters and encoded with the `image` PNG encoder, so the bytes
+//! depend only on the result (no system fonts: the font ships in `assets/`).
+
+use std::sync::Once;
+
+use plotters::prelude::*;
+
+use crate::sim::SimResult;
+
+const FONT: &[u8] = include_bytes!(concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/assets/DejaVuSans.ttf"
+));
+
+/// Makes the bundled DejaVu Sans the "sans-serif" font for every plot.
+pub fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The bytes are a valid TrueType font shipped with the crate; failure would be a
+        // packaging error, and plots would then lack text rather than abort.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+const W: u32 = 960;
+const H: u32 = 640;
+
+fn encode(buf: &[u8], w: u32, h: u32) -> Result<Vec<u8>, String> {
+    use image::ImageEncoder;
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(buf, w, h, image::ColorType::Rgb8)
+        .map_err(|e| format!("PNG encoding failed: {e}"))?;
+    Ok(png)
+}
+
+fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if lo > hi {
+        return (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-9);
+    (lo - pad, hi + pad)
+}
+
+/// Observables `names` (those present) against time, one panel each, stacked.
+pub fn plot_series(result: &SimResult, names: &[&str], title: &str) -> Result<Vec<u8>, String> {
+    register_font();
+    let names: Vec<&str> = names
+        .iter()
+        .copied()
+        .filter(|n| result.series.contains_key(*n))
+        .collect();
+    let mut buf = vec![255u8; (W * H * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (W, H)).into_drawing_area();
+        let err = |e: DrawingAreaErrorKind<_>| format!("plotting failed: {e:?}");
+        root.fill(&WHITE).map_err(err)?;
+        let root = root
+            .titled(title, ("sans-serif", 22))
+            .map_err(|e| format!("plotting failed: {e:?}"))?;
+        let panels = root.split_evenly((names.len().max(1), 1));
+        let (t0, t1) = bounds(result.times.iter().copied());
+        for (panel, name) in panels.iter().zip(&names) {
+            let ys = &result.series[*name];
+            let (y0, y1) = bounds(ys.iter().copied());
+            let mut chart = ChartBuilder::on(panel)
+                .margin(8)
+                .x_label_area_size(32)
+                .y_label_area_size(64)
+                .build_cartesian_2d(t0..t1, y0..y1)
+                .map_err(|e| format!("plotting failed: {e:?}"))?;
+            chart
+                .configure_mesh()
+                .x_desc("t [s]")
+                .y_desc(unit_label(name))
+                .label_style(("sans-serif", 13))
+                .draw()
+                .map_err(|e| format!("plotting failed: {e:?}"))?;
+            chart
+                .draw_series(LineSeries::new(
+                    result.times.iter().copied().zip(ys.iter().copied()),
+                    BLUE.stroke_width(2),
+                ))
+                .map_err(|e| format!("plotting failed: {e:?}"))?;
+        }
+        root.present()
+            .map_err(|e| format!("plotting failed: {e:?}"))?;
+    }
+    encode(&buf, W, H)
+}
+
+/// Axis label with unit for a known observable.
+fn unit_label(name: &str) -> String {
+    let unit = match name {
+        "tip_angle" => "rad",
+        n if n.starts_with("tip_") || n.ends_with("height") || n == "end_to_end" => "mm",
+        _ => "",
+    };
+    if unit.is_empty() {
+        name.to_string()
+    } else {
+        format!("{name} [{unit}]")
+    }
+}
+
+/// The snapshots' points projected on the two world axes they spread over most, one line
+/// per snapshot, coloured from early (light) to late (dark): the book's filmstrip on one page.
+pub fn plot_snapshots(result: &SimResult, title: &str) -> Result<Vec<u8>, String> {
+    register_font();
+    let pts = || result.snapshots.iter().flat_map(|s| s.points.iter());
+    let spread = |k: usize| {
+        let (lo, hi) = bounds(pts().map(|p| p[k]));
+        hi - lo
+    };
+    let mut axes = [0usize, 1, 2];
+    axes.sort_by(|a, b| spread(*b).total_cmp(&spread(*a)).then(a.cmp(b)));
+    let (ax, ay) = (axes[0].min(axes[1]), axes[0].max(axes[1]));
+    let names = ["x", "y", "z"];
+    let (x0, x1) = bounds(pts().map(|p| p[ax]));
+    let (y0, y1) = bounds(pts().map(|p| p[ay]));
+    // Equal scales on both axes, so curvature looks like curvature.
+    let span = (x1 - x0).max(y1 - y0);
+    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    let size = (H, H);
+    let mut buf = vec![255u8; (size.0 * size.1 * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
+        root.fill(&WHITE)
+            .map_err(|e| format!("plotting failed: {e:?}"))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(48)
+            .build_cartesian_2d(
+                (cx - 0.5 * span)..(cx + 0.5 * span),
+                (cy - 0.5 * span)..(cy + 0.5 * span),
+            )
+            .map_err(|e| format!("plotting failed: {e:?}"))?;
+        chart
+            .configure_mesh()
+            .x_desc(format!("{} [mm]", names[ax]))
+            .y_desc(format!("{} [mm]", names[ay]))
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(|e| format!("plotting failed: {e:?}"))?;
+        let n = result.snapshots.len().max(1) as f64;
+        for (k, s) in result.snapshots.iter().enumerate() {
+            let shade = 1.0 - 0.8 * (k as f64 + 1.0) / n;
+            let colour = RGBColor(
+                (40.0 + 200.0 * shade) as u8,
+                (60.0 + 180.0 * shade) as u8,
+                255,
+            );
+            chart
+                .draw_series(LineSeries::new(
+                    s.points.iter().map(|p| (p[ax], p[ay])),
+                    colour.stroke_width(2),
+                ))
+                .map_err(|e| format!("plotting failed: {e:?}"))?
+                .label(format!("t = {:.0} s", s.time))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 12))
+            .draw()
+            .map_err(|e| format!("plotting failed: {e:?}"))?;
+        root.present()
+            .map_err(|e| format!("plotting failed: {e:?}"))?;
+    }
+    encode(&buf, size.0, size.1)
+}
