@@ -14,9 +14,20 @@ pub struct PlateBox {
     /// Half extents along world x, y, z.
     pub half: Vec3,
     pub normal: WorldAxis,
+    /// For an upright cylinder electrode, its radius (the box is then its bounding box).
+    pub cylinder_radius: Option<f64>,
 }
 
 impl PlateBox {
+    /// Whether the world point lies inside the electrode.
+    pub fn contains(&self, p: [f64; 3]) -> bool {
+        let d = [0, 1, 2].map(|k| p[k] - self.center[k]);
+        match self.cylinder_radius {
+            Some(r) => d[0].hypot(d[1]) < r && d[2].abs() < self.half[2],
+            None => (0..3).all(|k| d[k].abs() < self.half[k]),
+        }
+    }
+
     pub fn min(&self) -> Vec3 {
         [0, 1, 2].map(|k| self.center[k] - self.half[k])
     }
@@ -50,6 +61,7 @@ impl Electrodes {
                         center: [0, 1, 2].map(|i| p.center[i] + side * 0.5 * p.gap * axis[i]),
                         half: plate_half(p.axis, p.size, p.thickness),
                         normal: p.axis,
+                        cylinder_radius: None,
                     })
                     .collect()
             }
@@ -62,6 +74,7 @@ impl Electrodes {
                         center: [first + pitch * k as f64, a.center[1], a.height],
                         half: plate_half(WorldAxis::Z, a.strip, a.thickness),
                         normal: WorldAxis::Z,
+                        cylinder_radius: None,
                     })
                     .collect()
             }
@@ -77,22 +90,37 @@ impl Electrodes {
                             center: [x0 + pitch * j as f64, y0 - pitch * i as f64, m.height],
                             half: plate_half(WorldAxis::Z, [m.size, m.size], m.thickness),
                             normal: WorldAxis::Z,
+                            cylinder_radius: None,
                         });
                     }
                 }
                 out
             }
-            Electrodes::Custom(c) => c
-                .plate
-                .iter()
-                .enumerate()
-                .map(|(k, p)| PlateBox {
-                    label: (k + 1).to_string(),
+            Electrodes::Custom(c) => {
+                let plates = c.plate.iter().map(|p| PlateBox {
+                    label: String::new(),
                     center: p.center,
                     half: plate_half(p.normal, p.size, c.thickness),
                     normal: p.normal,
-                })
-                .collect(),
+                    cylinder_radius: None,
+                });
+                // A cylinder's box is its bounding box; the field solver meshes its surface.
+                let cylinders = c.cylinder.iter().map(|cy| PlateBox {
+                    label: String::new(),
+                    center: [cy.base[0], cy.base[1], cy.base[2] + 0.5 * cy.height],
+                    half: [cy.radius, cy.radius, 0.5 * cy.height],
+                    normal: WorldAxis::Z,
+                    cylinder_radius: Some(cy.radius),
+                });
+                plates
+                    .chain(cylinders)
+                    .enumerate()
+                    .map(|(k, b)| PlateBox {
+                        label: (k + 1).to_string(),
+                        ..b
+                    })
+                    .collect()
+            }
         }
     }
 

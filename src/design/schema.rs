@@ -521,11 +521,15 @@ pub struct MatrixElectrodes {
     pub thickness: f64,
 }
 
-/// Rectangular plates anywhere, numbered 1.. in the order given.
+/// Plates and upright cylinders anywhere, numbered 1.. in the order given: plates first,
+/// then cylinders.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CustomElectrodes {
+    #[serde(default)]
     pub plate: Vec<Plate>,
+    #[serde(default)]
+    pub cylinder: Vec<CylinderElectrode>,
     #[serde(default = "default_plate_thickness")]
     pub thickness: f64,
 }
@@ -539,6 +543,15 @@ pub struct Plate {
     pub size: Vec2,
     #[serde(default = "default_plate_normal")]
     pub normal: WorldAxis,
+}
+
+/// An upright (z-axis) cylinder electrode standing on `base` (centre of its bottom face).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CylinderElectrode {
+    pub base: Vec3,
+    pub radius: f64,
+    pub height: f64,
 }
 
 fn default_plate_normal() -> WorldAxis {

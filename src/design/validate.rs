@@ -438,8 +438,17 @@ fn check_electrodes(c: &mut Checker, e: &Electrodes) {
             th(c, m.thickness);
         }
         Electrodes::Custom(cu) => {
-            if cu.plate.is_empty() {
-                c.fail(p(&["electrodes.plate"]), "needs at least one plate");
+            if cu.plate.is_empty() && cu.cylinder.is_empty() {
+                c.fail(
+                    p(&["electrodes"]),
+                    "custom electrodes need at least one [[electrodes.plate]] or [[electrodes.cylinder]]",
+                );
+            }
+            for (k, cy) in cu.cylinder.iter().enumerate() {
+                let idx = k.to_string();
+                c.positive(&["electrodes.cylinder", &idx, "radius"], cy.radius, "mm");
+                c.positive(&["electrodes.cylinder", &idx, "height"], cy.height, "mm");
+                c.vec(&["electrodes.cylinder", &idx, "base"], &cy.base);
             }
             for (k, pl) in cu.plate.iter().enumerate() {
                 let idx = k.to_string();
@@ -456,8 +465,13 @@ fn check_electrodes(c: &mut Checker, e: &Electrodes) {
                             (plates[i].min(), plates[i].max()),
                             (plates[j].min(), plates[j].max()),
                         ) {
+                            let path = if j < cu.plate.len() {
+                                p(&["electrodes.plate", &j.to_string()])
+                            } else {
+                                p(&["electrodes.cylinder", &(j - cu.plate.len()).to_string()])
+                            };
                             c.fail(
-                                p(&["electrodes.plate", &j.to_string()]),
+                                path,
                                 format!(
                                     "electrode {} overlaps electrode {}",
                                     plates[j].label, plates[i].label
@@ -475,26 +489,46 @@ fn boxes_overlap(a: ([f64; 3], [f64; 3]), b: ([f64; 3], [f64; 3])) -> bool {
     (0..3).all(|k| a.0[k] < b.1[k] && b.0[k] < a.1[k])
 }
 
-/// Electrodes must not cut through the gel, and the gel must not sink into the floor.
+/// Electrodes must not cut through the gel: its bounding box first, then points of the body
+/// (a grid over the region at the bottom, middle and top faces) for boxes that touch it.
 fn check_clearance(c: &mut Checker, design: &Design, shape: &GelShape) {
     let Ok(frame) = Frame::of(&design.gel.placement, shape) else {
         return;
     };
     let gel_box = frame.world_bounds(shape);
-    for plate in design.electrodes.plates() {
-        if boxes_overlap(gel_box, (plate.min(), plate.max())) {
-            c.fail(
-                p(&["electrodes"]),
-                format!(
-                    "electrode {} (z {:.2}..{:.2} mm) overlaps the gel (z {:.2}..{:.2} mm): move the electrodes or the gel",
-                    plate.label,
-                    plate.min()[2],
-                    plate.max()[2],
-                    gel_box.0[2],
-                    gel_box.1[2]
-                ),
-            );
-            break;
+    let near: Vec<_> = design
+        .electrodes
+        .plates()
+        .into_iter()
+        .filter(|pl| boxes_overlap(gel_box, (pl.min(), pl.max())))
+        .collect();
+    if near.is_empty() {
+        return;
+    }
+    let (lo, hi) = shape.bounds();
+    let step = 0.25;
+    let nx = ((hi[0] - lo[0]) / step).ceil() as usize + 1;
+    let ny = ((hi[1] - lo[1]) / step).ceil() as usize + 1;
+    for i in 0..nx {
+        for j in 0..ny {
+            let (x, y) = (lo[0] + i as f64 * step, lo[1] + j as f64 * step);
+            if !shape.contains(x, y) {
+                continue;
+            }
+            let (zb, zt) = (shape.z_bottom(x, y), shape.z_top(x, y));
+            for z in [zb, 0.5 * (zb + zt), zt] {
+                let w = frame.to_world(nalgebra::Point3::new(x, y, z));
+                if let Some(pl) = near.iter().find(|pl| pl.contains([w.x, w.y, w.z])) {
+                    c.fail(
+                        p(&["electrodes"]),
+                        format!(
+                            "electrode {} overlaps the gel at ({:.2}, {:.2}, {:.2}) mm: move the electrodes or the gel",
+                            pl.label, w.x, w.y, w.z
+                        ),
+                    );
+                    return;
+                }
+            }
         }
     }
 }
