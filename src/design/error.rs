@@ -235,8 +235,10 @@ impl<'a> Node<'a> {
 /// `program.step[1].duration` from segments.
 pub fn display_path(path: &[String]) -> String {
     let mut out = String::new();
-    for seg in path {
-        if seg.parse::<usize>().is_ok() {
+    for (k, seg) in path.iter().enumerate() {
+        // `voltages` is the one table keyed by numbers (electrode numbers, not indices).
+        let in_map = k > 0 && path[k - 1] == "voltages";
+        if seg.parse::<usize>().is_ok() && !in_map {
             out.push_str(&format!("[{seg}]"));
         } else {
             if !out.is_empty() {

@@ -14,6 +14,12 @@ pub const UNTIL_OBSERVABLES: &[&str] = &[
     "end_to_end",
 ];
 
+/// Largest length accepted anywhere in a design, mm (a 10 m tank).
+pub const MAX_LENGTH: f64 = 1.0e4;
+
+/// Longest simulated time accepted, s (a month).
+pub const MAX_DURATION: f64 = 2.6e6;
+
 /// One problem: the key path (segments) and what is wrong.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Problem {
@@ -58,6 +64,27 @@ impl Checker {
         }
     }
 
+    /// 0 < v ≤ MAX_LENGTH: a length in mm of something that fits in a tank.
+    fn length(&mut self, path: &[&str], v: f64) {
+        self.positive(path, v, "mm");
+        if v.is_finite() && v > MAX_LENGTH {
+            self.fail(
+                p(path),
+                format!("{v} mm is larger than any tank gelcad models (at most {MAX_LENGTH} mm)"),
+            );
+        }
+    }
+
+    /// 1 ≤ n ≤ max for counts that set the amount of work.
+    fn count(&mut self, path: &[&str], n: u32, min: u32, max: u32, what: &str) {
+        if n < min || n > max {
+            self.fail(
+                p(path),
+                format!("{what} must be between {min} and {max}, got {n}"),
+            );
+        }
+    }
+
     /// v ≥ 0.
     fn non_negative(&mut self, path: &[&str], v: f64, unit: &str) {
         if self.finite(path, v) && v < 0.0 {
@@ -74,12 +101,18 @@ impl Checker {
         }
     }
 
+    /// A position: finite and inside the largest tank.
     fn vec(&mut self, path: &[&str], v: &[f64]) {
         for (k, x) in v.iter().enumerate() {
             let idx = k.to_string();
             let mut full = path.to_vec();
             full.push(&idx);
-            self.finite(&full, *x);
+            if self.finite(&full, *x) && x.abs() > MAX_LENGTH {
+                self.fail(
+                    p(&full),
+                    format!("{x} mm is outside any tank (|coordinate| ≤ {MAX_LENGTH} mm)"),
+                );
+            }
         }
     }
 }
@@ -184,22 +217,32 @@ fn check_material(c: &mut Checker, m: &super::MaterialSpec) {
 
 fn check_shape(c: &mut Checker, path: &str, shape: &Shape) {
     let at = |k: &str| format!("{path}.{k}");
+    let placed = match shape {
+        Shape::Rectangle(r) => Some((r.center, r.angle)),
+        Shape::Square(s) => Some((s.center, s.angle)),
+        Shape::Circle(ci) => Some((ci.center, 0.0)),
+        Shape::Cross(x) => Some((x.center, x.angle)),
+        Shape::Star(s) => Some((s.center, s.angle)),
+        Shape::RegularPolygon(r) => Some((r.center, r.angle)),
+        Shape::Polygon(_) => None,
+    };
+    if let Some((center, angle)) = placed {
+        c.vec(&[&at("center")], &center);
+        c.finite(&[&at("angle")], angle);
+    }
     match shape {
         Shape::Rectangle(r) => {
-            c.positive(&[&at("length")], r.length, "mm");
-            c.positive(&[&at("width")], r.width, "mm");
-            c.vec(&[&at("center")], &r.center);
+            c.length(&[&at("length")], r.length);
+            c.length(&[&at("width")], r.width);
         }
-        Shape::Square(s) => c.positive(&[&at("side")], s.side, "mm"),
+        Shape::Square(s) => c.length(&[&at("side")], s.side),
         Shape::Circle(ci) => {
-            c.positive(&[&at("radius")], ci.radius, "mm");
-            if ci.segments < 8 {
-                c.fail(p(&[&at("segments")]), "must be at least 8");
-            }
+            c.length(&[&at("radius")], ci.radius);
+            c.count(&[&at("segments")], ci.segments, 8, 4096, "segments");
         }
         Shape::Cross(x) => {
-            c.positive(&[&at("tentacle_length")], x.tentacle_length, "mm");
-            c.positive(&[&at("tentacle_width")], x.tentacle_width, "mm");
+            c.length(&[&at("tentacle_length")], x.tentacle_length);
+            c.length(&[&at("tentacle_width")], x.tentacle_width);
         }
         Shape::Star(s) => {
             if s.rays < 3 {
@@ -208,8 +251,10 @@ fn check_shape(c: &mut Checker, path: &str, shape: &Shape) {
                     format!("a star needs at least 3 rays, got {}", s.rays),
                 );
             }
-            c.positive(&[&at("inner_radius")], s.inner_radius, "mm");
-            c.positive(&[&at("root_width")], s.root_width, "mm");
+            c.count(&[&at("rays")], s.rays, 3, 64, "rays");
+            c.length(&[&at("inner_radius")], s.inner_radius);
+            c.length(&[&at("outer_radius")], s.outer_radius);
+            c.length(&[&at("root_width")], s.root_width);
             c.non_negative(&[&at("tip_width")], s.tip_width, "mm");
             if s.outer_radius <= s.inner_radius {
                 c.fail(
@@ -237,9 +282,23 @@ fn check_shape(c: &mut Checker, path: &str, shape: &Shape) {
                     format!("must be at least 3, got {}", r.sides),
                 );
             }
-            c.positive(&[&at("radius")], r.radius, "mm");
+            c.count(&[&at("sides")], r.sides, 3, 4096, "sides");
+            c.length(&[&at("radius")], r.radius);
         }
         Shape::Polygon(poly) => {
+            for (k, pt) in poly.points.iter().enumerate() {
+                for (a, v) in pt.iter().enumerate() {
+                    if v.abs() > MAX_LENGTH {
+                        c.fail(
+                            p(&[&at("points"), &k.to_string(), &a.to_string()]),
+                            format!("{v} mm is outside any tank (|coordinate| ≤ {MAX_LENGTH} mm)"),
+                        );
+                    }
+                }
+            }
+            if poly.points.len() > 10_000 {
+                c.fail(p(&[&at("points")]), "at most 10000 points");
+            }
             if poly.points.len() < 3 {
                 c.fail(
                     p(&[&at("points")]),
@@ -329,9 +388,7 @@ fn check_gel(c: &mut Checker, gel: &Gel) -> Option<GelShape> {
             for (side, face) in [("top", &w.top), ("bottom", &w.bottom)] {
                 let Some(f) = face else { continue };
                 let at = |k: &str| format!("gel.thickness.{side}.{k}");
-                if f.ditches == 0 {
-                    c.fail(p(&[&at("ditches")]), "must be at least 1");
-                }
+                c.count(&[&at("ditches")], f.ditches, 1, 1000, "ditches");
                 c.non_negative(&[&at("ditch_depth")], f.ditch_depth, "mm");
                 c.non_negative(&[&at("ridge_height")], f.ridge_height, "mm");
                 c.positive(&[&at("ditch_radius")], f.ditch_radius, "mm");
@@ -400,13 +457,14 @@ fn check_electrodes(c: &mut Checker, e: &Electrodes) {
     match e {
         Electrodes::Uniform(u) => {
             if let Some(g) = u.gap {
-                c.positive(&["electrodes.gap"], g, "mm");
+                c.length(&["electrodes.gap"], g);
             }
         }
         Electrodes::Parallel(pp) => {
-            c.positive(&["electrodes.gap"], pp.gap, "mm");
-            c.positive(&["electrodes.size.0"], pp.size[0], "mm");
-            c.positive(&["electrodes.size.1"], pp.size[1], "mm");
+            c.length(&["electrodes.gap"], pp.gap);
+            c.length(&["electrodes.size.0"], pp.size[0]);
+            c.vec(&["electrodes.center"], &pp.center);
+            c.length(&["electrodes.size.1"], pp.size[1]);
             th(c, pp.thickness);
             if pp.gap <= pp.thickness {
                 c.fail(
@@ -419,22 +477,21 @@ fn check_electrodes(c: &mut Checker, e: &Electrodes) {
             }
         }
         Electrodes::Array(a) => {
-            if a.count == 0 {
-                c.fail(p(&["electrodes.count"]), "must be at least 1");
-            }
-            c.positive(&["electrodes.strip.0"], a.strip[0], "mm");
-            c.positive(&["electrodes.strip.1"], a.strip[1], "mm");
+            c.count(&["electrodes.count"], a.count, 1, 256, "count");
+            c.length(&["electrodes.strip.0"], a.strip[0]);
+            c.vec(&["electrodes.center"], &a.center);
+            c.length(&["electrodes.strip.1"], a.strip[1]);
             c.positive(&["electrodes.gap"], a.gap, "mm (strips must not touch)");
-            c.finite(&["electrodes.height"], a.height);
+            c.vec(&["electrodes.height"], &[a.height]);
             th(c, a.thickness);
         }
         Electrodes::Matrix(m) => {
-            if m.rows == 0 || m.cols == 0 {
-                c.fail(p(&["electrodes.rows"]), "rows and cols must be at least 1");
-            }
-            c.positive(&["electrodes.size"], m.size, "mm");
+            c.count(&["electrodes.rows"], m.rows, 1, 64, "rows");
+            c.count(&["electrodes.cols"], m.cols, 1, 64, "cols");
+            c.length(&["electrodes.size"], m.size);
+            c.vec(&["electrodes.center"], &m.center);
             c.positive(&["electrodes.gap"], m.gap, "mm (squares must not touch)");
-            c.finite(&["electrodes.height"], m.height);
+            c.vec(&["electrodes.height"], &[m.height]);
             th(c, m.thickness);
         }
         Electrodes::Custom(cu) => {
@@ -446,14 +503,14 @@ fn check_electrodes(c: &mut Checker, e: &Electrodes) {
             }
             for (k, cy) in cu.cylinder.iter().enumerate() {
                 let idx = k.to_string();
-                c.positive(&["electrodes.cylinder", &idx, "radius"], cy.radius, "mm");
-                c.positive(&["electrodes.cylinder", &idx, "height"], cy.height, "mm");
+                c.length(&["electrodes.cylinder", &idx, "radius"], cy.radius);
+                c.length(&["electrodes.cylinder", &idx, "height"], cy.height);
                 c.vec(&["electrodes.cylinder", &idx, "base"], &cy.base);
             }
             for (k, pl) in cu.plate.iter().enumerate() {
                 let idx = k.to_string();
-                c.positive(&["electrodes.plate", &idx, "size.0"], pl.size[0], "mm");
-                c.positive(&["electrodes.plate", &idx, "size.1"], pl.size[1], "mm");
+                c.length(&["electrodes.plate", &idx, "size.0"], pl.size[0]);
+                c.length(&["electrodes.plate", &idx, "size.1"], pl.size[1]);
                 c.vec(&["electrodes.plate", &idx, "center"], &pl.center);
             }
             th(c, cu.thickness);
@@ -506,7 +563,8 @@ fn check_clearance(c: &mut Checker, design: &Design, shape: &GelShape) {
         return;
     }
     let (lo, hi) = shape.bounds();
-    let step = 0.25;
+    // 0.25 mm, coarser for bodies over 100 mm so the check stays cheap.
+    let step = 0.25f64.max((hi[0] - lo[0]).max(hi[1] - lo[1]) / 400.0);
     let nx = ((hi[0] - lo[0]) / step).ceil() as usize + 1;
     let ny = ((hi[1] - lo[1]) / step).ceil() as usize + 1;
     for i in 0..nx {
@@ -541,14 +599,28 @@ fn check_program(c: &mut Checker, design: &Design) {
             "the program needs at least one [[program.step]]",
         );
     }
-    if prog.repeat == 0 {
-        c.fail(p(&["program.repeat"]), "must be at least 1");
+    c.count(&["program.repeat"], prog.repeat, 1, 1_000_000, "repeat");
+    let total: f64 = prog.step.iter().map(|s| s.duration).sum::<f64>() * prog.repeat as f64;
+    if total.is_finite() && total > MAX_DURATION {
+        c.fail(
+            p(&["program.repeat"]),
+            format!("the program lasts {total} s, more than the {MAX_DURATION} s gelcad simulates"),
+        );
     }
     let uniform = matches!(design.electrodes, Electrodes::Uniform(_));
     for (k, step) in prog.step.iter().enumerate() {
         let idx = k.to_string();
         let at = |key: &'static str| vec!["program", "step", idx.as_str(), key];
-        c.positive(&at("duration"), step.duration, "s");
+        c.within(
+            &at("duration"),
+            step.duration,
+            f64::MIN_POSITIVE,
+            MAX_DURATION,
+            "s",
+        );
+        if step.duration == 0.0 {
+            c.fail(p(&at("duration")), "must be > 0 s, got 0");
+        }
         for (key, v) in &step.voltages {
             let mut path = at("voltages");
             path.push(key);
@@ -690,10 +762,27 @@ fn check_simulate(c: &mut Checker, design: &Design, shape: Option<&GelShape>) {
         c.positive(&["simulate.dt"], dt, "s");
     }
     if let Some(d) = s.duration {
-        c.positive(&["simulate.duration"], d, "s");
+        c.within(
+            &["simulate.duration"],
+            d,
+            f64::MIN_POSITIVE,
+            MAX_DURATION,
+            "s",
+        );
     }
-    c.positive(&["simulate.link_length"], s.link_length, "mm");
-    c.positive(&["simulate.resolution"], s.resolution, "mm");
+    if let (Some(dt), Some(d)) = (s.dt, s.duration) {
+        if dt > 0.0 && d / dt > 1e8 {
+            c.fail(
+                p(&["simulate.dt"]),
+                format!(
+                    "{d} s at dt = {dt} s is {:.0e} steps, more than 1e8: increase simulate.dt",
+                    d / dt
+                ),
+            );
+        }
+    }
+    c.length(&["simulate.link_length"], s.link_length);
+    c.length(&["simulate.resolution"], s.resolution);
     c.positive(&["simulate.snapshot_interval"], s.snapshot_interval, "s");
     if s.layers < 2 {
         c.fail(

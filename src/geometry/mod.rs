@@ -208,9 +208,12 @@ impl GelShape {
         h
     }
 
+    /// Visits cell centres inside the region; at most 1000 cells a side whatever `step`, so a
+    /// huge body costs bounded time.
     fn sample(&self, step: f64, mut f: impl FnMut(f64, f64, f64)) {
-        let nx = (((self.max[0] - self.min[0]) / step).ceil() as usize).max(1);
-        let ny = (((self.max[1] - self.min[1]) / step).ceil() as usize).max(1);
+        let cells = |extent: f64| ((extent / step).ceil().clamp(1.0, 1000.0)) as usize;
+        let nx = cells(self.max[0] - self.min[0]);
+        let ny = cells(self.max[1] - self.min[1]);
         let (dx, dy) = (
             (self.max[0] - self.min[0]) / nx as f64,
             (self.max[1] - self.min[1]) / ny as f64,

@@ -1,0 +1,180 @@
+//! The command line as a user meets it: exit codes, messages on stderr, files in the output
+//! folder, and nothing half-written when something fails.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn gelcad(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gelcad"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("gelcad runs")
+}
+
+fn repo() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn every_shipped_design_passes_check() {
+    let mut designs: Vec<String> = std::fs::read_dir(repo().join("designs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .map(|p| p.display().to_string())
+        .collect();
+    designs.sort();
+    let mut args = vec!["check"];
+    args.extend(designs.iter().map(String::as_str));
+    let out = gelcad(&args, repo());
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert_eq!(stderr(&out).matches("ok: ").count(), designs.len());
+}
+
+#[test]
+fn the_book_scenes_are_all_there() {
+    // SPEC section 8, by exactly these names.
+    let names = [
+        "beam-uniform",
+        "free-a-minus",
+        "free-a-plus",
+        "free-b-minus",
+        "free-b-plus",
+        "free-c-minus",
+        "free-c-plus",
+        "free-d-minus",
+        "free-d-plus",
+        "wave-beam-b1a",
+        "wave-beam-b1c",
+        "wave-plate-a",
+        "wave-plate-b",
+        "wave-plate-c",
+        "wave-plate-d",
+        "width-4",
+        "width-6",
+        "width-8",
+        "width-10",
+        "square-plate",
+        "cross-plate",
+        "beam-turnover",
+        "starfish-turnover",
+        "starfish-checkerboard",
+        "starfish-raise",
+        "curl-m2",
+        "curl-m3",
+        "sea-anemone",
+        "sea-butterfly",
+    ];
+    for n in names {
+        let path = repo().join("designs").join(format!("{n}.toml"));
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|_| panic!("missing {n}"));
+        assert!(
+            text.starts_with(&format!("# {n}:")),
+            "{n}: no source comment block"
+        );
+        assert!(
+            text.contains("Source:") && text.contains("Chosen here"),
+            "{n}: comment block"
+        );
+        assert!(
+            text.contains(&format!("name = \"{n}\"")),
+            "{n}: name differs from file"
+        );
+    }
+}
+
+#[test]
+fn bad_input_exits_2_with_the_location_on_stderr() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "name = \"x\"\n[gel]\noutline = 3\n").unwrap();
+    let out = gelcad(&["check", bad.to_str().unwrap()], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(err.contains("bad.toml:3:11"), "{err}");
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn a_missing_file_is_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = gelcad(&["simulate", "nope.toml", "--out", "o"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("nope.toml: cannot read design"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(!dir.path().join("o").exists());
+}
+
+#[test]
+fn bad_set_is_bad_input_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let design = repo().join("designs/beam-uniform.toml");
+    let out = gelcad(
+        &[
+            "run",
+            design.to_str().unwrap(),
+            "--out",
+            "o",
+            "--set",
+            "simulate.dt=-1",
+        ],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("--set simulate.dt=-1"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(!dir.path().join("o").exists());
+}
+
+#[test]
+fn usage_errors_exit_2_and_help_exits_0() {
+    let dir = tempfile::tempdir().unwrap();
+    assert_eq!(gelcad(&["frobnicate"], dir.path()).status.code(), Some(2));
+    for verb in [
+        "run", "check", "simulate", "mold", "field", "mesh", "compare", "sweep", "fit",
+    ] {
+        let out = gelcad(&[verb, "--help"], dir.path());
+        assert_eq!(out.status.code(), Some(0), "{verb} --help");
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(text.contains("Usage: gelcad"), "{verb}: {text}");
+    }
+}
+
+#[test]
+fn unwritable_output_folder_fails_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    // A file where the output folder should be.
+    std::fs::write(dir.path().join("blocked"), b"").unwrap();
+    let out = gelcad(&["run", "--out", "blocked/sub", "-q"], dir.path());
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("cannot create output folder"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+#[test]
+fn run_without_design_uses_the_embedded_default() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = gelcad(&["run", "-q"], dir.path());
+    let run = dir.path().join("gelcad-out/beam-uniform/run.json");
+    let record = std::fs::read_to_string(&run).unwrap_or_else(|_| panic!("{}", stderr(&out)));
+    assert!(record.contains("<embedded beam-uniform.toml>"), "{record}");
+    // No temporary files are left behind.
+    for e in std::fs::read_dir(run.parent().unwrap()).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(!name.starts_with('.'), "left {name}");
+    }
+}

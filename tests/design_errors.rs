@@ -1,0 +1,470 @@
+//! Bad design input: every case must be rejected with the file, line, column, the offending
+//! key and what was expected (issue [foundation] item 3).
+
+use gelcad::design::{self, Override};
+
+/// A valid fixed-ended strip; each test breaks one thing in it.
+const BASE: &str = r#"name = "strip"
+
+[material]
+preset = "pamps"
+
+[gel]
+outline = { kind = "rectangle", length = 21.0, width = 5.0 }
+thickness = { kind = "uniform", value = 1.0 }
+fixture = { kind = "clamp", end = "-x", length = 5.0 }
+placement = { on = "held", origin = [5.5, 0.0, 0.0], x_axis = "+x", normal = "+y" }
+
+[electrodes]
+kind = "uniform"
+axis = "y"
+gap = 30.0
+
+[[program.step]]
+current_density = 0.1
+duration = 60.0
+"#;
+
+const FLOOR: &str = r#"name = "floor"
+
+[gel]
+outline = { kind = "rectangle", length = 16.0, width = 4.0 }
+thickness = { kind = "uniform", value = 1.0 }
+placement = { on = "floor", center = [0.0, 0.0] }
+
+[electrodes]
+kind = "array"
+count = 16
+strip = [4.0, 20.0]
+gap = 2.0
+height = 10.0
+
+[[program.step]]
+voltages = { 8 = -10.0 }
+duration = 70.0
+"#;
+
+fn replaced(base: &str, from: &str, to: &str) -> String {
+    assert!(base.contains(from), "test setup: `{from}` not in base");
+    base.replacen(from, to, 1)
+}
+
+/// The rendered error for `text` with `--set` arguments.
+fn error_with(text: &str, sets: &[&str]) -> String {
+    let ov: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
+    match design::load_bytes("bad.toml", text.as_bytes(), &ov) {
+        Ok(_) => panic!("accepted a bad design:\n{text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn error(text: &str) -> String {
+    error_with(text, &[])
+}
+
+fn assert_has(msg: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(msg.contains(p), "expected `{p}` in:\n{msg}");
+    }
+}
+
+#[test]
+fn the_base_designs_are_valid() {
+    design::load_bytes("base.toml", BASE.as_bytes(), &[]).unwrap();
+    design::load_bytes("floor.toml", FLOOR.as_bytes(), &[]).unwrap();
+}
+
+#[test]
+fn unknown_key_names_line_column_and_suggests() {
+    let msg = error(&replaced(BASE, "length = 21.0", "lenght = 21.0"));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:7:33",
+            "`gel.outline.lenght`",
+            "unknown key `lenght`",
+            "did you mean `length`?",
+            "expected one of `length`, `width`",
+        ],
+    );
+}
+
+#[test]
+fn unknown_section_suggests_the_nearest() {
+    let msg = error(&format!("{BASE}\n[simulat]\ndt = 1.0\n"));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:21:2",
+            "unknown key `simulat`",
+            "did you mean `simulate`?",
+        ],
+    );
+}
+
+#[test]
+fn wrong_type_says_what_was_expected() {
+    let msg = error(&replaced(BASE, "value = 1.0", "value = \"thick\""));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:8:",
+            "`gel.thickness.value`",
+            "invalid type: string \"thick\"",
+            "expected f64",
+        ],
+    );
+}
+
+#[test]
+fn unknown_kind_suggests_the_nearest() {
+    let msg = error(&replaced(BASE, "\"rectangle\"", "\"rectangel\""));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:7:",
+            "`gel.outline.kind`",
+            "unknown value `rectangel`",
+            "did you mean `rectangle`?",
+        ],
+    );
+}
+
+#[test]
+fn non_positive_thickness() {
+    let msg = error(&replaced(BASE, "value = 1.0", "value = 0.0"));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:8:41",
+            "`gel.thickness.value`",
+            "must be > 0 mm, got 0",
+        ],
+    );
+}
+
+#[test]
+fn cut_removing_the_whole_body() {
+    let text = replaced(
+        BASE,
+        "thickness =",
+        "cuts = [ { kind = \"rectangle\", length = 30.0, width = 10.0 } ]\nthickness =",
+    );
+    assert_has(
+        &error(&text),
+        &[
+            "bad.toml:8:",
+            "`gel.cuts`",
+            "the cuts remove the whole body",
+        ],
+    );
+}
+
+#[test]
+fn cut_splitting_the_body_unless_allowed() {
+    let cut =
+        "cuts = [ { kind = \"rectangle\", length = 1.0, width = 10.0, center = [8.0, 0.0] } ]\n";
+    let text = replaced(BASE, "thickness =", &format!("{cut}thickness ="));
+    assert_has(
+        &error(&text),
+        &[
+            "`gel.cuts`",
+            "split the body into 2 pieces",
+            "gel.allow_pieces = true",
+        ],
+    );
+    let allowed = replaced(
+        BASE,
+        "thickness =",
+        &format!("{cut}allow_pieces = true\nthickness ="),
+    );
+    design::load_bytes("ok.toml", allowed.as_bytes(), &[]).unwrap();
+}
+
+#[test]
+fn fixture_longer_than_the_gel() {
+    let msg = error(&replaced(BASE, "length = 5.0 }", "length = 25.0 }"));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:9:",
+            "`gel.fixture.length`",
+            "longer than the gel (21.000 mm",
+        ],
+    );
+}
+
+#[test]
+fn electrodes_overlapping_each_other() {
+    let text = replaced(
+        FLOOR,
+        "kind = \"array\"\ncount = 16\nstrip = [4.0, 20.0]\ngap = 2.0\nheight = 10.0\n",
+        "kind = \"custom\"\n[[electrodes.plate]]\ncenter = [0.0, 0.0, 10.0]\nsize = [10.0, 10.0]\n\
+         [[electrodes.plate]]\ncenter = [5.0, 0.0, 10.0]\nsize = [10.0, 10.0]\n",
+    );
+    let text = replaced(
+        &text,
+        "voltages = { 8 = -10.0 }",
+        "voltages = { 1 = -10.0 }",
+    );
+    assert_has(
+        &error(&text),
+        &[
+            "bad.toml:13:1",
+            "`electrodes.plate[1]`",
+            "electrode 2 overlaps electrode 1",
+        ],
+    );
+}
+
+#[test]
+fn electrode_overlapping_the_gel() {
+    let msg = error(&replaced(FLOOR, "height = 10.0", "height = 0.5"));
+    assert_has(&msg, &["bad.toml:", "`electrodes`", "overlaps the gel"]);
+}
+
+#[test]
+fn step_without_duration() {
+    let msg = error(&replaced(BASE, "duration = 60.0\n", ""));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:17:1",
+            "`program.step[0]`",
+            "missing required key `duration`",
+        ],
+    );
+}
+
+#[test]
+fn invalid_toml_syntax() {
+    let msg = error(&replaced(BASE, "gap = 30.0", "gap = = 30.0"));
+    assert_has(&msg, &["bad.toml:15:", "invalid TOML"]);
+}
+
+#[test]
+fn invalid_utf8_names_the_position() {
+    let mut bytes = BASE.as_bytes().to_vec();
+    bytes.splice(2..2, [0xff, 0xfe]);
+    let msg = design::load_bytes("bad.toml", &bytes, &[])
+        .unwrap_err()
+        .to_string();
+    assert_has(&msg, &["bad.toml:1:3", "not valid UTF-8"]);
+}
+
+#[test]
+fn non_positive_swelling() {
+    let msg = error(&replaced(
+        BASE,
+        "preset = \"pamps\"",
+        "preset = \"pamps\"\nswelling = 0.0",
+    ));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:5:12",
+            "`material.swelling`",
+            "swelling factor must be > 0",
+        ],
+    );
+}
+
+#[test]
+fn voltage_on_a_missing_electrode() {
+    let msg = error(&replaced(FLOOR, "{ 8 = -10.0 }", "{ 17 = -10.0 }"));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:16:",
+            "`program.step[0].voltages.17`",
+            "electrode 17 does not exist",
+            "1..16",
+        ],
+    );
+}
+
+#[test]
+fn kinematic_model_on_a_free_gel() {
+    let msg = error(&format!("{FLOOR}\n[simulate]\nmodel = \"kinematic\"\n"));
+    assert_has(
+        &msg,
+        &[
+            "`simulate.model`",
+            "needs a clamped gel",
+            "model = \"lattice\"",
+        ],
+    );
+}
+
+#[test]
+fn override_errors_name_the_argument() {
+    let msg = error_with(BASE, &["simulate.dt=-1"]);
+    assert_has(
+        &msg,
+        &[
+            "bad.toml: --set simulate.dt=-1",
+            "`simulate.dt`",
+            "must be > 0 s",
+        ],
+    );
+    let msg = error_with(BASE, &["simulate.dtt=1"]);
+    assert_has(&msg, &["--set simulate.dtt=1", "did you mean `dt`?"]);
+}
+
+#[test]
+fn override_syntax_errors() {
+    let err = Override::parse("simulate.dt").unwrap_err();
+    assert!(err.contains("expected dotted.path=value"), "{err}");
+    let err = Override::parse("name=[1,").unwrap_err();
+    assert!(err.contains("not valid TOML"), "{err}");
+}
+
+#[test]
+fn both_current_density_and_voltage() {
+    let msg = error(&replaced(
+        BASE,
+        "current_density = 0.1",
+        "current_density = 0.1\nvoltage = 5.0",
+    ));
+    assert_has(
+        &msg,
+        &["bad.toml:19:", "`program.step[0].voltage`", "not both"],
+    );
+}
+
+#[test]
+fn ditches_cutting_through_the_plate() {
+    let wave = "thickness = { kind = \"wave\", mean = 0.3, top = { axis = \"x\", ditches = 4, \
+                ditch_depth = 0.2, ridge_height = 0.2, ditch_radius = 0.8, ridge_radius = 2.1 }, \
+                bottom = { axis = \"x\", ditches = 4, ditch_depth = 0.2, ridge_height = 0.2, \
+                ditch_radius = 0.8, ridge_radius = 2.1 } }";
+    let msg = error(&replaced(
+        BASE,
+        "thickness = { kind = \"uniform\", value = 1.0 }",
+        wave,
+    ));
+    assert_has(&msg, &["`gel.thickness`", "cut through the 0.3 mm plate"]);
+}
+
+#[test]
+fn wave_radii_too_large_for_the_period() {
+    let wave = "thickness = { kind = \"wave\", mean = 0.8, top = { axis = \"x\", ditches = 12, \
+                ditch_depth = 0.2, ridge_height = 0.2, ditch_radius = 0.8, ridge_radius = 2.1 } }";
+    let msg = error(&replaced(
+        BASE,
+        "thickness = { kind = \"uniform\", value = 1.0 }",
+        wave,
+    ));
+    assert_has(
+        &msg,
+        &[
+            "`gel.thickness`",
+            "too large for ditches",
+            "the arcs overlap",
+        ],
+    );
+}
+
+#[test]
+fn star_with_outer_radius_inside_inner() {
+    let star = "outline = { kind = \"star\", rays = 5, outer_radius = 4.0, inner_radius = 5.0, root_width = 3.0 }";
+    let msg = error(&replaced(
+        FLOOR,
+        "outline = { kind = \"rectangle\", length = 16.0, width = 4.0 }",
+        star,
+    ));
+    assert_has(
+        &msg,
+        &[
+            "`gel.outline.outer_radius`",
+            "must be larger than inner_radius = 5 mm",
+        ],
+    );
+}
+
+#[test]
+fn poisson_ratio_out_of_range() {
+    let msg = error(&replaced(
+        BASE,
+        "preset = \"pamps\"",
+        "preset = \"pamps\"\npoisson_ratio = 0.7",
+    ));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:5:17",
+            "`material.poisson_ratio`",
+            "must be in (-1, 0.5]",
+        ],
+    );
+}
+
+#[test]
+fn until_on_an_unknown_observable() {
+    let msg = error(&replaced(
+        BASE,
+        "duration = 60.0",
+        "duration = 60.0\nuntil = { observable = \"tip_w\", above = 6.0 }",
+    ));
+    assert_has(
+        &msg,
+        &[
+            "`program.step[0].until.observable`",
+            "unknown observable `tip_w`",
+            "tip_y",
+        ],
+    );
+}
+
+#[test]
+fn self_intersecting_polygon() {
+    let bowtie = "outline = { kind = \"polygon\", points = [[0.0, 0.0], [10.0, 5.0], [10.0, 0.0], [0.0, 5.0]] }";
+    let msg = error(&replaced(
+        FLOOR,
+        "outline = { kind = \"rectangle\", length = 16.0, width = 4.0 }",
+        bowtie,
+    ));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:4:",
+            "`gel.outline.points`",
+            "edges cross each other",
+        ],
+    );
+}
+
+#[test]
+fn several_problems_are_reported_together() {
+    let text = replaced(BASE, "value = 1.0", "value = -1.0");
+    let text = replaced(&text, "gap = 30.0", "gap = -3.0");
+    let msg = error(&text);
+    assert_has(&msg, &["`gel.thickness.value`", "`electrodes.gap`"]);
+}
+
+#[test]
+fn overrides_are_recorded() {
+    let ov = vec![Override::parse("material.adsorption=2.4e-2").unwrap()];
+    let loaded = design::load_bytes("ok.toml", BASE.as_bytes(), &ov).unwrap();
+    assert_eq!(loaded.material.adsorption, 2.4e-2);
+    assert_eq!(
+        loaded.overrides,
+        vec!["material.adsorption=2.4e-2".to_string()]
+    );
+}
+
+#[test]
+fn sizes_beyond_any_tank_are_rejected_not_computed() {
+    let msg = error(&replaced(BASE, "length = 21.0", "length = 1e9"));
+    assert_has(&msg, &["`gel.outline.length`", "larger than any tank"]);
+    let star = "outline = { kind = \"star\", rays = 4000000000, outer_radius = 4.0, inner_radius = 1.0, root_width = 1.0 }";
+    let msg = error(&replaced(
+        FLOOR,
+        "outline = { kind = \"rectangle\", length = 16.0, width = 4.0 }",
+        star,
+    ));
+    assert_has(
+        &msg,
+        &["`gel.outline.rays`", "rays must be between 3 and 64"],
+    );
+}
