@@ -118,7 +118,7 @@ mod tests {
 
     #[test]
     fn nested_marks_concatenate() {
-        let msg = format!("{}", mark("gel.outline", mark("length", "invalid type")));
+        let msg = mark("gel.outline", mark("length", "invalid type"));
         let (segs, rest) = split_path(&msg);
         assert_eq!(segs, vec!["gel", "outline", "length"]);
         assert_eq!(rest, "invalid type");
