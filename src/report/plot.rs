@@ -52,11 +52,16 @@ fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
 /// Observables `names` (those present) against time, one panel each, stacked.
 pub fn plot_series(result: &SimResult, names: &[&str], title: &str) -> Result<Vec<u8>, String> {
     register_font();
-    let names: Vec<&str> = names
-        .iter()
-        .copied()
-        .filter(|n| result.series.contains_key(*n))
-        .collect();
+    // A series that never changes (tip_z of a strip bending in x-y) would only waste a panel.
+    let varies = |n: &str| {
+        result.series.get(n).is_some_and(|s| {
+            let (lo, hi) = s.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(*v), b.max(*v))
+            });
+            hi - lo > 1e-9
+        })
+    };
+    let names: Vec<&str> = names.iter().copied().filter(|n| varies(n)).collect();
     let mut buf = vec![255u8; (W * H * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (W, H)).into_drawing_area();
@@ -170,6 +175,7 @@ pub fn plot_snapshots(result: &SimResult, title: &str) -> Result<Vec<u8>, String
         }
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .label_font(("sans-serif", 12))
