@@ -84,8 +84,9 @@ enum Command {
         step: usize,
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Points "x,y,z;x,y,z;..." (mm): print x,y,z,phi,ix,iy,iz as CSV on stdout.
-        #[arg(long)]
+        /// Points "x,y,z;x,y,z;..." (mm): print x,y,z,phi,ix,iy,iz as CSV on stdout
+        /// (V, mA/mm²).
+        #[arg(long, allow_hyphen_values = true)]
         probe: Option<String>,
         #[command(flatten)]
         set: SetArgs,
@@ -163,9 +164,13 @@ fn main() -> ExitCode {
         Command::Mold { design, set, .. } => {
             load(Some(&design), &set).and_then(|_| missing("mold", "issue [molds]"))
         }
-        Command::Field { design, set, .. } => {
-            load(Some(&design), &set).and_then(|_| missing("field", "issue [field]"))
-        }
+        Command::Field {
+            design,
+            step,
+            out,
+            probe,
+            set,
+        } => cmd_field(&design, step, out, probe.as_deref(), &set, quiet),
         Command::Mesh { design, set, .. } => {
             load(Some(&design), &set).and_then(|_| missing("mesh", "issue [lattice]"))
         }
@@ -436,4 +441,114 @@ fn sanitize(s: &str) -> String {
             }
         })
         .collect()
+}
+
+/// Field errors that mean the input was bad (exit 2) rather than the run failing (exit 1).
+fn field_failure(source: &str, e: gelcad::field::FieldError) -> Failure {
+    use gelcad::field::FieldError as F;
+    let msg = format!("error: {source}: {e}");
+    match e {
+        F::Singular(_) | F::Plot(_) | F::Io(_) => Failure::Run(msg),
+        _ => Failure::Input(msg),
+    }
+}
+
+/// "x,y,z;x,y,z;..." in mm.
+fn parse_probe(text: &str) -> Result<Vec<nalgebra::Point3<f64>>, Failure> {
+    text.split(';')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .enumerate()
+        .map(|(k, s)| {
+            let v: Vec<f64> = s
+                .split(',')
+                .map(|c| c.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| ())
+                .and_then(|v: Vec<f64>| {
+                    if v.len() == 3 && v.iter().all(|c| c.is_finite()) {
+                        Ok(v)
+                    } else {
+                        Err(())
+                    }
+                })
+                .map_err(|()| {
+                    Failure::Input(format!(
+                        "error: --probe: point {} `{s}`: expected three finite numbers x,y,z (mm)",
+                        k + 1
+                    ))
+                })?;
+            Ok(nalgebra::Point3::new(v[0], v[1], v[2]))
+        })
+        .collect()
+}
+
+fn cmd_field(
+    path: &Path,
+    step: usize,
+    out: Option<PathBuf>,
+    probe: Option<&str>,
+    set: &SetArgs,
+    quiet: bool,
+) -> CmdResult {
+    use gelcad::field::{design as fd, plot};
+    let loaded = load(Some(path), set)?;
+    if out.is_none() && probe.is_none() {
+        return Err(Failure::Input(
+            "error: gelcad field: give --out DIR (figure and grid CSV) and/or --probe \"x,y,z;...\""
+                .into(),
+        ));
+    }
+    let points = probe.map(parse_probe).transpose()?;
+    if points.as_ref().is_some_and(|p| p.is_empty()) {
+        return Err(Failure::Input("error: --probe: no points given".into()));
+    }
+    let design = &loaded.design;
+    if step == 0 || step > design.program.step.len() {
+        return Err(Failure::Input(format!(
+            "error: {}: --step {step}: the program has {} step(s), counted from 1",
+            loaded.source,
+            design.program.step.len()
+        )));
+    }
+    let index = step - 1;
+    let field =
+        fd::DesignField::from_design(design).map_err(|e| field_failure(&loaded.source, e))?;
+    let solver = field
+        .step(design, index)
+        .map_err(|e| field_failure(&loaded.source, e))?;
+    if let Some(points) = points {
+        let mut csv = String::from("x,y,z,phi,ix,iy,iz\n");
+        for p in &points {
+            let s = solver
+                .try_sample(p)
+                .map_err(|e| field_failure(&format!("{} --probe", loaded.source), e))?;
+            let i = s.current_density;
+            csv.push_str(&format!(
+                "{},{},{},{},{},{},{}\n",
+                p.x, p.y, p.z, s.phi, i.x, i.y, i.z
+            ));
+        }
+        print!("{csv}");
+    }
+    if let Some(dir) = out {
+        let plane = fd::default_plane(design);
+        let grid = plot::sample_grid(solver.as_ref(), &plane)
+            .map_err(|e| field_failure(&loaded.source, e))?;
+        let figure = fd::figure_for_step(design, &field, index, &plane)
+            .map_err(|e| field_failure(&loaded.source, e))?;
+        let png =
+            plot::render_png_bytes(&grid, &figure).map_err(|e| field_failure(&loaded.source, e))?;
+        let mut files = Artifacts::new();
+        files.add(format!("field-step{step}.png"), png);
+        files.add(
+            format!("field-step{step}.csv"),
+            plot::grid_csv(&grid).into_bytes(),
+        );
+        if !quiet {
+            eprintln!("{}: step {step}, {} solver", design.name, field.name());
+        }
+        write(&files, &dir, quiet)?;
+    }
+    Ok(())
 }

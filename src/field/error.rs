@@ -34,6 +34,8 @@ pub enum FieldError {
     Singular(String),
     #[error("bad uniform field: {0}")]
     BadUniform(String),
+    #[error("{0}")]
+    Design(String),
     #[error("plot: {0}")]
     Plot(String),
     #[error("cannot write {0}")]

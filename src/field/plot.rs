@@ -4,7 +4,7 @@
 //! deterministic.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Once;
 
 use nalgebra::{Point3, Vector3};
@@ -316,22 +316,8 @@ fn plot_err<E: std::fmt::Debug>(e: E) -> FieldError {
     FieldError::Plot(format!("{e:?}"))
 }
 
-/// A sibling temporary path with the same extension, so plotters picks the right encoder.
-fn temp_sibling(path: &Path) -> PathBuf {
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("tmp");
-    path.with_file_name(format!(".{name}.{}.tmp.{ext}", std::process::id()))
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FieldError> {
-    let tmp = temp_sibling(path);
-    let io = |e: std::io::Error| FieldError::Io(format!("{}: {e}", path.display()));
-    std::fs::write(&tmp, bytes).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io(e)
-    })
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FieldError> {
+    crate::output::write_atomic(path, bytes).map_err(|e| FieldError::Io(e.to_string()))
 }
 
 /// Writes the grid's CSV to `path` atomically.
@@ -341,17 +327,21 @@ pub fn write_csv(grid: &Grid, path: &Path) -> Result<(), FieldError> {
 
 /// Renders the figure to a PNG at `path` (atomically).
 pub fn render_png(grid: &Grid, figure: &Figure, path: &Path) -> Result<(), FieldError> {
+    write_atomic(path, &render_png_bytes(grid, figure)?)
+}
+
+/// Renders the figure to PNG bytes (for [`crate::output::Artifacts`]). plotters encodes only to
+/// files, so this draws into a private temporary file and reads it back.
+pub fn render_png_bytes(grid: &Grid, figure: &Figure) -> Result<Vec<u8>, FieldError> {
     register_font();
-    let tmp = temp_sibling(path);
-    let result = draw(grid, figure, &tmp);
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e);
-    }
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        FieldError::Io(format!("{}: {e}", path.display()))
-    })
+    static SEQ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = SEQ.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = std::env::temp_dir().join(format!("gelcad-field-{}-{n}.png", std::process::id()));
+    let result = draw(grid, figure, &tmp).and_then(|()| {
+        std::fs::read(&tmp).map_err(|e| FieldError::Io(format!("{}: {e}", tmp.display())))
+    });
+    let _ = std::fs::remove_file(&tmp);
+    result
 }
 
 fn draw(grid: &Grid, figure: &Figure, path: &Path) -> Result<(), FieldError> {
@@ -455,8 +445,10 @@ fn draw(grid: &Grid, figure: &Figure, path: &Path) -> Result<(), FieldError> {
         .get(((mags.len() as f64) * 0.9) as usize)
         .copied()
         .unwrap_or(0.0);
-    let stride_u = (nu / 20).max(1);
-    let stride_v = ((stride_u as f64 * du / dv).round() as usize).max(1);
+    // About 20 arrows across and at least 6 up, on a square pattern where the aspect allows.
+    let spacing = ((u1 - u0) / 20.0).min((v1 - v0) / 6.0);
+    let stride_u = ((spacing / du).round() as usize).max(1);
+    let stride_v = ((spacing / dv).round() as usize).max(1);
     let cell = (stride_u as f64 * du).min(stride_v as f64 * dv);
     if i_ref > 0.0 {
         let mut arrows = Vec::new();
@@ -522,11 +514,14 @@ fn draw(grid: &Grid, figure: &Figure, path: &Path) -> Result<(), FieldError> {
         );
         let cx = poly.iter().map(|p| p.0).sum::<f64>() / poly.len() as f64;
         let sign = match e.polarity {
-            Polarity::Anode => "(+)",
-            Polarity::Cathode => "(−)",
-            Polarity::Neutral => "(0)",
+            Polarity::Anode => "+",
+            Polarity::Cathode => "−",
+            Polarity::Neutral => "",
         };
-        let text = format!("{} {sign}", e.label);
+        let text = format!("{}{sign}", e.label);
+        if cx < u0 || cx > u1 || top.1 > v1 {
+            continue;
+        }
         // Centred above the plate; ~7 px per character at this size.
         let half_text = 3.5 * text.chars().count() as f64 * (u1 - u0) / plot_w;
         chart

@@ -1,0 +1,435 @@
+//! From a design file to the field solver: the `[electrodes]` section becomes a [`Layout`], a
+//! program step a voltage pattern, `[field]` the solver choice, discretisation and image planes.
+
+use nalgebra::{Point3, Vector3};
+
+use super::csm2d::Csm2d;
+use super::csm3d::Csm3d;
+use super::images::ImagePlanes;
+use super::layout::{Discretisation, Electrode, Layout, Plate, Potential};
+use super::plot::{Figure, PlotPlane, plot_electrodes};
+use super::uniform::UniformField;
+use super::{FieldError, FieldSolver};
+use crate::design::{Design, Electrodes, FieldSolverChoice, Level, WorldAxis};
+
+fn unit(a: WorldAxis) -> Vector3<f64> {
+    Vector3::from(a.unit())
+}
+
+fn design_err(msg: String) -> FieldError {
+    FieldError::Design(msg)
+}
+
+/// The design's physical electrodes as a field layout (`None` for an ideal uniform field).
+/// Labels are the book's: "1".."n", or "E11".."Erc" for matrices.
+pub fn layout_from_design(design: &Design) -> Result<Option<Layout>, FieldError> {
+    if let Electrodes::Uniform(_) = design.electrodes {
+        return Ok(None);
+    }
+    let mut electrodes = Vec::new();
+    for b in design.electrodes.plates() {
+        if b.cylinder_radius.is_some() {
+            return Err(design_err(format!(
+                "electrodes: cylinder electrode {} is not supported by the field solver yet \
+                 (plates only)",
+                b.label
+            )));
+        }
+        // The box's two largest half extents are the plate; its normal axis the thickness.
+        let n = match b.normal {
+            WorldAxis::X => 0,
+            WorldAxis::Y => 1,
+            WorldAxis::Z => 2,
+        };
+        let mut half_u = Vector3::zeros();
+        let mut half_v = Vector3::zeros();
+        let others: Vec<usize> = (0..3).filter(|&k| k != n).collect();
+        half_u[others[0]] = b.half[others[0]];
+        half_v[others[1]] = b.half[others[1]];
+        electrodes.push(Electrode::plate(
+            b.label.clone(),
+            Plate {
+                center: Point3::from(b.center),
+                half_u,
+                half_v,
+                thickness: 2.0 * b.half[n],
+            },
+        ));
+    }
+    let mut layout = Layout::new(electrodes);
+    // Design files state S/m; the solver works in S/mm.
+    layout.conductivity = design.solution.conductivity / 1000.0;
+    layout.validate()?;
+    Ok(Some(layout))
+}
+
+/// The voltage pattern of program step `index` (0-based), one entry per layout electrode.
+pub fn pattern_from_step(design: &Design, index: usize) -> Result<Vec<Potential>, FieldError> {
+    let step = step(design, index)?;
+    let n = design.electrodes.plates().len();
+    let default = match step.default {
+        Level::Volts(v) => Potential::Fixed(v),
+        Level::Float => Potential::Floating,
+    };
+    let mut pattern = vec![default; n];
+    for (key, v) in &step.voltages {
+        let i = design
+            .electrodes
+            .index_of(key)
+            .map_err(|m| design_err(format!("program.step[{}].voltages.{key}: {m}", index + 1)))?;
+        if !v.is_finite() {
+            return Err(design_err(format!(
+                "program.step[{}].voltages.{key}: voltage must be finite, got {v}",
+                index + 1
+            )));
+        }
+        pattern[i] = Potential::Fixed(*v);
+    }
+    Ok(pattern)
+}
+
+fn step(design: &Design, index: usize) -> Result<&crate::design::Step, FieldError> {
+    design.program.step.get(index).ok_or_else(|| {
+        design_err(format!(
+            "step {} does not exist: the program has {} step(s), counted from 1",
+            index + 1,
+            design.program.step.len()
+        ))
+    })
+}
+
+/// `[field]` spacing and set-back over the solver defaults. `spacing` is the contour spacing
+/// in 2-D and the patch size in 3-D: both are the distance between collocation points.
+pub fn discretisation_from_design(design: &Design) -> Discretisation {
+    let mut d = Discretisation::default();
+    if let Some(s) = design.field.spacing {
+        d.spacing = s;
+        d.patch_size = s;
+    }
+    if let Some(r) = design.field.setback {
+        d.setback_ratio = r;
+    }
+    d
+}
+
+/// `[field]` insulating floor (z = 0) and water surface.
+pub fn planes_from_design(design: &Design) -> ImagePlanes {
+    ImagePlanes {
+        floor: design.field.insulating_floor.then_some(0.0),
+        surface: design.field.surface_height,
+        ..ImagePlanes::default()
+    }
+}
+
+/// A design's field, factorised once; [`DesignField::step`] gives each step's solver.
+#[derive(Debug, Clone)]
+pub enum DesignField {
+    /// Infinite plates normal to `axis`, `gap` apart (needed for voltage steps).
+    Uniform {
+        axis: Vector3<f64>,
+        gap: Option<f64>,
+        conductivity: f64,
+    },
+    Csm2d(Box<Csm2d>),
+    Csm3d(Box<Csm3d>),
+}
+
+impl DesignField {
+    /// Chooses and factorises the solver `[field] solver` asks for; "auto" takes the uniform
+    /// field for `kind = "uniform"`, the book's 2-D model for strip arrays, and 3-D otherwise
+    /// (finite plates, matrices).
+    pub fn from_design(design: &Design) -> Result<DesignField, FieldError> {
+        let sigma = design.solution.conductivity / 1000.0;
+        let choice = design.field.solver;
+        let disc = discretisation_from_design(design);
+        let planes = planes_from_design(design);
+        match (&design.electrodes, choice) {
+            (Electrodes::Uniform(u), FieldSolverChoice::Auto | FieldSolverChoice::Uniform) => {
+                Ok(DesignField::Uniform {
+                    axis: unit(u.axis),
+                    gap: u.gap,
+                    conductivity: sigma,
+                })
+            }
+            (Electrodes::Uniform(_), _) => Err(design_err(
+                "field.solver: electrodes.kind = \"uniform\" has no electrodes to simulate; \
+                 use solver = \"auto\" or \"uniform\""
+                    .into(),
+            )),
+            (Electrodes::Parallel(p), FieldSolverChoice::Uniform) => Ok(DesignField::Uniform {
+                axis: unit(p.axis),
+                gap: Some(p.gap),
+                conductivity: sigma,
+            }),
+            (_, FieldSolverChoice::Uniform) => Err(design_err(
+                "field.solver = \"uniform\" needs electrodes.kind = \"uniform\" or \"parallel\""
+                    .into(),
+            )),
+            (e, choice) => {
+                let layout = layout_from_design(design)?.ok_or(FieldError::EmptyLayout)?;
+                let two_d = match choice {
+                    FieldSolverChoice::Csm2d => true,
+                    FieldSolverChoice::Csm3d => false,
+                    _ => matches!(e, Electrodes::Array(_)),
+                };
+                if two_d {
+                    let axis = long_axis(e);
+                    Ok(DesignField::Csm2d(Box::new(Csm2d::strips(
+                        layout, axis, &disc, planes,
+                    )?)))
+                } else {
+                    Ok(DesignField::Csm3d(Box::new(Csm3d::plates(
+                        layout, &disc, planes,
+                    )?)))
+                }
+            }
+        }
+    }
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            DesignField::Uniform { .. } => "uniform",
+            DesignField::Csm2d(_) => "csm2d",
+            DesignField::Csm3d(_) => "csm3d",
+        }
+    }
+
+    /// The layout (none for a uniform field).
+    pub fn layout(&self) -> Option<&Layout> {
+        match self {
+            DesignField::Uniform { .. } => None,
+            DesignField::Csm2d(s) => Some(s.layout()),
+            DesignField::Csm3d(s) => Some(s.layout()),
+        }
+    }
+
+    /// The field of program step `index` (0-based).
+    pub fn step<'a>(
+        &'a self,
+        design: &Design,
+        index: usize,
+    ) -> Result<Box<dyn FieldSolver + 'a>, FieldError> {
+        match self {
+            DesignField::Uniform {
+                axis,
+                gap,
+                conductivity,
+            } => {
+                let s = step(design, index)?;
+                let at = |k: &str| format!("program.step[{}].{k}", index + 1);
+                let field = match (s.current_density, s.voltage) {
+                    (Some(_), Some(_)) => {
+                        return Err(design_err(format!(
+                            "{}: give current_density or voltage, not both",
+                            at("current_density")
+                        )));
+                    }
+                    // Positive: the +axis plate is the anode, so the current flows toward −axis.
+                    (Some(c), None) => {
+                        UniformField::galvanostatic(-axis * c, *conductivity, Point3::origin())?
+                    }
+                    (None, Some(v)) => {
+                        let g = gap.ok_or_else(|| {
+                            design_err(format!(
+                                "{}: a voltage step needs electrodes.gap",
+                                at("voltage")
+                            ))
+                        })?;
+                        UniformField::from_voltage(
+                            v,
+                            0.0,
+                            g,
+                            *axis,
+                            Point3::origin(),
+                            *conductivity,
+                        )?
+                    }
+                    (None, None) => UniformField::galvanostatic(
+                        Vector3::zeros(),
+                        *conductivity,
+                        Point3::origin(),
+                    )?,
+                };
+                Ok(Box::new(field))
+            }
+            DesignField::Csm2d(s) => Ok(Box::new(
+                s.with_pattern(&pattern_from_step(design, index)?)?,
+            )),
+            DesignField::Csm3d(s) => Ok(Box::new(
+                s.with_pattern(&pattern_from_step(design, index)?)?,
+            )),
+        }
+    }
+}
+
+/// The strips' long axis for the 2-D model: y for arrays (strips run along y), the plates'
+/// longer in-plane extent for a parallel pair, y otherwise.
+fn long_axis(e: &Electrodes) -> Vector3<f64> {
+    match e {
+        Electrodes::Parallel(p) => {
+            let others: Vec<usize> = (0..3).filter(|&k| unit(p.axis)[k] == 0.0).collect();
+            let k = if p.size[1] >= p.size[0] {
+                others[1]
+            } else {
+                others[0]
+            };
+            let mut v = Vector3::zeros();
+            v[k] = 1.0;
+            v
+        }
+        _ => Vector3::y(),
+    }
+}
+
+/// The figure's plane for a design, as the book draws it: a vertical x–z section through the
+/// electrodes and the gel for arrays and matrices (at the gel's y, snapped to the nearest
+/// electrode row), the plane spanned by the field axis and the plates' first in-plane axis for
+/// pairs and uniform fields.
+pub fn default_plane(design: &Design) -> PlotPlane {
+    let gel = gel_bounds(design);
+    let plates = design.electrodes.plates();
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for b in &plates {
+        for k in 0..3 {
+            lo[k] = lo[k].min(b.min()[k]);
+            hi[k] = hi[k].max(b.max()[k]);
+        }
+    }
+    if let Some((gl, gh)) = gel {
+        for k in 0..3 {
+            lo[k] = lo[k].min(gl[k]);
+            hi[k] = hi[k].max(gh[k]);
+        }
+    }
+    let (u, v, iu, iv, origin_k, origin) = match &design.electrodes {
+        Electrodes::Uniform(un) => {
+            let a = unit(un.axis);
+            let half = un.gap.unwrap_or(30.0) / 2.0;
+            let ia = a.iamax();
+            let iu = if ia == 0 { 1 } else { 0 };
+            lo[ia] = lo[ia].min(-half);
+            hi[ia] = hi[ia].max(half);
+            lo[iu] = lo[iu].min(-half);
+            hi[iu] = hi[iu].max(half);
+            let mut u = Vector3::zeros();
+            u[iu] = 1.0;
+            let third = 3 - ia - iu;
+            (
+                u,
+                a,
+                iu,
+                ia,
+                third,
+                gel.map(|(l, h)| 0.5 * (l[third] + h[third])).unwrap_or(0.0),
+            )
+        }
+        Electrodes::Parallel(p) => {
+            let a = unit(p.axis);
+            let ia = a.iamax();
+            let iu = (0..3).find(|&k| k != ia).unwrap_or(0);
+            let mut u = Vector3::zeros();
+            u[iu] = 1.0;
+            let third = 3 - ia - iu;
+            (
+                u,
+                a,
+                iu,
+                ia,
+                third,
+                gel.map(|(l, h)| 0.5 * (l[third] + h[third]))
+                    .unwrap_or(p.center[third]),
+            )
+        }
+        _ => {
+            let want = gel.map(|(l, h)| 0.5 * (l[1] + h[1])).unwrap_or(0.0);
+            let y = plates
+                .iter()
+                .map(|b| b.center[1])
+                .min_by(|a, b| (a - want).abs().total_cmp(&(b - want).abs()))
+                .unwrap_or(want);
+            (Vector3::x(), Vector3::z(), 0, 2, 1, y)
+        }
+    };
+    // The floor (z = 0) belongs in a vertical section: the gel lies on it.
+    if iv == 2 {
+        lo[2] = lo[2].min(0.0);
+    }
+    let pad_u = 0.15 * (hi[iu] - lo[iu]).max(10.0);
+    let pad_v = 0.12 * (hi[iv] - lo[iv]).max(10.0);
+    let (mut u0, mut u1) = (lo[iu] - pad_u, hi[iu] + pad_u);
+    // A long array would dwarf a 16 mm gel: frame the gel with what acts on it, about the
+    // electrodes' height to either side.
+    if let Some((gl, gh)) = gel
+        && iv == 2
+    {
+        let reach = (1.5 * (hi[2] - lo[2].max(0.0))).max(15.0);
+        u0 = u0.max(gl[iu] - reach);
+        u1 = u1.min(gh[iu] + reach);
+    }
+    let (v0, v1) = (
+        if iv == 2 {
+            lo[2].max(0.0) - 0.5
+        } else {
+            lo[iv] - pad_v
+        },
+        hi[iv] + pad_v,
+    );
+    let mut o = Point3::origin();
+    o[origin_k] = origin;
+    let names = ["x (mm)", "y (mm)", "z (mm)"];
+    let nu = 241;
+    let nv = (((v1 - v0) / (u1 - u0) * 240.0).round() as usize).clamp(60, 400) + 1;
+    PlotPlane {
+        origin: o,
+        u,
+        v,
+        u_range: (u0, u1),
+        v_range: (v0, v1),
+        nu,
+        nv,
+        u_label: names[iu].into(),
+        v_label: names[iv].into(),
+    }
+}
+
+/// The gel's world bounding box, when its geometry resolves.
+fn gel_bounds(design: &Design) -> Option<([f64; 3], [f64; 3])> {
+    let shape = crate::geometry::GelShape::from_gel(&design.gel).ok()?;
+    let frame = crate::geometry::Frame::of(&design.gel.placement, &shape).ok()?;
+    Some(frame.world_bounds(&shape))
+}
+
+/// Title, electrodes in their step's polarity and the gel's bounding box cut by the plane.
+pub fn figure_for_step(
+    design: &Design,
+    field: &DesignField,
+    index: usize,
+    plane: &PlotPlane,
+) -> Result<Figure, FieldError> {
+    let electrodes = match field.layout() {
+        Some(layout) => plot_electrodes(layout, &pattern_from_step(design, index)?),
+        None => Vec::new(),
+    };
+    let gel_outline = gel_bounds(design).map(|(lo, hi)| {
+        let iu = plane.u.iamax();
+        let iv = plane.v.iamax();
+        let (ou, ov) = (plane.origin[iu], plane.origin[iv]);
+        vec![
+            (lo[iu] - ou, lo[iv] - ov),
+            (hi[iu] - ou, lo[iv] - ov),
+            (hi[iu] - ou, hi[iv] - ov),
+            (lo[iu] - ou, hi[iv] - ov),
+        ]
+    });
+    Ok(Figure {
+        title: format!(
+            "{} — step {} — {} field: φ (V) and current density",
+            design.name,
+            index + 1,
+            field.name()
+        ),
+        electrodes,
+        gel_outline,
+    })
+}

@@ -1,0 +1,137 @@
+//! `gelcad field`: probe CSV on stdout, figure and grid CSV in --out, exit codes for bad input.
+
+use std::process::{Command, Output};
+
+fn gelcad(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gelcad"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("gelcad runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Reference: the galvanostat sets i directly: 0.1 mA/mm² with the +y plate the anode flows
+/// toward −y (SPEC 2.1, design beam-uniform), exact to rounding.
+#[test]
+fn probe_uniform_field() {
+    let o = gelcad(&[
+        "field",
+        "designs/beam-uniform.toml",
+        "--probe",
+        "0,0,0; 1,2,3",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines[0], "x,y,z,phi,ix,iy,iz");
+    assert_eq!(lines.len(), 3);
+    let row: Vec<f64> = lines[2].split(',').map(|c| c.parse().unwrap()).collect();
+    assert_eq!(&row[..3], &[1.0, 2.0, 3.0]);
+    assert!(
+        (row[5] + 0.1).abs() < 1e-12 && row[4] == 0.0 && row[6] == 0.0,
+        "{row:?}"
+    );
+}
+
+/// Reference: under an anode of the checkerboard the potential is positive and the current
+/// leaves the electrode downward (SPEC 2.1: current flows from anode to cathode).
+#[test]
+fn probe_matrix_under_anode_and_bad_points() {
+    // E11 (+10 V) is centred at (−22.5, 22.5, 15).
+    let o = gelcad(&[
+        "field",
+        "designs/starfish-checkerboard.toml",
+        "--probe",
+        "-22.5,22.5,12",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    let row: Vec<f64> = out
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|c| c.parse().unwrap())
+        .collect();
+    assert!(row[3] > 1.0 && row[6] < 0.0, "{row:?}");
+
+    let inside = gelcad(&[
+        "field",
+        "designs/starfish-checkerboard.toml",
+        "--probe",
+        "-22.5,22.5,15",
+    ]);
+    assert_eq!(inside.status.code(), Some(2));
+    assert!(
+        stderr(&inside).contains("is inside electrode E11"),
+        "{}",
+        stderr(&inside)
+    );
+
+    let syntax = gelcad(&[
+        "field",
+        "designs/starfish-checkerboard.toml",
+        "--probe",
+        "1,2",
+    ]);
+    assert_eq!(syntax.status.code(), Some(2));
+    assert!(
+        stderr(&syntax).contains("--probe: point 1 `1,2`"),
+        "{}",
+        stderr(&syntax)
+    );
+
+    let step = gelcad(&[
+        "field",
+        "designs/starfish-checkerboard.toml",
+        "--step",
+        "9",
+        "--probe",
+        "0,0,0",
+    ]);
+    assert_eq!(step.status.code(), Some(2));
+    assert!(
+        stderr(&step).contains("--step 9: the program has 1 step(s)"),
+        "{}",
+        stderr(&step)
+    );
+
+    let none = gelcad(&["field", "designs/starfish-checkerboard.toml"]);
+    assert_eq!(none.status.code(), Some(2));
+}
+
+/// The figure and grid are written to --out, and the same design gives the same bytes.
+#[test]
+fn out_writes_deterministic_figure_and_grid() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    for d in [&a, &b] {
+        let o = gelcad(&[
+            "field",
+            "designs/starfish-checkerboard.toml",
+            "--out",
+            d.to_str().unwrap(),
+            "-q",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    for name in ["field-step1.png", "field-step1.csv"] {
+        let (x, y) = (
+            std::fs::read(a.join(name)).unwrap(),
+            std::fs::read(b.join(name)).unwrap(),
+        );
+        assert!(!x.is_empty());
+        assert_eq!(x, y, "{name} differs between runs");
+    }
+    let csv = std::fs::read_to_string(a.join("field-step1.csv")).unwrap();
+    assert!(csv.starts_with("u,v,x,y,z,phi,ix,iy,iz\n"));
+    assert!(!csv.to_lowercase().contains("nan"));
+}
