@@ -388,3 +388,35 @@ pub fn graded_cuts(len: f64, h: f64, levels: u32) -> Vec<f64> {
     cuts.dedup_by(|a, b| (*a - *b).abs() < 1e-12 * len);
     cuts
 }
+
+#[cfg(test)]
+mod tests {
+    use super::graded_cuts;
+
+    /// The cuts span the edge exactly, increase, and the corner segments are h / 2^levels.
+    #[test]
+    fn graded_cuts_cover_the_edge() {
+        for (len, h, levels) in [
+            (30.0, 0.1, 5),
+            (0.2, 0.1, 5),
+            (4.0, 0.1, 3),
+            (10.0, 5.0, 0),
+            (0.05, 0.1, 2),
+        ] {
+            let c = graded_cuts(len, h, levels);
+            assert_eq!(c[0], 0.0);
+            assert!(
+                (c[c.len() - 1] - len).abs() < 1e-12,
+                "{len} {h} {levels}: {c:?}"
+            );
+            assert!(c.windows(2).all(|w| w[1] > w[0]), "{c:?}");
+            if len >= 2.0 * h {
+                let first = c[1] - c[0];
+                assert!(
+                    (first - h / f64::from(1u32 << levels)).abs() < 1e-12,
+                    "{first}"
+                );
+            }
+        }
+    }
+}

@@ -106,8 +106,8 @@ impl PatchKernel {
     }
 
     /// Point charge plus the rectangle's quadrupole: the octupole vanishes by symmetry, so the
-    /// error falls like (size/distance)⁴ — ~0.5 % of the field at 1.5 diagonals for the long
-    /// thin rim patches, far less for square ones — at a fraction of the closed form's cost.
+    /// error falls like (size/distance)⁴ — ~1 % of the field at 1.5 diagonals along a long thin
+    /// rim patch, far less for square ones — at a fraction of the closed form's cost.
     #[inline]
     fn quadrupole(s: &Patch, d: &Vector3<f64>, with_field: bool) -> (f64, Vector3<f64>) {
         let n = s.e1.cross(&s.e2);
@@ -347,4 +347,74 @@ fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Reference: direct midpoint quadrature (400 × 400) of a uniformly charged 2 × 1 patch;
+    /// the closed form agrees to 1e-3 (the quadrature's own error) near and on the patch plane.
+    #[test]
+    fn closed_form_matches_quadrature() {
+        let s = Patch {
+            center: Point3::origin(),
+            e1: Vector3::x(),
+            e2: Vector3::y(),
+            a: 1.0,
+            b: 0.5,
+        };
+        for p in [
+            Point3::new(0.3, 0.2, 0.4),
+            Point3::new(1.5, 0.2, 0.0),
+            Point3::new(2.0, 1.0, -1.0),
+        ] {
+            let n = 400;
+            let (mut q, mut ef) = (0.0, Vector3::zeros());
+            for i in 0..n {
+                for j in 0..n {
+                    let x = -1.0 + 2.0 * (i as f64 + 0.5) / n as f64;
+                    let y = -0.5 + (j as f64 + 0.5) / n as f64;
+                    let d = p - Point3::new(x, y, 0.0);
+                    let r = d.norm();
+                    q += 1.0 / r / (n * n) as f64;
+                    ef += d / (r * r * r) / (n * n) as f64;
+                }
+            }
+            let (x, y, z) = PatchKernel::local(&s, &p);
+            let ph = PatchKernel::near_potential(&s, x, y, z);
+            let e = PatchKernel::near_field(&s, x, y, z);
+            assert!((ph - q).abs() < 1e-3 * q, "{p:?}: {ph} vs {q}");
+            assert!((e - ef).norm() < 1e-3 * ef.norm(), "{p:?}: {e:?} vs {ef:?}");
+        }
+    }
+
+    /// The quadrupole zone agrees with the closed form to 1.5 % of the field at 1.5 diagonals
+    /// for a long thin rim patch (the worst case, along its length: (a/d)⁴ ≈ 1 %).
+    #[test]
+    fn quadrupole_zone_is_accurate() {
+        let s = Patch {
+            center: Point3::origin(),
+            e1: Vector3::x(),
+            e2: Vector3::z(),
+            a: 2.5,
+            b: 0.05,
+        };
+        let diag = 2.0 * (s.a * s.a + s.b * s.b).sqrt();
+        for dir in [
+            Vector3::new(1.0, 0.2, 0.1),
+            Vector3::new(0.3, 1.0, -0.5),
+            Vector3::new(0.0, 0.0, 1.0),
+        ] {
+            let d = dir.normalize() * (1.5 * diag);
+            let p = Point3::from(d);
+            let (x, y, z) = PatchKernel::local(&s, &p);
+            let exact = PatchKernel::near_field(&s, x, y, z);
+            let (_, approx) = PatchKernel::quadrupole(&s, &d, true);
+            assert!(
+                (approx - exact).norm() < 5e-3 * exact.norm(),
+                "{dir:?}: {approx:?} vs {exact:?}"
+            );
+        }
+    }
 }

@@ -144,3 +144,30 @@ impl ImagePlanes {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The two-plane image set is mirror-symmetric about the floor (so i_z = 0 there exactly)
+    /// and has 4·pairs + 2 members.
+    #[test]
+    fn two_plane_images_symmetric_about_floor() {
+        let planes = ImagePlanes {
+            floor: Some(0.0),
+            surface: Some(30.0),
+            pairs: 3,
+        };
+        let maps = planes.maps();
+        assert_eq!(maps.len(), 4 * 3 + 2);
+        let z0 = 12.5;
+        let mut zs: Vec<f64> = maps.iter().map(|m| m.apply(z0)).collect();
+        let mut mirrored: Vec<f64> = zs.iter().map(|z| -z).collect();
+        zs.sort_by(|a, b| a.total_cmp(b));
+        mirrored.sort_by(|a, b| a.total_cmp(b));
+        for (a, b) in zs.iter().zip(&mirrored) {
+            assert!((a - b).abs() < 1e-12);
+        }
+        assert!(zs.contains(&z0) && zs.contains(&(60.0 - z0)));
+    }
+}
