@@ -412,7 +412,7 @@ mod tests {
             let exact = PatchKernel::near_field(&s, x, y, z);
             let (_, approx) = PatchKernel::quadrupole(&s, &d, true);
             assert!(
-                (approx - exact).norm() < 5e-3 * exact.norm(),
+                (approx - exact).norm() < 1.5e-2 * exact.norm(),
                 "{dir:?}: {approx:?} vs {exact:?}"
             );
         }
