@@ -177,7 +177,12 @@ fn main() -> ExitCode {
             out,
             set,
         } => cmd_sweep(&design, &param, &values, &out, &set, quiet),
-        Command::Fit { .. } => missing("fit", "issue [kinematic]"),
+        Command::Fit {
+            obs,
+            design,
+            out,
+            one_point,
+        } => cmd_fit(&obs, design.as_deref(), &out, one_point.as_deref(), quiet),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,
@@ -333,6 +338,73 @@ fn cmd_run(path: Option<&Path>, out: Option<PathBuf>, set: &SetArgs, quiet: bool
             dir.display()
         )))
     }
+}
+
+/// `gelcad fit`: identifies a and d (or a alone, --one-point) and writes fit.json and
+/// material.toml (the snippet to paste into a design).
+fn cmd_fit(
+    obs: &Path,
+    design: Option<&Path>,
+    out: &Path,
+    one_point: Option<&str>,
+    quiet: bool,
+) -> CmdResult {
+    use gelcad::chem::identify::{self, FitError, FitOptions, Observations, OnePoint};
+    let loaded = match design {
+        Some(p) => Some(load(Some(p), &SetArgs::default())?),
+        None => None,
+    };
+    let point = one_point
+        .map(OnePoint::parse)
+        .transpose()
+        .map_err(|e| Failure::Input(format!("error: {e}")))?;
+    // With --one-point the series is not needed; read it anyway only when it is given and exists.
+    let observations = if point.is_some() && !obs.exists() {
+        Observations {
+            t: Vec::new(),
+            observed: identify::Observed::TipAngle(Vec::new()),
+            source: obs.display().to_string(),
+        }
+    } else {
+        Observations::read(obs).map_err(|e| Failure::Input(format!("error: {e}")))?
+    };
+    let report = identify::fit(
+        &observations,
+        loaded.as_ref(),
+        &FitOptions { one_point: point },
+    )
+    .map_err(|e| match e {
+        FitError::Csv { .. } | FitError::Io { .. } | FitError::OnePoint(_) => {
+            Failure::Input(format!("error: {e}"))
+        }
+        other => Failure::Run(format!("error: gelcad fit: {other}")),
+    })?;
+    if !quiet {
+        eprintln!(
+            "{} fit on {} ({} samples): a = {:.4e} ± {:.1e}, d = {:.4e} ± {:.1e} (half-life {:.0} s)",
+            report.method,
+            report.design,
+            report.samples,
+            report.adsorption,
+            report.adsorption_uncertainty,
+            report.dissociation,
+            report.dissociation_uncertainty,
+            report.half_life
+        );
+        for n in &report.notes {
+            eprintln!("  note: {n}");
+        }
+        eprint!("{}", report.material_snippet);
+    }
+    let json = serde_json::to_vec_pretty(&report)
+        .map_err(|e| Failure::Run(format!("error: cannot encode fit.json: {e}")))?;
+    let mut files = Artifacts::new();
+    files.add("fit.json", json);
+    files.add(
+        "material.toml",
+        report.material_snippet.clone().into_bytes(),
+    );
+    write(&files, out, quiet)
 }
 
 /// Final observables of several results as CSV: one row per design, one column per observable.
