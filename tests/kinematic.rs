@@ -366,3 +366,35 @@ fn runs_are_deterministic() {
     assert_eq!(a.series, b.series);
     assert_eq!(a.snapshots, b.snapshots);
 }
+
+/// SPEC 6.2: each letter design (the best of 256 strings × 12 intervals found by
+/// examples/letters.rs) scores higher on its own letter's performance function than every
+/// other letter design does, and reproduces the score written in its comment to 1e-4.
+#[test]
+fn letter_designs_score_best_on_their_own_letter() {
+    use gelcad::control::shape::Letter;
+    let names = ["letter-c", "letter-s", "letter-e", "letter-j", "letter-l"];
+    let finals: Vec<Vec<f64>> = names
+        .iter()
+        .map(|n| run(n, &[]).snapshots.last().unwrap().values["tangent_angle"].clone())
+        .collect();
+    for (k, letter) in Letter::ALL.iter().enumerate() {
+        let own = letter.score(&finals[k]);
+        for (j, other) in finals.iter().enumerate() {
+            if j != k {
+                assert!(own > letter.score(other), "{} beaten by {}", names[k], names[j]);
+            }
+        }
+        let text = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("designs/{}.toml", names[k])),
+        )
+        .unwrap();
+        let written: f64 = text
+            .split("score ")
+            .nth(1)
+            .and_then(|s| s.split(';').next())
+            .and_then(|s| s.trim().parse().ok())
+            .expect("score in the comment");
+        assert!((own - written).abs() < 1e-4, "{}: {own} vs {written}", names[k]);
+    }
+}

@@ -316,12 +316,15 @@ impl KinematicModel {
 
     /// World z of the centre line's midpoint (half the free length from the clamp), mm.
     pub fn center_height(&self) -> f64 {
-        let pts = self.points();
+        let g = &self.geometry;
         let n = self.links();
         let half = 0.5 * n as f64;
         let j = (half.floor() as usize).min(n - 1);
         let f = half - j as f64;
-        pts[j][2] * (1.0 - f) + pts[j + 1][2] * f
+        // Height of the point at the start of link j, plus the fraction f of link j.
+        let rise = |k: usize| g.link_length * (self.cos[k] * g.tangent[2] + self.sin[k] * g.normal[2]);
+        let start: f64 = (0..j).map(rise).sum();
+        g.root[2] + start + f * rise(j)
     }
 
     /// Distance from the clamp edge to the tip, mm.
