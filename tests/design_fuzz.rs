@@ -106,6 +106,9 @@ const KEYS: &[&str] = &[
 /// One random mutation of `text` (as bytes: some mutations break UTF-8 on purpose).
 fn mutate(rng: &mut Rng, text: &str) -> Vec<u8> {
     let lines: Vec<&str> = text.lines().collect();
+    if lines.is_empty() {
+        return format!("{} = {}\n", rng.pick(KEYS), rng.pick(VALUES)).into_bytes();
+    }
     let line = rng.below(lines.len());
     let mut out: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
     match rng.below(9) {
