@@ -178,3 +178,80 @@ fn run_without_design_uses_the_embedded_default() {
         assert!(!name.starts_with('.'), "left {name}");
     }
 }
+
+/// `result.json` with the one wall-clock field removed.
+fn without_wall_seconds(text: &str) -> String {
+    text.lines()
+        .filter(|l| !l.trim_start().starts_with("\"wall_seconds\""))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn same_input_same_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    for out in ["a", "b"] {
+        let o = gelcad(
+            &["run", "-q", "--out", out, "--set", "simulate.duration=30"],
+            dir.path(),
+        );
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    }
+    let mut names: Vec<_> = std::fs::read_dir(dir.path().join("a"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    names.sort();
+    assert!(names.len() >= 5, "{names:?}");
+    for n in names {
+        let a = std::fs::read(dir.path().join("a").join(&n)).unwrap();
+        let b = std::fs::read(dir.path().join("b").join(&n)).unwrap();
+        if n == "result.json" {
+            let (a, b) = (String::from_utf8(a).unwrap(), String::from_utf8(b).unwrap());
+            assert_eq!(without_wall_seconds(&a), without_wall_seconds(&b));
+        } else {
+            assert!(a == b, "{n:?} differs between identical runs");
+        }
+    }
+}
+
+#[test]
+fn simulate_records_the_model_its_reason_and_the_overrides() {
+    let dir = tempfile::tempdir().unwrap();
+    let design = repo().join("designs/beam-uniform.toml");
+    let o = gelcad(
+        &[
+            "simulate",
+            design.to_str().unwrap(),
+            "--out",
+            "o",
+            "-q",
+            "--set",
+            "material.adsorption=2.4e-2",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = std::fs::read_to_string(dir.path().join("o/result.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["model"], "kinematic");
+    assert!(v["model_reason"].as_str().unwrap().contains("clamped"));
+    assert_eq!(v["overrides"][0], "material.adsorption=2.4e-2");
+    let times = v["times"].as_array().unwrap();
+    for key in [
+        "tip_x",
+        "tip_y",
+        "tip_z",
+        "tip_angle",
+        "center_height",
+        "end_to_end",
+    ] {
+        assert_eq!(
+            v["series"][key].as_array().unwrap().len(),
+            times.len(),
+            "{key}"
+        );
+        assert!(v["final"][key].is_number(), "{key}");
+    }
+    assert!(v["wall_seconds"].is_number());
+}

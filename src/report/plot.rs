@@ -55,9 +55,11 @@ pub fn plot_series(result: &SimResult, names: &[&str], title: &str) -> Result<Ve
     // A series that never changes (tip_z of a strip bending in x-y) would only waste a panel.
     let varies = |n: &str| {
         result.series.get(n).is_some_and(|s| {
-            let (lo, hi) = s.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                (a.min(*v), b.max(*v))
-            });
+            let (lo, hi) = s
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                    (a.min(*v), b.max(*v))
+                });
             hi - lo > 1e-9
         })
     };
