@@ -50,7 +50,10 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let write = args.iter().any(|a| a == "--write");
     let intervals: Vec<f64> = match args.iter().position(|a| a == "--intervals") {
-        Some(k) => args[k + 1].split(',').map(|s| s.parse().expect("interval")).collect(),
+        Some(k) => args[k + 1]
+            .split(',')
+            .map(|s| s.parse().expect("interval"))
+            .collect(),
         None => (1..=12).map(|k| 10.0 * k as f64).collect(),
     };
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -70,7 +73,10 @@ fn main() {
             }
         }
     }
-    println!("letter  score     string    interval  runs={}", intervals.len() * 256);
+    println!(
+        "letter  score     string    interval  runs={}",
+        intervals.len() * 256
+    );
     for (k, letter) in Letter::ALL.iter().enumerate() {
         let (f, code, interval) = best[k];
         let s = symbol_string(&symbols(code, SYMBOLS));
@@ -78,7 +84,10 @@ fn main() {
         if write {
             let theta = final_angles(&base, &scene, code, interval);
             let text = design_text(*letter, &s, interval, f, &theta, &intervals);
-            let path = root.join(format!("designs/letter-{}.toml", letter.name().to_lowercase()));
+            let path = root.join(format!(
+                "designs/letter-{}.toml",
+                letter.name().to_lowercase()
+            ));
             std::fs::write(&path, text).expect("write design");
             println!("        wrote {}", path.display());
         }

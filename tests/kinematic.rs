@@ -382,7 +382,12 @@ fn letter_designs_score_best_on_their_own_letter() {
         let own = letter.score(&finals[k]);
         for (j, other) in finals.iter().enumerate() {
             if j != k {
-                assert!(own > letter.score(other), "{} beaten by {}", names[k], names[j]);
+                assert!(
+                    own > letter.score(other),
+                    "{} beaten by {}",
+                    names[k],
+                    names[j]
+                );
             }
         }
         let text = std::fs::read_to_string(
@@ -395,6 +400,42 @@ fn letter_designs_score_best_on_their_own_letter() {
             .and_then(|s| s.split(';').next())
             .and_then(|s| s.trim().parse().ok())
             .expect("score in the comment");
-        assert!((own - written).abs() < 1e-4, "{}: {own} vs {written}", names[k]);
+        assert!(
+            (own - written).abs() < 1e-4,
+            "{}: {own} vs {written}",
+            names[k]
+        );
+    }
+}
+
+/// SPEC 6.1 (book section 7.2.5): the tip-goal program (rise to y = 6 mm, ten oscillations in
+/// the band 5.5–6.0 mm) ends with the tip within 0.3 mm of the goal (9.5, 6.0) mm — the
+/// crossing the book chose; the book needed 416 s with its controller, see docs/VALIDATION.md.
+#[test]
+fn tip_goal_ends_near_the_goal() {
+    let r = run("tip-goal", &[]);
+    let (x, y) = (
+        r.final_values["tip_x"].as_f64().unwrap(),
+        r.final_values["tip_y"].as_f64().unwrap(),
+    );
+    let miss = ((x - 9.5).powi(2) + (y - 6.0).powi(2)).sqrt();
+    assert!(
+        miss < 0.3,
+        "tip ends at ({x:.3}, {y:.3}), {miss:.3} mm from the goal"
+    );
+    // Ten oscillations: 21 polarity phases, so 20 reversals.
+    let i = &r.series["current_density"];
+    let reversals = i.windows(2).filter(|w| w[0] != w[1]).count();
+    assert_eq!(reversals, 20);
+}
+
+/// Until the charge-simulation solver is merged, array-fixed stops with a clear
+/// Unsupported error naming what is missing — never a made-up field.
+#[test]
+fn array_fixed_needs_the_field_solver() {
+    match simulate(&design("array-fixed", &[]), &Silent) {
+        Err(SimError::Unsupported(m)) => assert!(m.contains("field solver"), "{m}"),
+        Ok(_) => {} // the solver has landed: the scene runs (checked by its own test then)
+        Err(e) => panic!("unexpected error {e}"),
     }
 }

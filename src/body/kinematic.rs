@@ -322,7 +322,8 @@ impl KinematicModel {
         let j = (half.floor() as usize).min(n - 1);
         let f = half - j as f64;
         // Height of the point at the start of link j, plus the fraction f of link j.
-        let rise = |k: usize| g.link_length * (self.cos[k] * g.tangent[2] + self.sin[k] * g.normal[2]);
+        let rise =
+            |k: usize| g.link_length * (self.cos[k] * g.tangent[2] + self.sin[k] * g.normal[2]);
         let start: f64 = (0..j).map(rise).sum();
         g.root[2] + start + f * rise(j)
     }
