@@ -115,7 +115,7 @@ mod tests {
 
     #[test]
     fn nested_marks_concatenate() {
-        let msg = format!("{}", mark("gel.outline", mark("length", "invalid type")));
+        let msg = mark("gel.outline", mark("length", "invalid type")).to_string();
         let (segs, rest) = split_path(&msg);
         assert_eq!(segs, vec!["gel", "outline", "length"]);
         assert_eq!(rest, "invalid type");

@@ -6,6 +6,7 @@
 //! with the mid plane at z = 0 for flat faces.
 
 mod frame;
+pub mod mesh;
 mod outline;
 pub mod wave;
 

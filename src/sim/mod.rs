@@ -29,7 +29,7 @@ impl Model {
     pub fn default_dt(self) -> f64 {
         match self {
             Model::Kinematic => 1.0,
-            Model::Lattice => 0.01,
+            Model::Lattice => crate::body::lattice::DEFAULT_DT,
         }
     }
 }
@@ -192,15 +192,7 @@ pub fn simulate(loaded: &LoadedDesign, progress: &dyn Progress) -> Result<SimRes
     let started = std::time::Instant::now();
     let mut result = match model {
         Model::Kinematic => crate::body::kinematic::simulate(loaded, reason, progress)?,
-        Model::Lattice => {
-            return Err(SimError::Missing(
-                "3-D lattice model",
-                format!(
-                    "{reason}. The lattice body is tracked as issue [lattice]; until it lands only \
-                     clamped gels that touch nothing can be simulated (model = \"kinematic\")"
-                ),
-            ));
-        }
+        Model::Lattice => crate::body::lattice::simulate(loaded, reason, progress)?,
     };
     result.wall_seconds = started.elapsed().as_secs_f64();
     Ok(result)

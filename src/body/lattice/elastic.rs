@@ -1,0 +1,699 @@
+//! The gel's elasticity and motion: springs from E and density, stepped by implicit Euler.
+//!
+//! Why not rapier's soft bodies or spring joints: measured before this work (issue [lattice]),
+//! both soften with the step and cost 0.7 µs per joint per step or 2–4 ms per step, while the
+//! book's scenes want 0.1–1 s steps of a body that is stiff against its own weight. Backward
+//! Euler over the particles is stable at any step, and in the quasi-static regime of these
+//! scenes (gel in a viscous solution, seconds per step) it is simply the equilibrium at each
+//! step. Each step minimises the incremental potential
+//!
+//! ```text
+//! Φ(x) = Σ mᵢ/(2h²)|xᵢ − xᵢⁿ − h vᵢⁿ|² + Σ cᵢ/(2h)|xᵢ − xᵢⁿ|² − Σ fᵢ·xᵢ
+//!        + Σ_springs ½ k (|x_a − x_b| − l₀)² + contact and friction potentials
+//! ```
+//!
+//! by Newton's method with a line search; the Hessian (springs' geometric term clamped so it
+//! stays positive definite) is factored in envelope storage after a reverse Cuthill–McKee
+//! ordering (`envelope`). Rest lengths change with adsorption (`active`) without touching the
+//! structure.
+//!
+//! Stiffness. Each hexahedral cell gives each of its 24 springs `k = β E V / l²` (V the cell's
+//! volume): with β = 0.1 for edges and 0.4 for face diagonals a cubic lattice is isotropic with
+//! Young's modulus E (its Poisson ratio is 1/4, the Cauchy value: central springs cannot
+//! represent the gel's 1/2). A lattice with few layers lumps its in-plane stiffness on the
+//! layers, which overstates bending stiffness (two layers at ±h/2 give 3× b h³/12); the in-plane
+//! springs of each cell are scaled so that the lumped second moment of the cell's column equals
+//! the continuum's (`bending_scale`). The self-weight cantilever of SPEC 3.4 checks the result
+//! (`tests/lattice_validation.rs`, docs/VALIDATION.md).
+
+use nalgebra::{Matrix3, Point3, Vector3};
+
+use super::envelope::{Envelope, reverse_cuthill_mckee};
+use crate::geometry::mesh::{Mesh, SpringKind, cell_springs};
+
+/// Edge springs' share of a cell's stiffness (see the module comment).
+pub const BETA_EDGE: f64 = 0.1;
+/// Face diagonals' share.
+pub const BETA_DIAGONAL: f64 = 0.4;
+/// The cubic lattice's C₁₁ in units of E (12 β_edge).
+const C11_CUBE: f64 = 12.0 * BETA_EDGE;
+
+/// A spring of the body.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spring {
+    pub a: usize,
+    pub b: usize,
+    pub kind: SpringKind,
+    /// Stiffness, mg/s².
+    pub k: f64,
+    /// Rest length as built, mm.
+    pub rest_init: f64,
+    /// Current rest length (changed by adsorption), mm.
+    pub rest: f64,
+}
+
+/// The contact and friction surroundings of a body (world frame, z up, floor at z = 0).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Surroundings {
+    /// The tank floor at z = 0.
+    pub floor: bool,
+    /// Rigid obstacles.
+    pub obstacles: Vec<Obstacle>,
+    /// Coulomb friction coefficient with the floor and obstacles.
+    pub friction: f64,
+    /// Penalty stiffness of contacts, mg/s² per mm of penetration.
+    pub contact_stiffness: f64,
+}
+
+/// A rigid obstacle, as a signed distance (negative inside).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Obstacle {
+    /// A cylinder of `radius` and `half_length` about `axis` (unit) through `center`.
+    Cylinder {
+        center: Vector3<f64>,
+        axis: Vector3<f64>,
+        radius: f64,
+        half_length: f64,
+    },
+    /// An axis-aligned box.
+    Box {
+        center: Vector3<f64>,
+        half: Vector3<f64>,
+    },
+}
+
+impl Obstacle {
+    /// Signed distance from `p` (negative inside) and its outward gradient.
+    pub fn distance(&self, p: &Vector3<f64>) -> (f64, Vector3<f64>) {
+        match *self {
+            Obstacle::Cylinder {
+                center,
+                axis,
+                radius,
+                half_length,
+            } => {
+                let d = p - center;
+                let along = d.dot(&axis);
+                let radial = d - along * axis;
+                let r = radial.norm();
+                let er = if r > 1e-12 {
+                    radial / r
+                } else {
+                    axis.cross(&Vector3::x())
+                        .try_normalize(1e-9)
+                        .unwrap_or(Vector3::y())
+                };
+                let ea = if along >= 0.0 { axis } else { -axis };
+                let (dr, da) = (r - radius, along.abs() - half_length);
+                if dr > 0.0 && da > 0.0 {
+                    let v = dr * er + da * ea;
+                    let n = v.norm();
+                    (n, v / n)
+                } else if dr > da {
+                    (dr, er)
+                } else {
+                    (da, ea)
+                }
+            }
+            Obstacle::Box { center, half } => {
+                let d = p - center;
+                let q = d.abs() - half;
+                let outside = q.map(|c| c.max(0.0));
+                if outside.norm() > 0.0 {
+                    let g = Vector3::new(
+                        outside.x * d.x.signum(),
+                        outside.y * d.y.signum(),
+                        outside.z * d.z.signum(),
+                    );
+                    let n = g.norm();
+                    (n, g / n)
+                } else {
+                    let k = q.imax();
+                    let mut g = Vector3::zeros();
+                    g[k] = d[k].signum();
+                    (q[k], g)
+                }
+            }
+        }
+    }
+}
+
+/// A contact held fixed over one step: its normal and the normal force at the step's start,
+/// which set the friction of that step (friction lagged one step, as in IPC-style solvers).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct LaggedContact {
+    node: usize,
+    normal: Vector3<f64>,
+    force: f64,
+}
+
+/// Why a step failed; the caller turns it into `SimError::Numerical` with the time.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StepError {
+    #[error("a particle position became {0}; reduce simulate.dt")]
+    NotFinite(f64),
+    #[error(
+        "a particle moved at {speed:.3e} mm/s (limit {limit:.0e}): the run is blowing up; \
+         reduce simulate.dt below {dt_hint:.3} s"
+    )]
+    Runaway {
+        speed: f64,
+        limit: f64,
+        dt_hint: f64,
+    },
+    #[error(
+        "cell {cell} turned inside out (volume {volume:.3e} mm³); increase simulate.resolution \
+         or reduce simulate.dt below {dt_hint:.3} s"
+    )]
+    Inverted {
+        cell: usize,
+        volume: f64,
+        dt_hint: f64,
+    },
+    #[error("the stiffness system lost positive definiteness (pivot {0:.3e}); reduce simulate.dt")]
+    Indefinite(f64),
+}
+
+/// What one step did.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepStats {
+    pub newton_iterations: usize,
+    /// Whether Newton met its tolerance within its iteration limit.
+    pub converged: bool,
+}
+
+/// Fastest a particle of a gel in solution can plausibly move, mm/s: far above anything the
+/// book's scenes show (mm per second at most), far below a blow-up.
+pub const SPEED_LIMIT: f64 = 1.0e4;
+
+/// The gel body: particles, springs and the linear solver's structure.
+#[derive(Debug, Clone)]
+pub struct Body {
+    /// World positions, mm.
+    pub x: Vec<Vector3<f64>>,
+    /// Velocities, mm/s.
+    pub v: Vec<Vector3<f64>>,
+    /// Masses, mg.
+    pub mass: Vec<f64>,
+    /// Constant external force per particle (gravity less buoyancy), mg·mm/s².
+    pub force: Vec<Vector3<f64>>,
+    /// Linear drag coefficient per particle, mg/s (viscous drag of the solution).
+    pub drag: Vec<f64>,
+    pub springs: Vec<Spring>,
+    /// Pinned particles do not move (the clamp).
+    pub pinned: Vec<bool>,
+    /// Cells (for the inverted-element check).
+    pub cells: Vec<[usize; 8]>,
+    /// Unknown index of each free particle (pinned: `usize::MAX`).
+    dof: Vec<usize>,
+    matrix: Envelope,
+    /// Newton stops when no particle moves more than this in an iteration, mm.
+    pub tolerance: f64,
+    pub max_iterations: usize,
+}
+
+impl Body {
+    /// A body from its mesh placed in the world by `to_world`, with Young's modulus `e`
+    /// (mg/(mm·s²), i.e. Pa × 1e3) and density `rho` (mg/mm³). Forces and drag start at zero.
+    pub fn new(
+        mesh: &Mesh,
+        to_world: impl Fn(Point3<f64>) -> Point3<f64>,
+        e: f64,
+        rho: f64,
+        pinned: Vec<bool>,
+    ) -> Body {
+        let n = mesh.nodes.len();
+        let x: Vec<Vector3<f64>> = mesh.nodes.iter().map(|p| to_world(*p).coords).collect();
+        let index: std::collections::HashMap<(usize, usize), usize> = mesh
+            .springs
+            .iter()
+            .enumerate()
+            .map(|(i, s)| ((s.a, s.b), i))
+            .collect();
+        let mut k = vec![0.0; mesh.springs.len()];
+        let layers = mesh.layers;
+        for (c, (cell, &vol)) in mesh.cells.iter().zip(&mesh.cell_volumes).enumerate() {
+            let _ = c;
+            let scale = bending_scale(&mesh.nodes, cell, layers);
+            for (a, b, kind) in cell_springs(cell) {
+                let s = &mesh.springs[index[&(a, b)]];
+                let beta = match kind {
+                    SpringKind::EdgeInPlane | SpringKind::EdgeThrough => BETA_EDGE,
+                    _ => BETA_DIAGONAL,
+                };
+                let in_plane =
+                    matches!(kind, SpringKind::EdgeInPlane | SpringKind::DiagonalInPlane);
+                let f = if in_plane { scale } else { 1.0 };
+                k[index[&(a, b)]] += f * beta * e * vol / (s.rest * s.rest);
+            }
+        }
+        let springs = mesh
+            .springs
+            .iter()
+            .zip(&k)
+            .map(|(s, &k)| Spring {
+                a: s.a,
+                b: s.b,
+                kind: s.kind,
+                k,
+                rest_init: s.rest,
+                rest: s.rest,
+            })
+            .collect();
+        let mass = mesh.node_volumes.iter().map(|v| v * rho).collect();
+
+        // Unknowns: free particles in reverse Cuthill–McKee order of the spring graph.
+        let mut adjacency = vec![Vec::new(); n];
+        for s in &mesh.springs {
+            adjacency[s.a].push(s.b);
+            adjacency[s.b].push(s.a);
+        }
+        adjacency.iter_mut().for_each(|a| {
+            a.sort_unstable();
+            a.dedup()
+        });
+        let order = reverse_cuthill_mckee(&adjacency);
+        let mut dof = vec![usize::MAX; n];
+        let mut next = 0;
+        for &v in &order {
+            if !pinned[v] {
+                dof[v] = next;
+                next += 1;
+            }
+        }
+        let mut first = vec![0; 3 * next];
+        for v in 0..n {
+            if pinned[v] {
+                continue;
+            }
+            let lo = adjacency[v]
+                .iter()
+                .filter(|&&w| !pinned[w])
+                .map(|&w| dof[w])
+                .chain(std::iter::once(dof[v]))
+                .min()
+                .unwrap_or(dof[v]);
+            for c in 0..3 {
+                first[3 * dof[v] + c] = 3 * lo;
+            }
+        }
+        Body {
+            v: vec![Vector3::zeros(); n],
+            x,
+            mass,
+            force: vec![Vector3::zeros(); n],
+            drag: vec![0.0; n],
+            springs,
+            pinned,
+            cells: mesh.cells.clone(),
+            dof,
+            matrix: Envelope::new(first),
+            tolerance: 1e-7,
+            max_iterations: 40,
+        }
+    }
+
+    /// Number of unknowns (3 per free particle).
+    pub fn unknowns(&self) -> usize {
+        self.matrix.dim()
+    }
+
+    /// Entries the factorisation stores (memory ~ 8 bytes each).
+    pub fn factor_entries(&self) -> usize {
+        self.matrix.stored()
+    }
+
+    /// Advances the body by `h` seconds in `world`.
+    pub fn step(&mut self, h: f64, world: &Surroundings) -> Result<StepStats, StepError> {
+        let n = self.x.len();
+        let x0 = self.x.clone();
+        let lagged = self.lagged_contacts(world);
+        // Inertial target and a start inside the admissible side of the floor.
+        let target: Vec<Vector3<f64>> = (0..n).map(|i| x0[i] + h * self.v[i]).collect();
+        let mut x = x0.clone();
+        let mut stats = StepStats::default();
+        let m = self.unknowns();
+        let mut rhs = vec![0.0; m];
+        let mut energy = self.energy(&x, &x0, &target, h, world, &lagged);
+        for iteration in 0..self.max_iterations {
+            stats.newton_iterations = iteration + 1;
+            self.assemble(&x, &x0, &target, h, world, &lagged, &mut rhs);
+            self.matrix
+                .factor()
+                .map_err(|e| StepError::Indefinite(e.pivot))?;
+            // rhs holds −∇Φ; solve H Δ = −∇Φ.
+            let slope: f64 = -rhs.iter().map(|r| r * r).sum::<f64>();
+            let gradient = rhs.clone();
+            self.matrix.solve(&mut rhs);
+            let directional: f64 = -gradient.iter().zip(&rhs).map(|(g, d)| g * d).sum::<f64>();
+            let _ = slope;
+            let mut alpha = 1.0;
+            let mut trial = x.clone();
+            let mut accepted = false;
+            for _ in 0..12 {
+                for v in 0..n {
+                    let d = self.dof[v];
+                    if d != usize::MAX {
+                        trial[v] =
+                            x[v] + alpha * Vector3::new(rhs[3 * d], rhs[3 * d + 1], rhs[3 * d + 2]);
+                    }
+                }
+                let e = self.energy(&trial, &x0, &target, h, world, &lagged);
+                // Armijo, with slack for round-off once Φ has converged to machine precision.
+                if e <= energy + 1e-4 * alpha * directional + 1e-13 * energy.abs() {
+                    energy = e;
+                    accepted = true;
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            let step_max = rhs.iter().fold(0.0f64, |a, &d| a.max(d.abs())) * alpha;
+            if !step_max.is_finite() {
+                return Err(StepError::NotFinite(step_max));
+            }
+            if accepted {
+                std::mem::swap(&mut x, &mut trial);
+            }
+            if step_max < self.tolerance || !accepted {
+                stats.converged = accepted || step_max < 10.0 * self.tolerance;
+                break;
+            }
+        }
+        // Velocities, and the checks that stop a run going bad.
+        let mut fastest: f64 = 0.0;
+        for i in 0..n {
+            let p = x[i];
+            if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
+                return Err(StepError::NotFinite(p.x + p.y + p.z));
+            }
+            self.v[i] = (p - x0[i]) / h;
+            fastest = fastest.max(self.v[i].norm());
+        }
+        if fastest > SPEED_LIMIT {
+            return Err(StepError::Runaway {
+                speed: fastest,
+                limit: SPEED_LIMIT,
+                dt_hint: h * 0.1,
+            });
+        }
+        self.x = x;
+        for (c, cell) in self.cells.iter().enumerate() {
+            let pts: Vec<Point3<f64>> = cell.iter().map(|&k| Point3::from(self.x[k])).collect();
+            let vol = crate::geometry::mesh::hex_volume(&pts, &[0, 1, 2, 3, 4, 5, 6, 7]);
+            if vol.is_nan() || vol <= 0.0 {
+                return Err(StepError::Inverted {
+                    cell: c,
+                    volume: vol,
+                    dt_hint: h * 0.5,
+                });
+            }
+        }
+        Ok(stats)
+    }
+
+    /// Contacts at the step's start: which particles touch, with what normal and force.
+    fn lagged_contacts(&self, world: &Surroundings) -> Vec<LaggedContact> {
+        let mut out = Vec::new();
+        if world.friction <= 0.0 {
+            return out;
+        }
+        for (i, p) in self.x.iter().enumerate() {
+            if self.pinned[i] {
+                continue;
+            }
+            if world.floor && p.z < 0.0 {
+                out.push(LaggedContact {
+                    node: i,
+                    normal: Vector3::z(),
+                    force: -world.contact_stiffness * p.z,
+                });
+            }
+            for o in &world.obstacles {
+                let (d, n) = o.distance(p);
+                if d < 0.0 {
+                    out.push(LaggedContact {
+                        node: i,
+                        normal: n,
+                        force: -world.contact_stiffness * d,
+                    });
+                }
+            }
+        }
+        out
+    }
+
+    /// Φ(x) of the module comment.
+    fn energy(
+        &self,
+        x: &[Vector3<f64>],
+        x0: &[Vector3<f64>],
+        target: &[Vector3<f64>],
+        h: f64,
+        world: &Surroundings,
+        lagged: &[LaggedContact],
+    ) -> f64 {
+        let mut e = 0.0;
+        for i in 0..x.len() {
+            if self.pinned[i] {
+                continue;
+            }
+            e += 0.5 * self.mass[i] / (h * h) * (x[i] - target[i]).norm_squared();
+            e += 0.5 * self.drag[i] / h * (x[i] - x0[i]).norm_squared();
+            e -= self.force[i].dot(&x[i]);
+            e += contact_energy(&x[i], world);
+        }
+        for s in &self.springs {
+            let l = (x[s.a] - x[s.b]).norm();
+            e += 0.5 * s.k * (l - s.rest) * (l - s.rest);
+        }
+        for c in lagged {
+            let u = x[c.node] - x0[c.node];
+            let ut = u - c.normal * c.normal.dot(&u);
+            e += world.friction * c.force * friction_potential(ut.norm(), friction_eps(h));
+        }
+        e
+    }
+
+    /// Fills the matrix with ∇²Φ and `rhs` with −∇Φ.
+    #[allow(clippy::too_many_arguments)]
+    fn assemble(
+        &mut self,
+        x: &[Vector3<f64>],
+        x0: &[Vector3<f64>],
+        target: &[Vector3<f64>],
+        h: f64,
+        world: &Surroundings,
+        lagged: &[LaggedContact],
+        rhs: &mut [f64],
+    ) {
+        self.matrix.clear();
+        rhs.iter_mut().for_each(|r| *r = 0.0);
+        let dof = &self.dof;
+        let matrix = &mut self.matrix;
+        let add_block = |i: usize, j: usize, b: &Matrix3<f64>, matrix: &mut Envelope| {
+            let (di, dj) = (dof[i], dof[j]);
+            if di == usize::MAX || dj == usize::MAX {
+                return;
+            }
+            for r in 0..3 {
+                for c in 0..3 {
+                    let (gi, gj) = (3 * di + r, 3 * dj + c);
+                    if gj <= gi {
+                        matrix.add(gi, gj, b[(r, c)]);
+                    }
+                }
+            }
+        };
+        let add_grad = |i: usize, g: &Vector3<f64>, rhs: &mut [f64]| {
+            let d = dof[i];
+            if d != usize::MAX {
+                for c in 0..3 {
+                    rhs[3 * d + c] -= g[c];
+                }
+            }
+        };
+        for i in 0..x.len() {
+            if self.pinned[i] {
+                continue;
+            }
+            let a = self.mass[i] / (h * h) + self.drag[i] / h;
+            let g = self.mass[i] / (h * h) * (x[i] - target[i]) + self.drag[i] / h * (x[i] - x0[i])
+                - self.force[i];
+            add_grad(i, &g, rhs);
+            let mut hess = Matrix3::identity() * a;
+            let (cg, ch) = contact_derivatives(&x[i], world);
+            add_grad(i, &cg, rhs);
+            hess += ch;
+            add_block(i, i, &hess, matrix);
+        }
+        for s in &self.springs {
+            let d = x[s.a] - x[s.b];
+            let l = d.norm().max(1e-12);
+            let nrm = d / l;
+            let g = s.k * (l - s.rest) * nrm;
+            add_grad(s.a, &g, rhs);
+            add_grad(s.b, &(-g), rhs);
+            let nn = nrm * nrm.transpose();
+            let geometric = (1.0 - s.rest / l).max(0.0);
+            let block = s.k * (nn + geometric * (Matrix3::identity() - nn));
+            add_block(s.a, s.a, &block, matrix);
+            add_block(s.b, s.b, &block, matrix);
+            add_block(s.a, s.b, &(-block), matrix);
+            add_block(s.b, s.a, &(-block), matrix);
+        }
+        let eps = friction_eps(h);
+        for c in lagged {
+            let u = x[c.node] - x0[c.node];
+            let proj = Matrix3::identity() - c.normal * c.normal.transpose();
+            let ut = proj * u;
+            let r = ut.norm();
+            let scale = world.friction * c.force * friction_slope(r, eps);
+            // ∇ of μN f0(|u_t|) is μN f1(r) u_t/r; its Hessian is replaced by the positive
+            // μN f1(r)/r P (exact below eps, a safe bound above).
+            let w = if r > 1e-15 {
+                scale / r
+            } else {
+                world.friction * c.force * 2.0 / eps
+            };
+            add_grad(c.node, &(w * ut), rhs);
+            add_block(c.node, c.node, &(w * proj), matrix);
+        }
+    }
+}
+
+/// Penalty energy of one particle against the floor and obstacles.
+fn contact_energy(p: &Vector3<f64>, world: &Surroundings) -> f64 {
+    let k = world.contact_stiffness;
+    let mut e = 0.0;
+    if world.floor && p.z < 0.0 {
+        e += 0.5 * k * p.z * p.z;
+    }
+    for o in &world.obstacles {
+        let (d, _) = o.distance(p);
+        if d < 0.0 {
+            e += 0.5 * k * d * d;
+        }
+    }
+    e
+}
+
+/// Gradient and (Gauss–Newton) Hessian of [`contact_energy`].
+fn contact_derivatives(p: &Vector3<f64>, world: &Surroundings) -> (Vector3<f64>, Matrix3<f64>) {
+    let k = world.contact_stiffness;
+    let mut g = Vector3::zeros();
+    let mut hm = Matrix3::zeros();
+    if world.floor && p.z < 0.0 {
+        g.z += k * p.z;
+        hm[(2, 2)] += k;
+    }
+    for o in &world.obstacles {
+        let (d, n) = o.distance(p);
+        if d < 0.0 {
+            g += k * d * n;
+            hm += k * n * n.transpose();
+        }
+    }
+    (g, hm)
+}
+
+/// Slip below which friction acts as a stiff spring rather than Coulomb sliding, mm:
+/// 1 µm/s of slip velocity over the step.
+fn friction_eps(h: f64) -> f64 {
+    1e-3 * h
+}
+
+/// f0 of IPC's smoothed Coulomb friction: C¹, f0' = f1 (0 at rest, 1 when sliding).
+fn friction_potential(r: f64, eps: f64) -> f64 {
+    if r >= eps {
+        r
+    } else {
+        r * r / eps - r * r * r / (3.0 * eps * eps) + eps / 3.0
+    }
+}
+
+fn friction_slope(r: f64, eps: f64) -> f64 {
+    if r >= eps {
+        1.0
+    } else {
+        2.0 * r / eps - r * r / (eps * eps)
+    }
+}
+
+/// Factor on a cell's in-plane springs that makes the lumped bending stiffness of its column
+/// equal the continuum's (module comment). With `n = layers − 1` cells through the thickness,
+/// in-plane springs sit on the layers (trapezoidal rule for ∫z²: × (1 + 2/n²)) and the diagonals
+/// of side faces act at each cell's mid-height (midpoint rule: × (1 − 1/n²)); their C₁₁ shares
+/// come from the cell's actual aspect ratio.
+pub fn bending_scale(nodes: &[Point3<f64>], cell: &[usize; 8], layers: usize) -> f64 {
+    let (in_plane, through) = c11_shares(nodes, cell);
+    let n = (layers - 1) as f64;
+    let target = C11_CUBE;
+    let lumped_in = in_plane * (1.0 + 2.0 / (n * n));
+    let lumped_through = through * (1.0 - 1.0 / (n * n));
+    ((target - lumped_through) / lumped_in).max(0.05)
+}
+
+/// C₁₁ (along the cell's first edge, units of E) carried by in-plane springs and by the
+/// diagonals of side faces, for the cell's shape.
+pub fn c11_shares(nodes: &[Point3<f64>], cell: &[usize; 8]) -> (f64, f64) {
+    let ex = (nodes[cell[1]] - nodes[cell[0]]).norm();
+    let ey = (nodes[cell[3]] - nodes[cell[0]]).norm();
+    let ez = (nodes[cell[4]] - nodes[cell[0]]).norm();
+    let cos4 = |a: f64, b: f64| {
+        let c2 = a * a / (a * a + b * b);
+        c2 * c2
+    };
+    // 4 edges along x; 4 in-plane diagonals; 4 side diagonals in the x–z faces.
+    let in_plane = 4.0 * BETA_EDGE + 4.0 * BETA_DIAGONAL * cos4(ex, ey);
+    let through = 4.0 * BETA_DIAGONAL * cos4(ex, ez);
+    (in_plane, through)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cubic_lattice_shares_add_up_to_c11() {
+        let nodes: Vec<Point3<f64>> = [
+            [0., 0., 0.],
+            [1., 0., 0.],
+            [1., 1., 0.],
+            [0., 1., 0.],
+            [0., 0., 1.],
+            [1., 0., 1.],
+            [1., 1., 1.],
+            [0., 1., 1.],
+        ]
+        .iter()
+        .map(|p| Point3::from(*p))
+        .collect();
+        let cell = [0, 1, 2, 3, 4, 5, 6, 7];
+        let (a, b) = c11_shares(&nodes, &cell);
+        assert!((a + b - C11_CUBE).abs() < 1e-12);
+        // Two layers: the layer springs carry 3× the second moment, the side diagonals none.
+        assert!((bending_scale(&nodes, &cell, 2) - C11_CUBE / (3.0 * a)).abs() < 1e-12);
+        // Many layers: no correction.
+        assert!((bending_scale(&nodes, &cell, 200) - 1.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn obstacle_distances() {
+        let cyl = Obstacle::Cylinder {
+            center: Vector3::new(0.0, 0.0, 2.0),
+            axis: Vector3::y(),
+            radius: 2.0,
+            half_length: 2.5,
+        };
+        let (d, n) = cyl.distance(&Vector3::new(3.0, 0.0, 2.0));
+        assert!((d - 1.0).abs() < 1e-12 && (n - Vector3::x()).norm() < 1e-12);
+        let (d, _) = cyl.distance(&Vector3::new(0.0, 0.0, 1.0));
+        assert!((d + 1.0).abs() < 1e-12);
+        let bx = Obstacle::Box {
+            center: Vector3::zeros(),
+            half: Vector3::new(1.0, 2.0, 3.0),
+        };
+        let (d, n) = bx.distance(&Vector3::new(0.0, 1.5, 0.0));
+        assert!((d + 0.5).abs() < 1e-12 && (n - Vector3::y()).norm() < 1e-12);
+    }
+}

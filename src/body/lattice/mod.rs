@@ -1,0 +1,452 @@
+//! The 3-D mass-spring gel body (SPEC 3.2): a particle lattice following the real faces,
+//! springs from E and density, adsorption on every surface element, gravity less buoyancy,
+//! viscous drag, the tank floor and obstacles with friction, and a clamp.
+//!
+//! Pieces: `geometry::mesh` builds the lattice; [`elastic`] carries its elasticity and motion
+//! (implicit Euler, Newton on an envelope Cholesky — why not rapier's own mechanisms is said
+//! there and in docs/PERFORMANCE.md); [`active`] turns the field into α and rest lengths.
+//! [`simulate`] runs a design and fills the result contract of `sim`.
+//!
+//! Not yet here (issue [lattice], next sessions): self-contact between distant parts of the
+//! body, fields other than the ideal uniform one (waits for `src/field`), rapier for rigid
+//! objects that move.
+
+pub mod active;
+pub mod elastic;
+pub mod envelope;
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Point3, Vector3};
+
+use crate::design::{End, Fixture, LoadedDesign, Obstacle as DesignObstacle, Placement};
+use crate::geometry::mesh::{self, Mesh, MeshError};
+use crate::geometry::{Frame, GelShape, GeometryError};
+use crate::sim::{Model, Progress, SimError, SimResult, Snapshot};
+use active::{Surface, UniformDrive};
+use elastic::{Body, Obstacle, Surroundings};
+
+/// Why a lattice scene cannot be set up.
+#[derive(Debug, thiserror::Error)]
+pub enum LatticeError {
+    #[error("gel geometry: {0}")]
+    Geometry(#[from] GeometryError),
+    #[error("lattice: {0}")]
+    Mesh(#[from] MeshError),
+    #[error("placement: {0}")]
+    Placement(String),
+    #[error("writing {path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+}
+
+impl From<LatticeError> for SimError {
+    fn from(e: LatticeError) -> SimError {
+        SimError::Unsupported(e.to_string())
+    }
+}
+
+/// A design's body, built and placed: the mesh (gel frame), its frame and the body (world).
+pub struct Scene {
+    pub shape: GelShape,
+    pub mesh: Mesh,
+    pub frame: Frame,
+    pub body: Body,
+    pub world: Surroundings,
+    pub surface: Surface,
+    probe: Probe,
+}
+
+/// 1 Pa in mg/(mm·s²).
+const PASCAL: f64 = 1.0e3;
+
+impl Scene {
+    /// Builds the lattice scene of a design: mesh, placement, clamp, gravity less buoyancy,
+    /// drag and contacts.
+    pub fn new(loaded: &LoadedDesign) -> Result<Scene, LatticeError> {
+        let design = &loaded.design;
+        let material = &loaded.material;
+        let shape = GelShape::from_gel(&design.gel)?;
+        let mesh = Mesh::build(&shape, design.simulate.resolution, design.simulate.layers)?;
+        let frame = Frame::of(&design.gel.placement, &shape).map_err(LatticeError::Placement)?;
+        let pinned = pinned_nodes(&mesh, &shape, &design.gel.fixture);
+        let mut body = Body::new(
+            &mesh,
+            |p| frame.to_world(p),
+            material.youngs_modulus * PASCAL,
+            material.density,
+            pinned,
+        );
+        let env = &design.environment;
+        let g = env.gravity * env.gravity_scale;
+        let net = material.density - design.solution.density;
+        for (f, v) in body.force.iter_mut().zip(&mesh.node_volumes) {
+            *f = Vector3::new(0.0, 0.0, -g * net * v);
+        }
+        body.drag = drag_coefficients(&mesh, &body, design.solution.viscosity * PASCAL);
+        // The floor is the tank's, at z = 0; a held gel that reaches below it is in a scene
+        // without one (e.g. a strip between plates described about the world origin).
+        let lowest = body.x.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+        let floor = matches!(design.gel.placement, Placement::Floor(_)) || lowest >= -1e-9;
+        let world = Surroundings {
+            floor,
+            obstacles: env.obstacles.iter().map(obstacle).collect(),
+            friction: env.friction,
+            contact_stiffness: material.youngs_modulus
+                * PASCAL
+                * mesh.spacing[0].min(mesh.spacing[1]),
+        };
+        let surface = Surface::new(&mesh, &body.springs, material.curvature_normalisation);
+        let probe = Probe::new(&mesh, &shape, &design.gel.fixture, &frame);
+        Ok(Scene {
+            shape,
+            mesh,
+            frame,
+            body,
+            world,
+            surface,
+            probe,
+        })
+    }
+
+    /// The observables of the result contract at the body's current shape.
+    pub fn observables(&self, previous_angle: Option<f64>) -> Observables {
+        self.probe
+            .measure(&self.body.x, &self.world, previous_angle)
+    }
+}
+
+/// Named observables of one instant (see docs/result-format.md).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observables {
+    pub tip: Vector3<f64>,
+    pub tip_angle: f64,
+    pub center_height: f64,
+    pub end_to_end: f64,
+    pub floor_contacts: f64,
+}
+
+impl Observables {
+    pub fn named(&self) -> [(&'static str, f64); 7] {
+        [
+            ("tip_x", self.tip.x),
+            ("tip_y", self.tip.y),
+            ("tip_z", self.tip.z),
+            ("tip_angle", self.tip_angle),
+            ("center_height", self.center_height),
+            ("end_to_end", self.end_to_end),
+            ("floor_contacts", self.floor_contacts),
+        ]
+    }
+}
+
+/// Where observables are read on the lattice.
+#[derive(Debug, Clone)]
+struct Probe {
+    /// Nodes of the free end (tip) and of the end before it (one cell back).
+    tip: Vec<usize>,
+    before_tip: Vec<usize>,
+    /// Nodes of the opposite end.
+    other_end: Vec<usize>,
+    /// Bottom node of the column nearest the region's centre.
+    centre: usize,
+    /// World directions of the tip's rest tangent and of the bending normal (the top face).
+    along: Vector3<f64>,
+    normal: Vector3<f64>,
+}
+
+impl Probe {
+    fn new(mesh: &Mesh, shape: &GelShape, fixture: &Fixture, frame: &Frame) -> Probe {
+        // The tip is the end away from the clamp; a free gel's tip is its +x end.
+        let tip_end = match fixture {
+            Fixture::Clamp(c) => match c.end {
+                End::MinusX => End::PlusX,
+                End::PlusX => End::MinusX,
+                End::MinusY => End::PlusY,
+                End::PlusY => End::MinusY,
+            },
+            Fixture::Free => End::PlusX,
+        };
+        let (axis, sign) = end_axis(tip_end);
+        let coord = |c: usize| sign * mesh.columns[c][axis];
+        let cols = 0..mesh.columns.len();
+        let far = cols.clone().map(coord).fold(f64::NEG_INFINITY, f64::max);
+        let near = cols.clone().map(coord).fold(f64::INFINITY, f64::min);
+        let spacing = mesh.spacing[axis];
+        let nodes_where = |pred: &dyn Fn(f64) -> bool| -> Vec<usize> {
+            cols.clone()
+                .filter(|&c| pred(coord(c)))
+                .flat_map(|c| (0..mesh.layers).map(move |k| c * mesh.layers + k))
+                .collect()
+        };
+        let tip = nodes_where(&|s| s > far - 0.25 * spacing);
+        let before_tip = nodes_where(&|s| (s - (far - spacing)).abs() < 0.25 * spacing);
+        let other_end = nodes_where(&|s| s < near + 0.25 * spacing);
+        let (lo, hi) = shape.bounds();
+        let mid = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
+        let centre_col = cols
+            .min_by(|&a, &b| {
+                let da = (mesh.columns[a][0] - mid[0]).hypot(mesh.columns[a][1] - mid[1]);
+                let db = (mesh.columns[b][0] - mid[0]).hypot(mesh.columns[b][1] - mid[1]);
+                da.total_cmp(&db)
+            })
+            .unwrap_or(0);
+        let mut along = Vector3::zeros();
+        along[axis] = sign;
+        Probe {
+            tip,
+            before_tip,
+            other_end,
+            centre: centre_col * mesh.layers,
+            along: frame.dir_to_world(along),
+            normal: frame.dir_to_world(Vector3::z()),
+        }
+    }
+
+    fn measure(
+        &self,
+        x: &[Vector3<f64>],
+        world: &Surroundings,
+        previous_angle: Option<f64>,
+    ) -> Observables {
+        let mean = |nodes: &[usize]| {
+            nodes.iter().map(|&n| x[n]).sum::<Vector3<f64>>() / nodes.len().max(1) as f64
+        };
+        let tip = mean(&self.tip);
+        let tangent = tip - mean(&self.before_tip);
+        let mut angle = tangent.dot(&self.normal).atan2(tangent.dot(&self.along));
+        // Unwrap: the tip may turn through more than half a turn.
+        if let Some(prev) = previous_angle {
+            let tau = std::f64::consts::TAU;
+            angle += tau * ((prev - angle) / tau).round();
+        }
+        let floor_contacts = if world.floor {
+            x.iter().filter(|p| p.z < 1e-3).count() as f64
+        } else {
+            0.0
+        };
+        Observables {
+            tip,
+            tip_angle: angle,
+            center_height: x[self.centre].z,
+            end_to_end: (tip - mean(&self.other_end)).norm(),
+            floor_contacts,
+        }
+    }
+}
+
+fn end_axis(end: End) -> (usize, f64) {
+    match end {
+        End::MinusX => (0, -1.0),
+        End::PlusX => (0, 1.0),
+        End::MinusY => (1, -1.0),
+        End::PlusY => (1, 1.0),
+    }
+}
+
+/// Particles inside the clamp: every layer of the columns within `length` of the clamped end.
+fn pinned_nodes(mesh: &Mesh, shape: &GelShape, fixture: &Fixture) -> Vec<bool> {
+    let mut pinned = vec![false; mesh.nodes.len()];
+    if let Fixture::Clamp(c) = fixture {
+        let (axis, sign) = end_axis(c.end);
+        let (lo, hi) = shape.bounds();
+        let edge = if sign > 0.0 { hi[axis] } else { lo[axis] };
+        for (col, p) in mesh.columns.iter().enumerate() {
+            if (edge - p[axis]).abs() <= c.length + 1e-9 {
+                for k in 0..mesh.layers {
+                    pinned[col * mesh.layers + k] = true;
+                }
+            }
+        }
+    }
+    pinned
+}
+
+/// Viscous drag of the solution, spread over the surface particles by area. The body's total
+/// is that of a disc of the same top area moving broadside in Stokes flow (16 μ a) — a rough,
+/// stated model: the book's scenes are quasi-static, where drag only damps.
+fn drag_coefficients(mesh: &Mesh, body: &Body, viscosity: f64) -> Vec<f64> {
+    let pts: Vec<Point3<f64>> = body.x.iter().map(|v| Point3::from(*v)).collect();
+    let mut area = vec![0.0; mesh.nodes.len()];
+    let mut top = 0.0;
+    let mut total = 0.0;
+    for f in &mesh.faces {
+        let (_, a) = Mesh::face_normal(&pts, f);
+        for &n in &f.nodes {
+            area[n] += a / 4.0;
+        }
+        total += a;
+        if f.tag == mesh::FaceTag::Top {
+            top += a;
+        }
+    }
+    let radius = (top / std::f64::consts::PI).sqrt();
+    let c_body = 16.0 * viscosity * radius;
+    area.iter()
+        .map(|a| if total > 0.0 { c_body * a / total } else { 0.0 })
+        .collect()
+}
+
+fn obstacle(o: &DesignObstacle) -> Obstacle {
+    match o {
+        DesignObstacle::Cylinder(c) => {
+            let axis = Vector3::from(c.axis.unit());
+            // A two-component centre lies on the floor: its height is the radius.
+            let center = match c.center.as_slice() {
+                [x, y] => Vector3::new(*x, *y, c.radius),
+                [x, y, z, ..] => Vector3::new(*x, *y, *z),
+                _ => Vector3::new(0.0, 0.0, c.radius),
+            };
+            Obstacle::Cylinder {
+                center,
+                axis,
+                radius: c.radius,
+                half_length: 0.5 * c.length,
+            }
+        }
+        DesignObstacle::Box(b) => Obstacle::Box {
+            center: Vector3::from(b.center),
+            half: Vector3::from(b.size) * 0.5,
+        },
+    }
+}
+
+/// Default time step of the lattice model, s: the scenes are quasi-static and implicit Euler is
+/// stable at any step; 0.1 s resolves the adsorption's time scale (α changes by ~1e-3 per
+/// step at the book's currents). Stable range: docs/VALIDATION.md.
+pub const DEFAULT_DT: f64 = 0.1;
+
+/// Runs a design with the lattice model.
+pub fn simulate(
+    loaded: &LoadedDesign,
+    reason: String,
+    progress: &dyn Progress,
+) -> Result<SimResult, SimError> {
+    let design = &loaded.design;
+    let material = loaded.material;
+    let drive = UniformDrive::from_design(design).ok_or_else(|| {
+        SimError::Unsupported(format!(
+            "the lattice model can drive only electrodes.kind = \"uniform\" for now; \"{}\" needs \
+             the field solver (issue [field]), which plugs in through \
+             body::lattice::active::SurfaceDrive",
+            electrode_kind(design)
+        ))
+    })?;
+    let mut scene = Scene::new(loaded)?;
+    let dt = design.simulate.dt.unwrap_or(DEFAULT_DT);
+    let duration = design
+        .simulate
+        .duration
+        .unwrap_or_else(|| active::program_duration(&design.program));
+    let steps = (duration / dt - 1e-9).ceil().max(0.0) as u64;
+    let mut result = SimResult::new(loaded, Model::Lattice, reason, dt);
+    progress.start(steps, "lattice");
+    let mut t = 0.0;
+    let first = scene.observables(None);
+    result.push(t, &first.named())?;
+    let mut angle = first.tip_angle;
+    let snapshot_every = design.simulate.snapshot_interval.max(dt);
+    let mut next_snapshot = 0.0;
+    push_snapshot(&mut result, &scene, t);
+    next_snapshot += snapshot_every;
+    let mut unconverged = 0u64;
+    for _ in 0..steps {
+        let h = dt.min(duration - t).max(1e-12);
+        scene.surface.update(
+            &scene.mesh,
+            &scene.body.x,
+            &drive,
+            t,
+            h,
+            material.adsorption,
+            material.dissociation,
+        );
+        scene.surface.apply(&mut scene.body.springs);
+        let stats = scene
+            .body
+            .step(h, &scene.world)
+            .map_err(|e| SimError::Numerical {
+                time: t + h,
+                message: e.to_string(),
+            })?;
+        if !stats.converged {
+            unconverged += 1;
+        }
+        t += h;
+        let obs = scene.observables(Some(angle));
+        angle = obs.tip_angle;
+        result.push(t, &obs.named())?;
+        if t + 1e-9 >= next_snapshot {
+            push_snapshot(&mut result, &scene, t);
+            next_snapshot += snapshot_every;
+        }
+        progress.advance(1);
+    }
+    progress.finish();
+    if unconverged > 0 {
+        result.warnings.push(format!(
+            "Newton did not reach its tolerance in {unconverged} of {steps} steps; results may \
+             lag the equilibrium — reduce simulate.dt"
+        ));
+    }
+    result.finish();
+    Ok(result)
+}
+
+fn electrode_kind(design: &crate::design::Design) -> &'static str {
+    use crate::design::Electrodes::*;
+    match design.electrodes {
+        Uniform(_) => "uniform",
+        Parallel(_) => "parallel",
+        Array(_) => "array",
+        Matrix(_) => "matrix",
+        Custom(_) => "custom",
+    }
+}
+
+fn push_snapshot(result: &mut SimResult, scene: &Scene, t: f64) {
+    let alpha = scene.surface.node_alpha(&scene.mesh);
+    let mut values = std::collections::BTreeMap::new();
+    values.insert("alpha".to_string(), alpha);
+    result.snapshots.push(Snapshot {
+        time: t,
+        points: scene.body.x.iter().map(|p| [p.x, p.y, p.z]).collect(),
+        values,
+    });
+}
+
+/// `gelcad mesh DESIGN --out DIR`: writes the design's lattice, placed in the world, as
+/// `DIR/lattice.vtk` (hexahedra) and `DIR/surface.vtk` (surface quads tagged top 0, bottom 1,
+/// side 2). Returns the files written.
+pub fn write_mesh(loaded: &LoadedDesign, dir: &Path) -> Result<Vec<PathBuf>, LatticeError> {
+    let design = &loaded.design;
+    let shape = GelShape::from_gel(&design.gel)?;
+    let mesh = Mesh::build(&shape, design.simulate.resolution, design.simulate.layers)?;
+    let frame = Frame::of(&design.gel.placement, &shape).map_err(LatticeError::Placement)?;
+    let world: Vec<Point3<f64>> = mesh.nodes.iter().map(|p| frame.to_world(*p)).collect();
+    let io = |path: &Path| {
+        let path = path.display().to_string();
+        move |source| LatticeError::Io { path, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let title = format!(
+        "gelcad lattice of {} ({} particles, {} layers, spacing {:.4} x {:.4} mm)",
+        design.name,
+        mesh.nodes.len(),
+        mesh.layers,
+        mesh.spacing[0],
+        mesh.spacing[1]
+    );
+    let volume = dir.join("lattice.vtk");
+    let layer: Vec<f64> = (0..mesh.nodes.len())
+        .map(|n| (n % mesh.layers) as f64)
+        .collect();
+    mesh::write_vtk_volume(&volume, &title, &world, &mesh.cells, &[("layer", &layer)])
+        .map_err(io(&volume))?;
+    let surface = dir.join("surface.vtk");
+    mesh::write_vtk_surface(&surface, &title, &world, &mesh.faces, &[], &[])
+        .map_err(io(&surface))?;
+    Ok(vec![volume, surface])
+}

@@ -1,0 +1,188 @@
+//! Validation of the 3-D lattice model (issue [lattice], docs/VALIDATION.md "Lattice model"):
+//! the self-weight cantilever in air against the book's table (SPEC 3.4) and Euler–Bernoulli,
+//! and active bending of a clamped strip in a uniform field against the multi-link model
+//! (SPEC 3.1).
+
+use gelcad::body::lattice::{Scene, simulate};
+use gelcad::design::{LoadedDesign, Override, load_bytes};
+use gelcad::sim::Silent;
+
+/// SPEC 3.4's table: thickness h, free length L, measured v_max (mm) and E (Pa).
+const TABLE: [(f64, f64, f64, f64); 5] = [
+    (1.31, 6.23, 0.80, 3.6e4),
+    (1.34, 8.18, 2.51, 3.2e4),
+    (1.36, 6.78, 1.02, 3.7e4),
+    (1.36, 7.80, 1.76, 3.7e4),
+    (1.15, 6.71, 1.58, 3.2e4),
+];
+const RHO: f64 = 2.2; // mg/mm³, SPEC 3.4
+const G: f64 = 9810.0; // mm/s²
+const WIDTH: f64 = 5.0; // strips for E were 5 mm wide (SPEC 3.4)
+
+/// A strip of free length `l` held horizontally in air, clamped over one cell at −x, with
+/// `n` cells along the free length and `layers` particle layers.
+fn cantilever(h: f64, l: f64, e: f64, n: usize, layers: u32) -> LoadedDesign {
+    let cell = l / n as f64;
+    let total = l + cell;
+    let text = format!(
+        r#"name = "cantilever"
+[material]
+youngs_modulus = {e}
+density = {RHO}
+[solution]
+density = 1.2e-3     # air
+viscosity = 1.8e-5
+[gel]
+outline = {{ kind = "rectangle", length = {total}, width = {WIDTH} }}
+thickness = {{ kind = "uniform", value = {h} }}
+fixture = {{ kind = "clamp", end = "-x", length = {cell} }}
+placement = {{ on = "held", origin = [{o}, 0.0, 20.0], x_axis = "+x", normal = "+z" }}
+[electrodes]
+kind = "uniform"
+[[program.step]]
+current_density = 0.0
+duration = 2.0
+[simulate]
+model = "lattice"
+dt = 0.5
+resolution = {res}
+layers = {layers}
+"#,
+        o = 0.5 * total - cell,
+        res = cell,
+    );
+    load_bytes("cantilever.toml", text.as_bytes(), &[]).expect("valid cantilever design")
+}
+
+/// Static tip deflection of the lattice cantilever (mid-plane of the free end), mm.
+fn lattice_deflection(h: f64, l: f64, e: f64, n: usize, layers: u32) -> f64 {
+    let loaded = cantilever(h, l, e, n, layers);
+    let scene = Scene::new(&loaded).expect("scene");
+    let z0 = scene.observables(None).tip.z;
+    let result = simulate(&loaded, "test".into(), &Silent).expect("run");
+    let z = *result.series["tip_z"].last().unwrap();
+    z0 - z
+}
+
+/// Euler–Bernoulli self-weight cantilever: v = w L⁴ / (8 E I), w = ρ b h g, I = b h³ / 12.
+fn euler_bernoulli(h: f64, l: f64, e_pa: f64) -> f64 {
+    1.5 * RHO * G * l.powi(4) / (e_pa * 1e3 * h * h)
+}
+
+/// Cells along the free length at the default 1 mm resolution.
+fn default_cells(l: f64) -> usize {
+    (l / 1.0).round() as usize
+}
+
+#[test]
+fn cantilever_matches_the_book_table_at_default_resolution() {
+    // SPEC 3.4 / issue [lattice] item 4: within 10 % of the measured v_max on every row.
+    for (h, l, v, e) in TABLE {
+        let d = lattice_deflection(h, l, e, default_cells(l), 2);
+        let rel = d / v - 1.0;
+        assert!(
+            rel.abs() < 0.10,
+            "h {h} L {l}: lattice {d:.3} mm vs measured {v} mm ({:+.1} %)",
+            100.0 * rel
+        );
+    }
+}
+
+#[test]
+fn small_cantilever_deflection_matches_euler_bernoulli() {
+    // Within 5 % of v = w L⁴ / (8 E I) where the deflection is small (v/L < 0.15: rows 1 and
+    // 3 of the table; the others sag 20–30 % of their length, where the linear formula itself
+    // overstates the deflection).
+    for (h, l, _, e) in TABLE {
+        let eb = euler_bernoulli(h, l, e);
+        if eb / l >= 0.15 {
+            continue;
+        }
+        let d = lattice_deflection(h, l, e, default_cells(l), 2);
+        let rel = d / eb - 1.0;
+        assert!(
+            rel.abs() < 0.05,
+            "h {h} L {l}: lattice {d:.4} mm vs Euler–Bernoulli {eb:.4} mm ({:+.1} %)",
+            100.0 * rel
+        );
+    }
+}
+
+#[test]
+fn cantilever_converges_under_refinement() {
+    // Row 1 refined in plane and through the thickness together, so cells keep their shape
+    // (6 × 2 → 12 × 3 cells along × layers): the error against Euler–Bernoulli shrinks and
+    // stays under 5 %. The 24 × 5 row of docs/VALIDATION.md continues the trend (−1.5 %);
+    // it is left out here for run time. Refining in plane alone makes cells tall and
+    // shear-soft (the stable range in docs/VALIDATION.md).
+    let (h, l, _, e) = TABLE[0];
+    let eb = euler_bernoulli(h, l, e);
+    let err: Vec<f64> = [(6, 2), (12, 3)]
+        .iter()
+        .map(|&(n, layers)| (lattice_deflection(h, l, e, n, layers) / eb - 1.0).abs())
+        .collect();
+    assert!(err[1] < err[0], "not converging: errors {err:?}");
+    assert!(err[0] < 0.05, "errors {err:?}");
+}
+
+/// Prints the convergence table of docs/VALIDATION.md:
+/// `cargo test --release --test lattice_validation -- --ignored --nocapture`.
+#[test]
+#[ignore = "prints the docs/VALIDATION.md table; slow"]
+fn cantilever_table() {
+    println!(
+        "| h | L | v measured | v EB | cells along × layers | lattice | vs EB | vs measured |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    for (h, l, v, e) in TABLE {
+        let eb = euler_bernoulli(h, l, e);
+        let n0 = default_cells(l);
+        for (n, layers) in [(n0, 2), (2 * n0, 3), (4 * n0, 5), (2 * n0, 2), (n0, 3)] {
+            let d = lattice_deflection(h, l, e, n, layers);
+            println!(
+                "| {h} | {l} | {v} | {eb:.3} | {n} × {layers} | {d:.3} | {:+.1} % | {:+.1} % |",
+                100.0 * (d / eb - 1.0),
+                100.0 * (d / v - 1.0)
+            );
+        }
+    }
+}
+
+/// The multi-link model's small-bend tip angle for a clamped strip of free length `l` and
+/// thickness `h` normal to a uniform current `i` (SPEC 3.1 continuum limit: every joint turns by
+/// 2 p_dv α / h per mm, α(t) = (a i / d)(1 − e^{−d t}) while the strip stays normal to the field).
+fn kinematic_tip_angle(t: f64, i: f64, a: f64, d: f64, p_dv: f64, l: f64, h: f64) -> f64 {
+    let alpha = a * i / d * (1.0 - (-d * t).exp());
+    2.0 * p_dv * alpha * l / h
+}
+
+#[test]
+fn clamped_strip_bends_like_the_kinematic_model() {
+    // beam-uniform (16 mm free, 5 wide, 1 thick, a = 2.0e-2, d = 2.01e-3, p_dv = 1) with the
+    // current lowered to 0.005 mA/mm² so the whole 60 s stays in the small-bend regime
+    // (tip angle ≤ 0.2 rad); the lattice's tip angle within 10 % of the kinematic prediction
+    // every 10 s (issue [lattice] item 3).
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/designs/beam-uniform.toml");
+    let overrides = [
+        set("simulate.model=lattice"),
+        set("program.step[0].current_density=0.005"),
+    ];
+    let loaded = gelcad::design::load_file(std::path::Path::new(path), &overrides).unwrap();
+    let result = simulate(&loaded, "test".into(), &Silent).unwrap();
+    let m = loaded.material;
+    for (k, &t) in result.times.iter().enumerate() {
+        if t < 9.99 || (t.round() as i64) % 10 != 0 {
+            continue;
+        }
+        let lattice = result.series["tip_angle"][k];
+        let kin = kinematic_tip_angle(t, 0.005, m.adsorption, m.dissociation, 1.0, 16.0, 1.0);
+        assert!(
+            (lattice / kin - 1.0).abs() < 0.10,
+            "t {t}: lattice tip angle {lattice:.4} rad vs kinematic {kin:.4} rad"
+        );
+    }
+}
+
+fn set(arg: &str) -> Override {
+    Override::parse(arg).unwrap()
+}
