@@ -308,7 +308,7 @@ impl Body {
             cells: mesh.cells.clone(),
             dof,
             matrix: Envelope::new(first),
-            tolerance: 1e-7,
+            tolerance: 1e-6,
             max_iterations: 40,
         }
     }
@@ -350,7 +350,7 @@ impl Body {
             let mut alpha = 1.0;
             let mut trial = x.clone();
             let mut accepted = false;
-            for _ in 0..12 {
+            for _ in 0..30 {
                 for v in 0..n {
                     let d = self.dof[v];
                     if d != usize::MAX {
@@ -577,19 +577,30 @@ fn contact_energy(p: &Vector3<f64>, world: &Surroundings) -> f64 {
     e
 }
 
+/// Distance at or below which a particle counts as touching for the Hessian, mm.
+const CONTACT_BAND: f64 = 0.0;
+
 /// Gradient and (Gauss–Newton) Hessian of [`contact_energy`].
 fn contact_derivatives(p: &Vector3<f64>, world: &Surroundings) -> (Vector3<f64>, Matrix3<f64>) {
     let k = world.contact_stiffness;
     let mut g = Vector3::zeros();
     let mut hm = Matrix3::zeros();
-    if world.floor && p.z < 0.0 {
-        g.z += k * p.z;
+    // The penalty's curvature is also given to particles exactly at the surface: without it a
+    // gel placed at z = 0 sees no floor in the Newton model and gravity sends the whole step
+    // through the floor (g h² below it), which the line search can only halve away. Particles
+    // above it get none: a stiffness they do not have slows Newton to a crawl as they lift off.
+    if world.floor && p.z <= CONTACT_BAND {
+        if p.z < 0.0 {
+            g.z += k * p.z;
+        }
         hm[(2, 2)] += k;
     }
     for o in &world.obstacles {
         let (d, n) = o.distance(p);
-        if d < 0.0 {
-            g += k * d * n;
+        if d <= CONTACT_BAND {
+            if d < 0.0 {
+                g += k * d * n;
+            }
             hm += k * n * n.transpose();
         }
     }
@@ -597,9 +608,10 @@ fn contact_derivatives(p: &Vector3<f64>, world: &Surroundings) -> (Vector3<f64>,
 }
 
 /// Slip below which friction acts as a stiff spring rather than Coulomb sliding, mm:
-/// 1 µm/s of slip velocity over the step.
+/// 10 µm/s of slip velocity over the step — slow against the gel's motion (0.1 mm/s and up),
+/// and loose enough for Newton to converge in a few iterations.
 fn friction_eps(h: f64) -> f64 {
-    1e-3 * h
+    1e-2 * h
 }
 
 /// f0 of IPC's smoothed Coulomb friction: C¹, f0' = f1 (0 at rest, 1 when sliding).
