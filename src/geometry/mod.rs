@@ -62,7 +62,10 @@ pub enum Faces {
 pub enum ThicknessLaw {
     Uniform(f64),
     /// Piecewise linear in `axis` coordinate through `(coordinate, thickness)` points.
-    Table { axis: Axis, points: Vec<[f64; 2]> },
+    Table {
+        axis: Axis,
+        points: Vec<[f64; 2]>,
+    },
 }
 
 impl GelShape {
@@ -206,9 +209,12 @@ impl GelShape {
         h
     }
 
+    /// Visits cell centres inside the region; at most 1000 cells a side whatever `step`, so a
+    /// huge body costs bounded time.
     fn sample(&self, step: f64, mut f: impl FnMut(f64, f64, f64)) {
-        let nx = (((self.max[0] - self.min[0]) / step).ceil() as usize).max(1);
-        let ny = (((self.max[1] - self.min[1]) / step).ceil() as usize).max(1);
+        let cells = |extent: f64| ((extent / step).ceil().clamp(1.0, 1000.0)) as usize;
+        let nx = cells(self.max[0] - self.min[0]);
+        let ny = cells(self.max[1] - self.min[1]);
         let (dx, dy) = (
             (self.max[0] - self.min[0]) / nx as f64,
             (self.max[1] - self.min[1]) / ny as f64,
@@ -258,7 +264,11 @@ pub fn interpolate(points: &[[f64; 2]], s: f64) -> f64 {
             for w in points.windows(2) {
                 if s <= w[1][0] {
                     let span = w[1][0] - w[0][0];
-                    let t = if span > 0.0 { (s - w[0][0]) / span } else { 1.0 };
+                    let t = if span > 0.0 {
+                        (s - w[0][0]) / span
+                    } else {
+                        1.0
+                    };
                     return w[0][1] + t * (w[1][1] - w[0][1]);
                 }
             }
