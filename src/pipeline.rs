@@ -90,6 +90,7 @@ pub fn run(loaded: &LoadedDesign, progress: &dyn Progress) -> RunOutput {
     }];
     let mut artifacts = Artifacts::new();
     let mut result = None;
+    stages.push(field_stage(loaded, &mut artifacts));
     match simulate(loaded, progress) {
         Ok((r, files)) => {
             stages.push(Stage {
@@ -137,6 +138,66 @@ pub fn run(loaded: &LoadedDesign, progress: &dyn Progress) -> RunOutput {
         stages,
         artifacts,
         result,
+    }
+}
+
+/// Most program steps whose field `run` draws (each costs a grid of field evaluations).
+const MAX_FIELD_FIGURES: usize = 8;
+
+/// Draws the field of each program step, as the book's figures do (`field-stepN.png` and the
+/// grid as CSV); an ideal uniform field needs no figure.
+fn field_stage(loaded: &LoadedDesign, artifacts: &mut Artifacts) -> Stage {
+    use crate::field::{design as fd, plot};
+    let design = &loaded.design;
+    if crate::sim::is_uniform(design) {
+        return Stage {
+            name: "field",
+            status: StageStatus::Skipped,
+            detail: "ideal uniform field: the current density is the program's, nothing to solve"
+                .into(),
+        };
+    }
+    let failed = |e: crate::field::FieldError| Stage {
+        name: "field",
+        status: StageStatus::Failed,
+        detail: e.to_string(),
+    };
+    let field = match fd::DesignField::from_design(design) {
+        Ok(f) => f,
+        Err(e) => return failed(e),
+    };
+    let plane = fd::default_plane(design);
+    let steps = design.program.step.len().min(MAX_FIELD_FIGURES);
+    for index in 0..steps {
+        let drawn = field.step(design, index).and_then(|solver| {
+            let grid = plot::sample_grid(solver.as_ref(), &plane)?;
+            let figure = fd::figure_for_step(design, &field, index, &plane)?;
+            Ok((
+                plot::render_png_bytes(&grid, &figure)?,
+                plot::grid_csv(&grid),
+            ))
+        });
+        match drawn {
+            Ok((png, csv)) => {
+                artifacts.add(format!("field-step{}.png", index + 1), png);
+                artifacts.add(format!("field-step{}.csv", index + 1), csv.into_bytes());
+            }
+            Err(e) => return failed(e),
+        }
+    }
+    let more = design.program.step.len() - steps;
+    Stage {
+        name: "field",
+        status: StageStatus::Done,
+        detail: format!(
+            "{} solver, {steps} step figure(s){}",
+            field.name(),
+            if more > 0 {
+                format!("; {more} more step(s) not drawn (gelcad field --step N)")
+            } else {
+                String::new()
+            }
+        ),
     }
 }
 

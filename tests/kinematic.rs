@@ -429,13 +429,35 @@ fn tip_goal_ends_near_the_goal() {
     assert_eq!(reversals, 20);
 }
 
-/// Until the charge-simulation solver is merged, array-fixed stops with a clear
-/// Unsupported error naming what is missing — never a made-up field.
+/// SPEC 4.1 / 4.3 (book section 5.5.1): under the 4-channel array with [10, 0, 0, −10] V the
+/// fixed-ended strip bends toward the anodes: the anode (electrode 1, above the root side at
+/// x = −9 mm) repels surfactant onto the face looking at the array, so the strip curls up
+/// toward the electrode plane and back toward the anode. With every electrode at 0 V nothing
+/// happens. The field comes from the 2-D charge simulation at the link midpoints.
 #[test]
-fn array_fixed_needs_the_field_solver() {
-    match simulate(&design("array-fixed", &[]), &Silent) {
-        Err(SimError::Unsupported(m)) => assert!(m.contains("field solver"), "{m}"),
-        Ok(_) => {} // the solver has landed: the scene runs (checked by its own test then)
-        Err(e) => panic!("unexpected error {e}"),
-    }
+fn array_fixed_bends_toward_the_anodes() {
+    let r = simulate(&design("array-fixed", &[]), &Silent).unwrap();
+    let (x0, z0) = (r.series["tip_x"][0], r.series["tip_z"][0]);
+    let x = *r.series["tip_x"].last().unwrap();
+    let z = *r.series["tip_z"].last().unwrap();
+    assert!(
+        (x0 - 8.0).abs() < 1e-9 && z0.abs() < 1e-9,
+        "starts straight at x = 8"
+    );
+    assert!(z > 5.0, "tip rose to z = {z:.2} mm only (array at 15 mm)");
+    assert!(
+        x < x0 - 5.0,
+        "tip moved from x = {x0} to {x:.2} mm, not back toward the anode"
+    );
+    assert!(r.series["tip_angle"].last().unwrap() > &1.0);
+    let off = simulate(
+        &design(
+            "array-fixed",
+            &["program.step[0].voltages={ 1 = 0.0, 2 = 0.0, 3 = 0.0, 4 = 0.0 }"],
+        ),
+        &Silent,
+    )
+    .unwrap();
+    let z_off = off.series["tip_z"].last().unwrap().abs();
+    assert!(z_off < 1e-12, "no voltage, yet the tip moved {z_off} mm");
 }

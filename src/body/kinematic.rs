@@ -36,6 +36,8 @@ use nalgebra::{Point3, Vector3};
 use crate::chem::{AdsorptionLaw, AdsorptionStep, Integrator};
 use crate::control::{Drive, ProgramRunner};
 use crate::design::{Electrodes, End, Fixture, LoadedDesign, Material};
+use crate::field::design::DesignField;
+use crate::field::{FieldSolver, Potential};
 use crate::geometry::{Frame, GelShape};
 use crate::sim::{Model, Progress, SimError, SimResult, Snapshot};
 
@@ -410,6 +412,8 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 enum FieldKind {
     /// Ideal plates normal to `axis` (unit vector): i = −current_density · axis.
     Uniform { axis: [f64; 3] },
+    /// Real electrodes, factorised once; each drive pattern is a superposition (SPEC 4.2).
+    Solved(Box<DesignField>),
 }
 
 /// A design made ready for the kinematic model: the strip, its field and its settings.
@@ -509,19 +513,9 @@ impl KinematicScene {
             Electrodes::Uniform(u) => FieldKind::Uniform {
                 axis: u.axis.unit(),
             },
-            other => {
-                let kind = match other {
-                    Electrodes::Parallel(_) => "parallel",
-                    Electrodes::Array(_) => "array",
-                    Electrodes::Matrix(_) => "matrix",
-                    _ => "custom",
-                };
-                return Err(SimError::Unsupported(format!(
-                    "electrodes.kind = \"{kind}\" needs the charge-simulation field solver \
-                     (SPEC 4.2), which this build of gelcad does not have yet; the kinematic \
-                     model runs ideal uniform fields (electrodes.kind = \"uniform\") until it lands"
-                )));
-            }
+            _ => FieldKind::Solved(Box::new(
+                DesignField::from_design(design).map_err(|e| SimError::Field(e.to_string()))?,
+            )),
         };
         let dt = design.simulate.dt.unwrap_or(Model::Kinematic.default_dt());
         Ok(KinematicScene {
@@ -584,7 +578,8 @@ impl KinematicScene {
         warnings.extend(self.check_settings()?);
         let mut model = KinematicModel::new(self.geometry.clone(), self.params)?;
         let mut result = SimResult::new(loaded, Model::Kinematic, reason, self.dt);
-        let FieldKind::Uniform { axis } = self.field;
+        // The solved field of the drive in force, rebuilt only when the drive changes.
+        let mut held: Option<(Drive, Box<dyn FieldSolver + '_>)> = None;
         let total = (runner.end_time() / self.dt).ceil().max(1.0);
         progress.start(total as u64, "kinematic model");
 
@@ -616,7 +611,35 @@ impl KinematicScene {
         let mut max_abs_angle: f64 = 0.0;
         while let Some(t1) = runner.next_time(t, self.dt) {
             let drive = runner.drive(t, t1);
-            model.step_uniform(drive.uniform_current(axis), t1 - t);
+            match &self.field {
+                FieldKind::Uniform { axis } => {
+                    model.step_uniform(drive.uniform_current(*axis), t1 - t)
+                }
+                FieldKind::Solved(field) => {
+                    if held.as_ref().is_none_or(|(d, _)| *d != drive) {
+                        let solver = field_of(field, &drive).map_err(SimError::Field)?;
+                        held = Some((drive.clone(), solver));
+                    }
+                    let solver = &held
+                        .as_ref()
+                        .map(|(_, s)| s)
+                        .ok_or_else(|| SimError::Field("no field for the active drive".into()))?;
+                    let mut failure = None;
+                    model.step_field(t1 - t, &mut |mid, nu, out| {
+                        for ((m, n), o) in mid.iter().zip(nu).zip(out.iter_mut()) {
+                            match solver.try_current_density(&Point3::from(*m)) {
+                                Ok(i) => *o = dot(*n, [i.x, i.y, i.z]),
+                                Err(e) => failure = failure.take().or(Some(e.to_string())),
+                            }
+                        }
+                    });
+                    if let Some(e) = failure {
+                        return Err(SimError::Field(format!(
+                            "at t = {t1:.3} s the strip reached an electrode: {e}"
+                        )));
+                    }
+                }
+            }
             t = t1;
             if !model.is_finite() {
                 return Err(SimError::Numerical {
@@ -684,8 +707,24 @@ impl KinematicScene {
     }
 }
 
-/// Runs a clamped strip with the multi-link model: the design's strip and uniform field,
-/// driven by its program (SPEC 3.1).
+/// The solved field of a potential drive (all electrodes grounded when the program is off).
+fn field_of<'a>(
+    field: &'a DesignField,
+    drive: &Drive,
+) -> Result<Box<dyn FieldSolver + 'a>, String> {
+    let n = field.layout().map_or(0, |l| l.electrodes.len());
+    let pattern: Vec<Potential> = match drive {
+        Drive::Potentials(v) => v
+            .iter()
+            .map(|p| p.map_or(Potential::Floating, Potential::Fixed))
+            .collect(),
+        _ => vec![Potential::Fixed(0.0); n],
+    };
+    field.with_pattern(&pattern).map_err(|e| e.to_string())
+}
+
+/// Runs a clamped strip with the multi-link model: the design's strip and field (uniform, or
+/// the charge-simulation solver at the link midpoints), driven by its program (SPEC 3.1).
 pub fn simulate(
     loaded: &LoadedDesign,
     reason: String,

@@ -203,6 +203,22 @@ impl DesignField {
         }
     }
 
+    /// The field of an explicit electrode pattern (one potential per layout electrode), for
+    /// steppers whose drive is modulated in time. Superposition only: no refactorisation.
+    pub fn with_pattern<'a>(
+        &'a self,
+        pattern: &[Potential],
+    ) -> Result<Box<dyn FieldSolver + 'a>, FieldError> {
+        match self {
+            DesignField::Uniform { .. } => Err(design_err(
+                "an ideal uniform field is set by a current density, not electrode potentials"
+                    .into(),
+            )),
+            DesignField::Csm2d(s) => Ok(Box::new(s.with_pattern(pattern)?)),
+            DesignField::Csm3d(s) => Ok(Box::new(s.with_pattern(pattern)?)),
+        }
+    }
+
     /// The field of program step `index` (0-based).
     pub fn step<'a>(
         &'a self,

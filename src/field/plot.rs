@@ -5,11 +5,9 @@
 
 use std::fmt::Write as _;
 use std::path::Path;
-use std::sync::Once;
 
 use nalgebra::{Point3, Vector3};
 use plotters::prelude::*;
-use plotters::style::FontStyle;
 
 use super::layout::{Layout, Plate, Potential};
 use super::{FieldError, FieldSolver};
@@ -176,21 +174,7 @@ pub struct Figure {
     pub gel_outline: Option<Vec<(f64, f64)>>,
 }
 
-static FONT: Once = Once::new();
-
-fn register_font() {
-    FONT.call_once(|| {
-        // A bad embedded font only loses the text; the figure is still drawn.
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            include_bytes!(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/assets/DejaVuSans.ttf"
-            )),
-        );
-    });
-}
+use crate::report::register_font;
 
 /// Diverging blue–white–red for x in [−1, 1].
 fn diverging(x: f64) -> RGBColor {
@@ -330,29 +314,34 @@ pub fn render_png(grid: &Grid, figure: &Figure, path: &Path) -> Result<(), Field
     write_atomic(path, &render_png_bytes(grid, figure)?)
 }
 
-/// Renders the figure to PNG bytes (for [`crate::output::Artifacts`]). plotters encodes only to
-/// files, so this draws into a private temporary file and reads it back.
+/// Renders the figure to PNG bytes (for [`crate::output::Artifacts`]), in memory.
 pub fn render_png_bytes(grid: &Grid, figure: &Figure) -> Result<Vec<u8>, FieldError> {
     register_font();
-    static SEQ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let n = SEQ.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let tmp = std::env::temp_dir().join(format!("gelcad-field-{}-{n}.png", std::process::id()));
-    let result = draw(grid, figure, &tmp).and_then(|()| {
-        std::fs::read(&tmp).map_err(|e| FieldError::Io(format!("{}: {e}", tmp.display())))
-    });
-    let _ = std::fs::remove_file(&tmp);
-    result
+    let (w, h) = figure_size(grid);
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    draw(grid, figure, &mut buf, (w, h))?;
+    crate::report::encode_png(&buf, w, h).map_err(FieldError::Io)
 }
 
-fn draw(grid: &Grid, figure: &Figure, path: &Path) -> Result<(), FieldError> {
+/// Pixel size of the figure: equal scales on both axes, as in a physics figure.
+fn figure_size(grid: &Grid) -> (u32, u32) {
+    let (u0, u1) = grid.plane.u_range;
+    let (v0, v1) = grid.plane.v_range;
+    let plot_h = (760.0 * (v1 - v0) / (u1 - u0)).clamp(240.0, 900.0);
+    (760 + 230, plot_h as u32 + 110)
+}
+
+fn draw(
+    grid: &Grid,
+    figure: &Figure,
+    buf: &mut [u8],
+    (w, h): (u32, u32),
+) -> Result<(), FieldError> {
     let plane = &grid.plane;
     let (u0, u1) = plane.u_range;
     let (v0, v1) = plane.v_range;
-    // Equal scales on both axes, as in a physics figure.
     let plot_w = 760.0;
-    let plot_h = (plot_w * (v1 - v0) / (u1 - u0)).clamp(240.0, 900.0);
-    let (w, h) = (plot_w as u32 + 230, plot_h as u32 + 110);
-    let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
+    let root = BitMapBackend::with_buffer(buf, (w, h)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
     let (main, bar) = root.split_horizontally(plot_w as u32 + 90);
 

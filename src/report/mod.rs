@@ -4,7 +4,7 @@
 
 mod plot;
 
-pub use plot::{plot_series, plot_snapshots, register_font};
+pub use plot::{encode_png, plot_series, plot_snapshots, register_font};
 
 use crate::sim::SimResult;
 

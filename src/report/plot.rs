@@ -27,7 +27,8 @@ pub fn register_font() {
 const W: u32 = 960;
 const H: u32 = 640;
 
-fn encode(buf: &[u8], w: u32, h: u32) -> Result<Vec<u8>, String> {
+/// RGB buffer → PNG bytes (deterministic).
+pub fn encode_png(buf: &[u8], w: u32, h: u32) -> Result<Vec<u8>, String> {
     use image::ImageEncoder;
     let mut png = Vec::new();
     image::codecs::png::PngEncoder::new(&mut png)
@@ -100,7 +101,7 @@ pub fn plot_series(result: &SimResult, names: &[&str], title: &str) -> Result<Ve
         root.present()
             .map_err(|e| format!("plotting failed: {e:?}"))?;
     }
-    encode(&buf, W, H)
+    encode_png(&buf, W, H)
 }
 
 /// Axis label with unit for a known observable.
@@ -186,5 +187,5 @@ pub fn plot_snapshots(result: &SimResult, title: &str) -> Result<Vec<u8>, String
         root.present()
             .map_err(|e| format!("plotting failed: {e:?}"))?;
     }
-    encode(&buf, size.0, size.1)
+    encode_png(&buf, size.0, size.1)
 }
