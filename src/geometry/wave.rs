@@ -99,6 +99,12 @@ impl WaveProfile {
         }
     }
 
+    /// How far the ridge arc and the ditch arc extend along the axis from the ridge top and
+    /// the ditch bottom before the tangent line takes over (molds check their radii there).
+    pub fn arc_half_widths(&self) -> (f64, f64) {
+        (self.ridge_end[0], 0.5 * self.period - self.ditch_start[0])
+    }
+
     /// Positions of the ditch bottoms, as distances from the start.
     pub fn ditch_centres(&self, count: u32) -> Vec<f64> {
         (0..count)
