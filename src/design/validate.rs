@@ -121,9 +121,7 @@ fn check_name(c: &mut Checker, name: &str) {
     if !ok {
         c.fail(
             p(&["name"]),
-            format!(
-                "`{name}` cannot name an output folder: use letters, digits, '-', '_' and '.'"
-            ),
+            format!("`{name}` cannot name an output folder: use letters, digits, '-', '_' and '.'"),
         );
     }
 }
@@ -159,7 +157,11 @@ fn check_material(c: &mut Checker, m: &super::MaterialSpec) {
         c.within(&path("dissociation"), r.dissociation, 0.0, 1.0, "1/s");
     }
     if m.curvature_normalisation.is_some() {
-        c.positive(&path("curvature_normalisation"), r.curvature_normalisation, "");
+        c.positive(
+            &path("curvature_normalisation"),
+            r.curvature_normalisation,
+            "",
+        );
     }
     if m.swelling.is_some() {
         for (k, f) in r.swelling.iter().enumerate() {
@@ -171,7 +173,9 @@ fn check_material(c: &mut Checker, m: &super::MaterialSpec) {
             if c.finite(&full, *f) && *f <= 0.0 {
                 c.fail(
                     p(&full),
-                    format!("swelling factor must be > 0 (the gel is 1.4× its mold by default), got {f}"),
+                    format!(
+                        "swelling factor must be > 0 (the gel is 1.4× its mold by default), got {f}"
+                    ),
                 );
             }
         }
@@ -199,7 +203,10 @@ fn check_shape(c: &mut Checker, path: &str, shape: &Shape) {
         }
         Shape::Star(s) => {
             if s.rays < 3 {
-                c.fail(p(&[&at("rays")]), format!("a star needs at least 3 rays, got {}", s.rays));
+                c.fail(
+                    p(&[&at("rays")]),
+                    format!("a star needs at least 3 rays, got {}", s.rays),
+                );
             }
             c.positive(&[&at("inner_radius")], s.inner_radius, "mm");
             c.positive(&[&at("root_width")], s.root_width, "mm");
@@ -216,13 +223,19 @@ fn check_shape(c: &mut Checker, path: &str, shape: &Shape) {
             if s.tip_width > s.root_width {
                 c.fail(
                     p(&[&at("tip_width")]),
-                    format!("must not exceed root_width = {} mm, got {}", s.root_width, s.tip_width),
+                    format!(
+                        "must not exceed root_width = {} mm, got {}",
+                        s.root_width, s.tip_width
+                    ),
                 );
             }
         }
         Shape::RegularPolygon(r) => {
             if r.sides < 3 {
-                c.fail(p(&[&at("sides")]), format!("must be at least 3, got {}", r.sides));
+                c.fail(
+                    p(&[&at("sides")]),
+                    format!("must be at least 3, got {}", r.sides),
+                );
             }
             c.positive(&[&at("radius")], r.radius, "mm");
         }
@@ -230,7 +243,10 @@ fn check_shape(c: &mut Checker, path: &str, shape: &Shape) {
             if poly.points.len() < 3 {
                 c.fail(
                     p(&[&at("points")]),
-                    format!("a polygon needs at least 3 points, got {}", poly.points.len()),
+                    format!(
+                        "a polygon needs at least 3 points, got {}",
+                        poly.points.len()
+                    ),
                 );
             }
             for (k, pt) in poly.points.iter().enumerate() {
@@ -285,7 +301,10 @@ fn check_gel(c: &mut Checker, gel: &Gel) -> Option<GelShape> {
         }
         Thickness::Table(t) => {
             if t.points.is_empty() {
-                c.fail(p(&["gel.thickness.points"]), "needs at least one [coordinate, thickness] point");
+                c.fail(
+                    p(&["gel.thickness.points"]),
+                    "needs at least one [coordinate, thickness] point",
+                );
             }
             for (k, pt) in t.points.iter().enumerate() {
                 let idx = k.to_string();
@@ -392,7 +411,10 @@ fn check_electrodes(c: &mut Checker, e: &Electrodes) {
             if pp.gap <= pp.thickness {
                 c.fail(
                     p(&["electrodes.gap"]),
-                    format!("the plates ({} mm thick) touch across a {} mm gap", pp.thickness, pp.gap),
+                    format!(
+                        "the plates ({} mm thick) touch across a {} mm gap",
+                        pp.thickness, pp.gap
+                    ),
                 );
             }
         }
@@ -416,8 +438,17 @@ fn check_electrodes(c: &mut Checker, e: &Electrodes) {
             th(c, m.thickness);
         }
         Electrodes::Custom(cu) => {
-            if cu.plate.is_empty() {
-                c.fail(p(&["electrodes.plate"]), "needs at least one plate");
+            if cu.plate.is_empty() && cu.cylinder.is_empty() {
+                c.fail(
+                    p(&["electrodes"]),
+                    "custom electrodes need at least one [[electrodes.plate]] or [[electrodes.cylinder]]",
+                );
+            }
+            for (k, cy) in cu.cylinder.iter().enumerate() {
+                let idx = k.to_string();
+                c.positive(&["electrodes.cylinder", &idx, "radius"], cy.radius, "mm");
+                c.positive(&["electrodes.cylinder", &idx, "height"], cy.height, "mm");
+                c.vec(&["electrodes.cylinder", &idx, "base"], &cy.base);
             }
             for (k, pl) in cu.plate.iter().enumerate() {
                 let idx = k.to_string();
@@ -434,8 +465,13 @@ fn check_electrodes(c: &mut Checker, e: &Electrodes) {
                             (plates[i].min(), plates[i].max()),
                             (plates[j].min(), plates[j].max()),
                         ) {
+                            let path = if j < cu.plate.len() {
+                                p(&["electrodes.plate", &j.to_string()])
+                            } else {
+                                p(&["electrodes.cylinder", &(j - cu.plate.len()).to_string()])
+                            };
                             c.fail(
-                                p(&["electrodes.plate", &j.to_string()]),
+                                path,
                                 format!(
                                     "electrode {} overlaps electrode {}",
                                     plates[j].label, plates[i].label
@@ -453,26 +489,46 @@ fn boxes_overlap(a: ([f64; 3], [f64; 3]), b: ([f64; 3], [f64; 3])) -> bool {
     (0..3).all(|k| a.0[k] < b.1[k] && b.0[k] < a.1[k])
 }
 
-/// Electrodes must not cut through the gel, and the gel must not sink into the floor.
+/// Electrodes must not cut through the gel: its bounding box first, then points of the body
+/// (a grid over the region at the bottom, middle and top faces) for boxes that touch it.
 fn check_clearance(c: &mut Checker, design: &Design, shape: &GelShape) {
     let Ok(frame) = Frame::of(&design.gel.placement, shape) else {
         return;
     };
     let gel_box = frame.world_bounds(shape);
-    for plate in design.electrodes.plates() {
-        if boxes_overlap(gel_box, (plate.min(), plate.max())) {
-            c.fail(
-                p(&["electrodes"]),
-                format!(
-                    "electrode {} (z {:.2}..{:.2} mm) overlaps the gel (z {:.2}..{:.2} mm): move the electrodes or the gel",
-                    plate.label,
-                    plate.min()[2],
-                    plate.max()[2],
-                    gel_box.0[2],
-                    gel_box.1[2]
-                ),
-            );
-            break;
+    let near: Vec<_> = design
+        .electrodes
+        .plates()
+        .into_iter()
+        .filter(|pl| boxes_overlap(gel_box, (pl.min(), pl.max())))
+        .collect();
+    if near.is_empty() {
+        return;
+    }
+    let (lo, hi) = shape.bounds();
+    let step = 0.25;
+    let nx = ((hi[0] - lo[0]) / step).ceil() as usize + 1;
+    let ny = ((hi[1] - lo[1]) / step).ceil() as usize + 1;
+    for i in 0..nx {
+        for j in 0..ny {
+            let (x, y) = (lo[0] + i as f64 * step, lo[1] + j as f64 * step);
+            if !shape.contains(x, y) {
+                continue;
+            }
+            let (zb, zt) = (shape.z_bottom(x, y), shape.z_top(x, y));
+            for z in [zb, 0.5 * (zb + zt), zt] {
+                let w = frame.to_world(nalgebra::Point3::new(x, y, z));
+                if let Some(pl) = near.iter().find(|pl| pl.contains([w.x, w.y, w.z])) {
+                    c.fail(
+                        p(&["electrodes"]),
+                        format!(
+                            "electrode {} overlaps the gel at ({:.2}, {:.2}, {:.2}) mm: move the electrodes or the gel",
+                            pl.label, w.x, w.y, w.z
+                        ),
+                    );
+                    return;
+                }
+            }
         }
     }
 }
@@ -480,7 +536,10 @@ fn check_clearance(c: &mut Checker, design: &Design, shape: &GelShape) {
 fn check_program(c: &mut Checker, design: &Design) {
     let prog = &design.program;
     if prog.step.is_empty() {
-        c.fail(p(&["program.step"]), "the program needs at least one [[program.step]]");
+        c.fail(
+            p(&["program.step"]),
+            "the program needs at least one [[program.step]]",
+        );
     }
     if prog.repeat == 0 {
         c.fail(p(&["program.repeat"]), "must be at least 1");
@@ -522,7 +581,7 @@ fn check_program(c: &mut Checker, design: &Design) {
                     "give either current_density (galvanostat) or voltage, not both",
                 ),
                 (None, None) => c.fail(
-                    p(&at("duration")),
+                    p(&["program", "step", idx.as_str()]),
                     "a step in a uniform field needs current_density (mA/mm²) or voltage (V)",
                 ),
             }
@@ -639,7 +698,10 @@ fn check_simulate(c: &mut Checker, design: &Design, shape: Option<&GelShape>) {
     if s.layers < 2 {
         c.fail(
             p(&["simulate.layers"]),
-            format!("the body needs at least 2 particle layers through its thickness to bend, got {}", s.layers),
+            format!(
+                "the body needs at least 2 particle layers through its thickness to bend, got {}",
+                s.layers
+            ),
         );
     }
     let clamped = matches!(design.gel.fixture, Fixture::Clamp(_));
