@@ -17,7 +17,7 @@ use geo::MultiPolygon;
 
 use super::MoldError;
 use crate::design::Axis;
-use crate::geometry::{Faces, GelShape, ThicknessLaw, axis_coordinate, interpolate};
+use crate::geometry::{Faces, GelShape, ThicknessLaw, interpolate};
 
 /// Coarse lattice spacing along an axis the faces do not vary along, mm (mold scale). Only
 /// there to keep triangles near-regular when the other axis is refined.
@@ -292,11 +292,13 @@ pub fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     (p[0] - a[0] - t * d[0]).hypot(p[1] - a[1] - t * d[1])
 }
 
+type Segment = ([f64; 2], [f64; 2]);
+
 /// Segments of closed loops bucketed on a square grid, for nearness queries.
 struct SegmentGrid {
     origin: [f64; 2],
     cell: f64,
-    buckets: std::collections::HashMap<(i64, i64), Vec<([f64; 2], [f64; 2])>>,
+    buckets: std::collections::HashMap<(i64, i64), Vec<Segment>>,
 }
 
 impl SegmentGrid {
@@ -334,7 +336,10 @@ impl SegmentGrid {
         for di in -1..=1 {
             for dj in -1..=1 {
                 if let Some(segs) = self.buckets.get(&(i + di, j + dj)) {
-                    if segs.iter().any(|(a, b)| segment_distance(p, *a, *b) < delta) {
+                    if segs
+                        .iter()
+                        .any(|(a, b)| segment_distance(p, *a, *b) < delta)
+                    {
                         return false;
                     }
                 }
@@ -392,7 +397,11 @@ fn sampling_lines(shape: &GelShape, resolution: f64, swelling: [f64; 3]) -> [Vec
             for p in [top, bottom].into_iter().flatten() {
                 let k = index(p.axis);
                 let n = 2 * u64::from(((hi[k] - lo[k]) / p.period).round().max(1.0) as u32);
-                base[k] = if base[k] == 0 { n } else { base[k] / gcd(base[k], n) * n };
+                base[k] = if base[k] == 0 {
+                    n
+                } else {
+                    base[k] / gcd(base[k], n) * n
+                };
                 refine[k] = true;
             }
         }
@@ -484,16 +493,13 @@ fn integrate_along(
                 let s = mid + 0.5 * d * x;
                 let mut cs = crossings(rings, k, s);
                 cs.sort_by(f64::total_cmp);
-                let width: f64 = cs.chunks(2).map(|c| c.get(1).map_or(0.0, |b| b - c[0])).sum();
+                let width: f64 = cs
+                    .chunks(2)
+                    .map(|c| c.get(1).map_or(0.0, |b| b - c[0]))
+                    .sum();
                 total += 0.5 * d * wt * f(s) * width;
             }
         }
     }
     total
-}
-
-/// The coordinate of mold point (x, y) along a gel axis, in gel units (for reports).
-pub fn along(cavity: &Cavity, axis: Axis, x: f64, y: f64) -> f64 {
-    let (gx, gy) = cavity.gel_xy(x, y);
-    axis_coordinate(axis, gx, gy)
 }

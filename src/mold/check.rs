@@ -262,8 +262,16 @@ mod tests {
         let mut m = cube();
         m.triangles[3] = [4, 7, 6];
         let c = check(&m);
-        assert!(c.problems.iter().any(|p| p.contains("same direction")), "{:?}", c.problems);
-        assert!(c.problems.iter().any(|p| p.contains("parry3d")), "{:?}", c.problems);
+        assert!(
+            c.problems.iter().any(|p| p.contains("same direction")),
+            "{:?}",
+            c.problems
+        );
+        assert!(
+            c.problems.iter().any(|p| p.contains("parry3d")),
+            "{:?}",
+            c.problems
+        );
     }
 
     #[test]
@@ -271,7 +279,11 @@ mod tests {
         let mut m = cube();
         m.triangles.pop();
         let c = check(&m);
-        assert!(c.problems.iter().any(|p| p.contains("not closed")), "{:?}", c.problems);
+        assert!(
+            c.problems.iter().any(|p| p.contains("not closed")),
+            "{:?}",
+            c.problems
+        );
     }
 
     #[test]
@@ -281,7 +293,11 @@ mod tests {
             t.swap(1, 2);
         }
         let c = check(&m);
-        assert!(c.problems.iter().any(|p| p.contains("inward")), "{:?}", c.problems);
+        assert!(
+            c.problems.iter().any(|p| p.contains("inward")),
+            "{:?}",
+            c.problems
+        );
     }
 
     #[test]
@@ -291,6 +307,10 @@ mod tests {
         // Split the bottom-front edge's triangle with a zero-area sliver along the edge.
         m.triangles.push([0, 8, 1]);
         let c = check(&m);
-        assert!(c.problems.iter().any(|p| p.contains("degenerate")), "{:?}", c.problems);
+        assert!(
+            c.problems.iter().any(|p| p.contains("degenerate")),
+            "{:?}",
+            c.problems
+        );
     }
 }

@@ -86,13 +86,18 @@ pub fn tool_checks(cav: &Cavity, machined: &Machined, tool: f64) -> Vec<Check> {
                 let sa = axis_scale(p.axis, s);
                 let r = shrunk_arc_radius(p.ridge_radius, wr, sa, s[2]);
                 let axis = if p.axis == Axis::Y { "y" } else { "x" };
-                let ridges: Vec<String> = (0..=((cav_span(cav, p.axis) / p.period).round() as usize))
+                let ridges: Vec<String> = (0..=((cav_span(cav, p.axis) / p.period).round()
+                    as usize))
                     .map(|k| format!("{axis} = {:.3}", p.start + k as f64 * p.period))
                     .collect();
                 let passed = r >= tool;
                 out.push(Check {
                     name,
-                    status: if passed { Status::Passed } else { Status::Failed },
+                    status: if passed {
+                        Status::Passed
+                    } else {
+                        Status::Failed
+                    },
                     message: format!(
                         "the gel's {face}-face ridges (radius {} mm swollen) are the mold's \
                          ditches: concave radius {r:.3} mm at mold scale {} the {tool} mm tool; \
@@ -108,7 +113,9 @@ pub fn tool_checks(cav: &Cavity, machined: &Machined, tool: f64) -> Vec<Check> {
                     } else {
                         ridges
                             .into_iter()
-                            .map(|r| format!("ridge tops of the gel's {face} face at {r} mm (gel frame)"))
+                            .map(|r| {
+                                format!("ridge tops of the gel's {face} face at {r} mm (gel frame)")
+                            })
                             .collect()
                     },
                     largest_tool: Some(r),
@@ -196,7 +203,11 @@ pub fn tool_checks(cav: &Cavity, machined: &Machined, tool: f64) -> Vec<Check> {
 
 fn cav_span(cav: &Cavity, axis: Axis) -> f64 {
     let (lo, hi) = cav.shape.bounds();
-    if axis == Axis::Y { hi[1] - lo[1] } else { hi[0] - lo[0] }
+    if axis == Axis::Y {
+        hi[1] - lo[1]
+    } else {
+        hi[0] - lo[0]
+    }
 }
 
 /// Slope breaks of a thickness table, as locations (gel frame).
@@ -259,10 +270,7 @@ fn convex_corners(cav: &Cavity, tool: f64) -> Vec<([f64; 2], f64)> {
 
 /// The thinnest wall against `min_wall`.
 pub fn wall_check(walls: &[(String, f64)], min_wall: f64) -> Check {
-    let thinnest = walls
-        .iter()
-        .map(|w| w.1)
-        .fold(f64::INFINITY, f64::min);
+    let thinnest = walls.iter().map(|w| w.1).fold(f64::INFINITY, f64::min);
     let failing: Vec<String> = walls
         .iter()
         .filter(|w| w.1 < min_wall)
@@ -292,10 +300,7 @@ pub fn wall_check(walls: &[(String, f64)], min_wall: f64) -> Check {
 
 /// Features smaller than a printer resolves.
 pub fn printer_check(features: &[(String, f64)], resolution: f64) -> Check {
-    let smallest = features
-        .iter()
-        .map(|f| f.1)
-        .fold(f64::INFINITY, f64::min);
+    let smallest = features.iter().map(|f| f.1).fold(f64::INFINITY, f64::min);
     let failing: Vec<String> = features
         .iter()
         .filter(|f| f.1 < resolution)
@@ -337,7 +342,7 @@ mod tests {
     #[test]
     fn anisotropic_shrink_takes_the_smaller_end() {
         // Thickness shrinks more (sz > sa): A = r/sa > B = r/sz; apex radius A²/B.
-        let (r, sa, sz) = (1.0, 1.0, 2.0);
+        let (r, sa, sz): (f64, f64, f64) = (1.0, 1.0, 2.0);
         let apex = (r / sa).powi(2) / (r / sz);
         assert!((shrunk_arc_radius(r, 0.0, sa, sz) - apex).abs() < 1e-12);
         // Full quarter arc: the end has radius B²/A, the smaller.

@@ -164,7 +164,13 @@ fn cavity_mesh(cav: &Cavity, p: &Planar, edges: &[[u32; 2]]) -> Mesh {
     let mut m = MeshBuilder::new();
     m.face(p, inside, |x, y| cav.bottom(x, y), false);
     m.face(p, inside, |x, y| cav.top(x, y), true);
-    m.walls(p, edges, |x, y| cav.bottom(x, y), |x, y| cav.top(x, y), true);
+    m.walls(
+        p,
+        edges,
+        |x, y| cav.bottom(x, y),
+        |x, y| cav.top(x, y),
+        true,
+    );
     m.finish()
 }
 
@@ -180,7 +186,12 @@ fn frame_wall(cav: &Cavity, min: [f64; 2], max: [f64; 2]) -> f64 {
     cav.rings
         .iter()
         .flatten()
-        .map(|p| (p[0] - min[0]).min(max[0] - p[0]).min(p[1] - min[1]).min(max[1] - p[1]))
+        .map(|p| {
+            (p[0] - min[0])
+                .min(max[0] - p[0])
+                .min(p[1] - min[1])
+                .min(max[1] - p[1])
+        })
         .fold(f64::INFINITY, f64::min)
 }
 
@@ -197,7 +208,11 @@ fn marked_face(
     m.face(face, |g| g == OUTER, |_, _| z, up);
     m.face(mark_face, |g| g == OUTER, |_, _| z_floor, up);
     let edges = mark_face.boundary(|g| g == OUTER);
-    let (lo, hi) = if z_floor < z { (z_floor, z) } else { (z, z_floor) };
+    let (lo, hi) = if z_floor < z {
+        (z_floor, z)
+    } else {
+        (z, z_floor)
+    };
     m.walls(mark_face, &edges, |_, _| lo, |_, _| hi, false);
 }
 
@@ -220,7 +235,10 @@ pub fn open(cav: &Cavity, f: &Features) -> Result<Built, MoldError> {
     m.walls(&region, &edges, |x, y| cav.bottom(x, y), |_, _| ztop, false);
     m.face(&region, |g| g & REGION != 0, |x, y| cav.bottom(x, y), true);
     let walls = vec![
-        ("frame (cavity to block side)".into(), frame_wall(cav, min, max)),
+        (
+            "frame (cavity to block side)".into(),
+            frame_wall(cav, min, max),
+        ),
         ("floor (under the cavity)".into(), bmin - zlo),
     ];
     let features = vec![
@@ -261,7 +279,10 @@ pub fn spacer(cav: &Cavity, f: &Features) -> Result<Built, MoldError> {
     let sheet = flat_face(min, max, Some((&region, &edges)), &[&l])?;
     let mark_face = polygon_face(&l)?;
     let mark_edges = mark_face.boundary(|g| g == OUTER);
-    let (zb, zt) = (|x: f64, y: f64| cav.bottom(x, y), |x: f64, y: f64| cav.top(x, y));
+    let (zb, zt) = (
+        |x: f64, y: f64| cav.bottom(x, y),
+        |x: f64, y: f64| cav.top(x, y),
+    );
     let mut m = MeshBuilder::new();
     m.face(&sheet, |g| g == OUTER, zt, true);
     m.face(&sheet, |g| g == OUTER, zb, false);
@@ -275,7 +296,10 @@ pub fn spacer(cav: &Cavity, f: &Features) -> Result<Built, MoldError> {
             mesh: m.finish(),
         }],
         cavity: cavity_mesh(cav, &region, &edges),
-        walls: vec![("frame (cut-out to sheet edge)".into(), frame_wall(cav, min, max))],
+        walls: vec![(
+            "frame (cut-out to sheet edge)".into(),
+            frame_wall(cav, min, max),
+        )],
         features: vec![("mark leg width".into(), mark_width(f.wall))],
         cavity_thickness: thick,
         block_min: [min[0], min[1], bmin],
@@ -373,12 +397,22 @@ pub fn two_part(cav: &Cavity, f: &Features) -> Result<Built, MoldError> {
     let l = mark(cav, min, max, band);
     let mark_face = polygon_face(&l)?;
     let rect = rectangle(min, max);
-    let (zb, zt) = (|x: f64, y: f64| cav.bottom(x, y), |x: f64, y: f64| cav.top(x, y));
+    let (zb, zt) = (
+        |x: f64, y: f64| cav.bottom(x, y),
+        |x: f64, y: f64| cav.top(x, y),
+    );
 
     // Lower half.
     let mut lower = MeshBuilder::new();
     let bottom = flat_face(min, max, None, &[&l])?;
-    marked_face(&mut lower, &bottom, &mark_face, zlo, zlo + MARK_DEPTH, false);
+    marked_face(
+        &mut lower,
+        &bottom,
+        &mark_face,
+        zlo,
+        zlo + MARK_DEPTH,
+        false,
+    );
     lower.loop_walls(&rect, |_, _| zlo, |_, _| zp, true);
     let holes: Vec<&[[f64; 2]]> = hole_loops.iter().map(|h| h.as_slice()).collect();
     let parting_low = flat_face(min, max, Some((&region, &edges)), &holes)?;
@@ -415,8 +449,14 @@ pub fn two_part(cav: &Cavity, f: &Features) -> Result<Built, MoldError> {
         .fold(f64::INFINITY, f64::min);
     let walls = vec![
         ("frame (cavity to block side)".into(), frame),
-        ("floor of the lower half (under the cavity)".into(), bmin - zlo),
-        ("roof of the upper half (over the cavity)".into(), zhi - tmax),
+        (
+            "floor of the lower half (under the cavity)".into(),
+            bmin - zlo,
+        ),
+        (
+            "roof of the upper half (over the cavity)".into(),
+            zhi - tmax,
+        ),
         ("pin hole to block side".into(), 0.5 * band - hole_r),
         ("pin hole to cavity".into(), pin_to_cavity),
         (

@@ -80,8 +80,11 @@ impl PlanarBuilder {
 
     pub fn build(self) -> Result<Planar, MoldError> {
         let internal = |m: String| MoldError::Internal(format!("planar triangulation: {m}"));
-        let vertices: Vec<Point2<f64>> =
-            self.points.iter().map(|p| Point2::new(p[0], p[1])).collect();
+        let vertices: Vec<Point2<f64>> = self
+            .points
+            .iter()
+            .map(|p| Point2::new(p[0], p[1]))
+            .collect();
         let edges: Vec<[usize; 2]> = self
             .edges
             .iter()
@@ -95,7 +98,9 @@ impl PlanarBuilder {
         )
         .map_err(|e| internal(format!("{e:?}")))?;
         if conflicts > 0 {
-            return Err(internal(format!("{conflicts} boundary edges cross each other")));
+            return Err(internal(format!(
+                "{conflicts} boundary edges cross each other"
+            )));
         }
         if cdt.num_vertices() != self.points.len() {
             return Err(internal("duplicate points".into()));
@@ -129,7 +134,9 @@ impl PlanarBuilder {
             let f = cdt.face(fh);
             let bits = label[fh.index()].unwrap_or(0);
             for e in f.adjacent_edges() {
-                let Some(n) = e.rev().face().as_inner() else { continue };
+                let Some(n) = e.rev().face().as_inner() else {
+                    continue;
+                };
                 let j = n.fix().index();
                 if label[j].is_some() {
                     continue;
