@@ -70,9 +70,13 @@ enum Command {
         design: PathBuf,
         #[arg(long)]
         out: PathBuf,
-        /// Fail (exit 1, write nothing) when a manufacturability check fails.
+        /// Fail (exit 1, write only mold.json) when a manufacturability check fails.
         #[arg(long)]
         strict: bool,
+        /// Mold kind, over the design's mold.kind [default: from the design; auto chooses by
+        /// the faces: both flat → spacer, one flat → open, none → two-part]
+        #[arg(long, value_enum)]
+        kind: Option<KindArg>,
         #[command(flatten)]
         set: SetArgs,
     },
@@ -136,6 +140,14 @@ enum Command {
     },
 }
 
+/// Mold kinds on the command line.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum KindArg {
+    Open,
+    TwoPart,
+    Spacer,
+}
+
 /// A failure with its exit code.
 enum Failure {
     /// Bad input: exit 2.
@@ -160,9 +172,13 @@ fn main() -> ExitCode {
         Command::Run { design, out, set } => cmd_run(design.as_deref(), out, &set, quiet),
         Command::Check { designs, set } => cmd_check(&designs, &set, quiet),
         Command::Simulate { design, out, set } => cmd_simulate(&design, out, &set, quiet),
-        Command::Mold { design, set, .. } => {
-            load(Some(&design), &set).and_then(|_| missing("mold", "issue [molds]"))
-        }
+        Command::Mold {
+            design,
+            out,
+            strict,
+            kind,
+            set,
+        } => cmd_mold(&design, &out, strict, kind, &set, quiet),
         Command::Field { design, set, .. } => {
             load(Some(&design), &set).and_then(|_| missing("field", "issue [field]"))
         }
@@ -266,6 +282,57 @@ impl Progress for Bar {
             b.finish_and_clear();
         }
     }
+}
+
+fn cmd_mold(
+    path: &Path,
+    out: &Path,
+    strict: bool,
+    kind: Option<KindArg>,
+    set: &SetArgs,
+    quiet: bool,
+) -> CmdResult {
+    use gelcad::design::MoldKind;
+    use gelcad::mold::{self, MoldBuildOptions, MoldError};
+    let loaded = load(Some(path), set)?;
+    let options = MoldBuildOptions {
+        kind: kind.map(|k| match k {
+            KindArg::Open => MoldKind::Open,
+            KindArg::TwoPart => MoldKind::TwoPart,
+            KindArg::Spacer => MoldKind::Spacer,
+        }),
+        ..MoldBuildOptions::default()
+    };
+    let fail = |e: MoldError| {
+        let msg = format!("error: {}: {e}", loaded.source);
+        if e.is_bad_input() {
+            Failure::Input(msg)
+        } else {
+            Failure::Run(msg)
+        }
+    };
+    let set = mold::build(&loaded, &options).map_err(fail)?;
+    let (files, report) = mold::artifacts(&set, strict);
+    if !quiet {
+        eprint!("{}", report.summary());
+    }
+    write(&files, out, quiet)?;
+    let failed = set.failed();
+    if strict && !failed.is_empty() {
+        return Err(Failure::Run(format!(
+            "error: {}: {} manufacturability check(s) failed under --strict ({}); no STL \
+             written, see {}",
+            loaded.source,
+            failed.len(),
+            failed
+                .iter()
+                .map(|c| c.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+            out.join("mold.json").display()
+        )));
+    }
+    Ok(())
 }
 
 fn cmd_check(paths: &[PathBuf], set: &SetArgs, quiet: bool) -> CmdResult {

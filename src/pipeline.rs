@@ -120,10 +120,37 @@ pub fn run(loaded: &LoadedDesign, progress: &dyn Progress) -> RunOutput {
         }),
     }
     stages.push(if loaded.design.outputs.molds {
-        Stage {
-            name: "mold",
-            status: StageStatus::Missing,
-            detail: "mold generation is not part of gelcad yet (issue [molds])".into(),
+        // The molds go into mold/ of the run's folder; failed manufacturability checks are
+        // reported there (mold/mold.json), they do not fail the run.
+        match crate::mold::build(loaded, &crate::mold::MoldBuildOptions::default()) {
+            Ok(set) => {
+                let (files, report) = crate::mold::artifacts(&set, false);
+                for name in files.names() {
+                    artifacts.add(
+                        format!("mold/{name}"),
+                        files.get(name).unwrap_or_default().to_vec(),
+                    );
+                }
+                Stage {
+                    name: "mold",
+                    status: StageStatus::Done,
+                    detail: format!(
+                        "{} mold, {} parts; {}",
+                        report.kind,
+                        report.parts.len() - 1,
+                        if report.failed.is_empty() {
+                            "all checks passed".to_string()
+                        } else {
+                            format!("checks failed: {}", report.failed.join(", "))
+                        }
+                    ),
+                }
+            }
+            Err(e) => Stage {
+                name: "mold",
+                status: StageStatus::Failed,
+                detail: e.to_string(),
+            },
         }
     } else {
         Stage {
