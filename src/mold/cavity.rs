@@ -384,11 +384,16 @@ fn sampling_lines(shape: &GelShape, resolution: f64, swelling: [f64; 3]) -> [Vec
     let mut base: [u64; 2] = [0, 0];
     let mut breaks: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
     let mut refine = [false, false];
+    // Spacing factor over `resolution`: radial laws are linear (or piecewise linear) in r, and
+    // their faceting error on a lattice of spacing h is only |dh/dr| h² / (8 r), below 1 µm for
+    // the sea anemone's taper at 4× the resolution; waves need the resolution itself.
+    let mut coarsen = 1.0;
     match &shape.faces {
         Faces::Symmetric(ThicknessLaw::Uniform(_)) => {}
         Faces::Symmetric(ThicknessLaw::Table { axis, points }) => {
             if *axis == Axis::Radial {
                 refine = [true, true];
+                coarsen = 4.0;
             } else {
                 breaks[index(*axis)] = points.iter().map(|p| p[0]).collect();
             }
@@ -411,7 +416,7 @@ fn sampling_lines(shape: &GelShape, resolution: f64, swelling: [f64; 3]) -> [Vec
     for k in 0..2 {
         let span = hi[k] - lo[k];
         // Spacing in gel coordinates for `resolution` at mold scale.
-        let res = resolution * swelling[k];
+        let res = coarsen * resolution * swelling[k];
         let n = if refine[k] {
             let b = base[k].max(1);
             b * ((span / (res * b as f64)).ceil().max(1.0) as u64)
