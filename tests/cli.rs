@@ -197,16 +197,26 @@ fn same_input_same_bytes() {
         );
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     }
-    let mut names: Vec<_> = std::fs::read_dir(dir.path().join("a"))
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
+    // Every file, including those in subfolders (the molds go into mold/).
+    fn files(root: &std::path::Path, rel: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(root.join(rel)).unwrap() {
+            let e = e.unwrap();
+            let r = rel.join(e.file_name());
+            if e.file_type().unwrap().is_dir() {
+                files(root, &r, out);
+            } else {
+                out.push(r);
+            }
+        }
+    }
+    let mut names = Vec::new();
+    files(&dir.path().join("a"), std::path::Path::new(""), &mut names);
     names.sort();
     assert!(names.len() >= 5, "{names:?}");
     for n in names {
         let a = std::fs::read(dir.path().join("a").join(&n)).unwrap();
         let b = std::fs::read(dir.path().join("b").join(&n)).unwrap();
-        if n == "result.json" {
+        if n.as_os_str() == "result.json" {
             let (a, b) = (String::from_utf8(a).unwrap(), String::from_utf8(b).unwrap());
             assert_eq!(without_wall_seconds(&a), without_wall_seconds(&b));
         } else {

@@ -639,3 +639,34 @@ fn committed_molds_are_up_to_date() {
         "molds/ is out of date (run molds/regenerate.sh): {stale:?}"
     );
 }
+
+#[test]
+fn gelcad_run_writes_the_molds_into_mold() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let o = Command::new(env!("CARGO_BIN_EXE_gelcad"))
+        .args(["run", "-q", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // The default design (beam-uniform) is a flat strip: a spacer frame.
+    assert_eq!(
+        names(&out.join("mold")),
+        vec!["cavity.stl", "mold.json", "spacer.stl"]
+    );
+    let run: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("run.json")).unwrap()).unwrap();
+    let stage = run["stages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["name"] == "mold")
+        .unwrap();
+    assert_eq!(stage["status"], "done", "{stage}");
+}
