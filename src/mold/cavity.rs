@@ -35,6 +35,9 @@ pub struct Cavity {
     /// Sampling lines (interior to the bounds), sorted, mold coordinates.
     pub lines_x: Vec<f64>,
     pub lines_y: Vec<f64>,
+    /// Sampling lines at slope breaks of a thickness table, [x lines, y lines]: the
+    /// triangulation keeps edges along them so no triangle straddles a kink.
+    pub breaks: [Vec<f64>; 2],
     pub min: [f64; 2],
     pub max: [f64; 2],
 }
@@ -74,7 +77,13 @@ impl Cavity {
         let to_mold = |x: f64, y: f64| [x / swelling[0], ysign * y / swelling[1]];
         let rings = rings_of(&shape.region, to_mold);
         let (glo, ghi) = shape.bounds();
-        let gel_lines = sampling_lines(shape, resolution, swelling);
+        let (gel_lines, gel_breaks) = sampling_lines(shape, resolution, swelling);
+        let breaks_x: Vec<f64> = gel_breaks[0].iter().map(|x| x / swelling[0]).collect();
+        let breaks_y: Vec<f64> = gel_breaks[1]
+            .iter()
+            .map(|y| ysign * y / swelling[1])
+            .collect();
+        // Breakpoints must be the very same numbers as their sampling lines.
         let mut lines_x: Vec<f64> = gel_lines[0].iter().map(|x| x / swelling[0]).collect();
         let mut lines_y: Vec<f64> = gel_lines[1]
             .iter()
@@ -91,6 +100,7 @@ impl Cavity {
             rings,
             lines_x,
             lines_y,
+            breaks: [breaks_x, breaks_y],
             min: [a[0].min(b[0]), a[1].min(b[1])],
             max: [a[0].max(b[0]), a[1].max(b[1])],
         })
@@ -155,6 +165,36 @@ impl Cavity {
                 out
             })
             .collect()
+    }
+
+    /// Segments along the breakpoint lines inside the outline, between consecutive points of
+    /// `points` (split outline and lattice) that lie exactly on them, skipping any that would
+    /// cross a loop of `avoid_loops`.
+    pub fn break_segments(
+        &self,
+        points: &[[f64; 2]],
+        avoid_loops: &[Vec<[f64; 2]>],
+    ) -> Vec<[[f64; 2]; 2]> {
+        let mut out = Vec::new();
+        for (k, lines) in self.breaks.iter().enumerate() {
+            let other = 1 - k;
+            for &l in lines {
+                let mut on: Vec<[f64; 2]> = points.iter().copied().filter(|p| p[k] == l).collect();
+                on.sort_by(|a, b| a[other].total_cmp(&b[other]));
+                on.dedup();
+                for w in on.windows(2) {
+                    let mid = [0.5 * (w[0][0] + w[1][0]), 0.5 * (w[0][1] + w[1][1])];
+                    let crosses = avoid_loops.iter().any(|lp| {
+                        (0..lp.len())
+                            .any(|i| segments_cross(w[0], w[1], lp[i], lp[(i + 1) % lp.len()]))
+                    });
+                    if self.contains(mid) && self.distance_to_outline(mid) > 1e-9 && !crosses {
+                        out.push([w[0], w[1]]);
+                    }
+                }
+            }
+        }
+        out
     }
 
     /// Interior sampling points: the lattice of sampling lines, inside the outline and at least
@@ -281,6 +321,16 @@ fn crossings(rings: &[Vec<[f64; 2]>], axis: usize, s: f64) -> Vec<f64> {
     out
 }
 
+/// Whether segments ab and cd intersect (touching counts).
+fn segments_cross(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
+    let orient = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
+        (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+    };
+    let (d1, d2) = (orient(c, d, a), orient(c, d, b));
+    let (d3, d4) = (orient(a, b, c), orient(a, b, d));
+    d1 * d2 <= 0.0 && d3 * d4 <= 0.0
+}
+
 pub fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     let d = [b[0] - a[0], b[1] - a[1]];
     let len2 = d[0] * d[0] + d[1] * d[1];
@@ -376,8 +426,12 @@ fn gcd(a: u64, b: u64) -> u64 {
     if b == 0 { a } else { gcd(b, a % b) }
 }
 
-/// Sampling lines in gel coordinates, [along x, along y].
-fn sampling_lines(shape: &GelShape, resolution: f64, swelling: [f64; 3]) -> [Vec<f64>; 2] {
+/// Sampling lines in gel coordinates, [along x, along y], and the breakpoint lines among them.
+fn sampling_lines(
+    shape: &GelShape,
+    resolution: f64,
+    swelling: [f64; 3],
+) -> ([Vec<f64>; 2], [Vec<f64>; 2]) {
     let (lo, hi) = shape.bounds();
     let index = |a: Axis| if a == Axis::X { 0 } else { 1 };
     // Per axis: the period multiple lines must respect (wave faces), explicit lines, refined?
@@ -431,8 +485,9 @@ fn sampling_lines(shape: &GelShape, resolution: f64, swelling: [f64; 3]) -> [Vec
         lines.sort_by(f64::total_cmp);
         lines.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
         out[k] = lines;
+        breaks[k].retain(|&l| l > lo[k] + 1e-9 && l < hi[k] - 1e-9);
     }
-    out
+    (out, breaks)
 }
 
 /// The gel's volume (swollen, gel frame), mm³, integrated independently of any mesh: the

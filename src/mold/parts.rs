@@ -70,6 +70,14 @@ fn region_planar(cav: &Cavity, features: &[Vec<[f64; 2]>]) -> Result<Planar, Mol
     for f in features {
         b.closed_loop(f, FEATURE);
     }
+    if cav.breaks.iter().any(|b| !b.is_empty()) {
+        let mut on: Vec<[f64; 2]> = loops.iter().flatten().copied().collect();
+        on.extend(lattice.iter().copied());
+        // Group 0: a constraint that separates nothing, it only keeps the edge.
+        for [a, c] in cav.break_segments(&on, features) {
+            b.edge(a, c, 0);
+        }
+    }
     for p in lattice {
         b.point(p);
     }
