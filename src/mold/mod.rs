@@ -339,30 +339,28 @@ pub fn build(loaded: &LoadedDesign, options: &MoldBuildOptions) -> Result<MoldSe
 
     let orientation_mark = format!(
         "an L engraved{} in the frame band of each part's outer face: the long leg with the \
-         arrowhead points along the gel's +x, the short leg along the gel's +y. Seen from \
-         outside a part's top the legs turn counter-clockwise from long to short, from below \
-         clockwise.{}{}",
+         arrowhead points along the gel's +x, the short leg along the gel's +y: seen from the \
+         gel's top side (the gel's +z) the legs turn counter-clockwise from long to short, seen \
+         from its bottom side clockwise.{}{}",
         if kind == MoldKind::Spacer {
             " (cut through)"
         } else {
             ""
         },
-        match (top, bottom) {
-            (Some(t), Some(b)) => format!(
-                " Ditches of the top face run across the gel's {:?} axis, of the bottom face \
-                 across its {:?} axis.",
-                t.axis, b.axis
-            ),
-            (Some(t), None) => format!(
-                " Ditches of the top face run across the gel's {:?} axis.",
-                t.axis
-            ),
-            (None, Some(b)) => format!(
-                " Ditches of the bottom face run across the gel's {:?} axis.",
-                b.axis
-            ),
-            (None, None) => String::new(),
-        },
+        [("top", top), ("bottom", bottom)]
+            .iter()
+            .filter_map(|(face, p)| p.map(|p| {
+                let (along, across) = if p.axis == crate::design::Axis::Y {
+                    ("y", "x")
+                } else {
+                    ("x", "y")
+                };
+                format!(
+                    " The {face} face's wave varies along the gel's {along}: its ditches run \
+                     parallel to {across}."
+                )
+            }))
+            .collect::<String>(),
         if flip {
             " The gel lies turned over (180° about x): the mold's +y is the gel's −y."
         } else {

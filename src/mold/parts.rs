@@ -5,8 +5,8 @@
 //! mid plane at z = 0), so a viewer shows them fitted together. Every part carries the
 //! orientation mark: an L engraved in the frame band of its outer face whose long leg (with the
 //! arrowhead) points along the gel's +x and whose short leg points along the gel's +y. Seen from
-//! outside the part's top, the legs turn counter-clockwise from long to short; seen from below
-//! they turn clockwise. Three pins at three corners make the halves fit one way only.
+//! the gel's top side the legs turn counter-clockwise from long to short, from its bottom side
+//! clockwise — a chirality that survives turning the gel over, so it tells the faces apart. Three pins at three corners make the halves fit one way only.
 
 use super::MoldError;
 use super::cavity::Cavity;
