@@ -670,3 +670,36 @@ fn gelcad_run_writes_the_molds_into_mold() {
         .unwrap();
     assert_eq!(stage["status"], "done", "{stage}");
 }
+
+#[test]
+fn open_mold_turns_a_gel_with_a_flat_bottom_over() {
+    // Plate (b): wave top, flat bottom. The open mold keeps the flat face up as the pour
+    // surface, so the gel lies turned over: the block's top is the cavity's flat top at
+    // +0.4/1.4 mm, the floor carries the gel's top face down to -(0.4 + 0.2)/1.4 mm.
+    let l = load("designs/wave-plate-b.toml", &[]);
+    let set = build(&l, None);
+    assert_eq!(set.kind, MoldKind::Open);
+    let cav = set.cavity.mesh.bounds();
+    let block = set.parts[0].mesh.bounds();
+    assert!((cav.max[2] - 0.4 / 1.4).abs() < 1e-6, "{cav:?}");
+    assert!((cav.min[2] + 0.6 / 1.4).abs() < 1e-6, "{cav:?}");
+    assert_eq!(block.max[2], cav.max[2]);
+    // The flat face covers the whole outline: (13 / 1.4)² mm² of triangles at the top height.
+    let m = &set.cavity.mesh;
+    let flat: f64 = (0..m.triangles.len())
+        .filter(|&t| m.triangles[t].iter().all(|&i| m.point(i)[2] == cav.max[2]))
+        .map(|t| {
+            let a = m.area_vector(t);
+            0.5 * (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+        })
+        .sum();
+    assert!((flat - (13.0f64 / 1.4).powi(2)).abs() < 1e-4, "{flat}");
+    let c = check(&set, "tool_radius.top_face");
+    assert_eq!(c.status, Status::Passed);
+    assert!((c.largest_tool.unwrap() - 1.5).abs() < 1e-9);
+    assert!(
+        set.orientation_mark.contains("turned over"),
+        "{}",
+        set.orientation_mark
+    );
+}
