@@ -178,6 +178,8 @@ pub enum StepError {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StepStats {
     pub newton_iterations: usize,
+    /// Hessian factorisations (the dominant cost; 0 when an earlier factor served).
+    pub factorizations: usize,
     /// Whether Newton met its tolerance within its iteration limit.
     pub converged: bool,
 }
@@ -207,7 +209,14 @@ pub struct Body {
     /// Unknown index of each free particle (pinned: `usize::MAX`).
     dof: Vec<usize>,
     matrix: Envelope,
-    /// Newton stops when no particle moves more than this in an iteration, mm.
+    /// The step length the stored factor was built for (None: no valid factor).
+    factored_for: Option<f64>,
+    /// A reused factor is replaced when an iteration's step is longer than this fraction of
+    /// the previous one (slow contraction).
+    pub refactor_ratio: f64,
+    /// Newton stops when no particle moves more than this in an iteration, mm: 10 nm, far below
+    /// what any observable resolves (1e-6 tripled the iterations of a starfish resting on its
+    /// tips and moved its centre by 0.1 µm).
     pub tolerance: f64,
     pub max_iterations: usize,
 }
@@ -308,7 +317,9 @@ impl Body {
             cells: mesh.cells.clone(),
             dof,
             matrix: Envelope::new(first),
-            tolerance: 1e-6,
+            factored_for: None,
+            refactor_ratio: 0.25,
+            tolerance: 1e-5,
             max_iterations: 40,
         }
     }
@@ -331,24 +342,57 @@ impl Body {
         // Inertial target and a start inside the admissible side of the floor.
         let target: Vec<Vector3<f64>> = (0..n).map(|i| x0[i] + h * self.v[i]).collect();
         let mut x = x0.clone();
+        let mut trial = x0.clone();
         let mut stats = StepStats::default();
         let m = self.unknowns();
         let mut rhs = vec![0.0; m];
         let mut energy = self.energy(&x, &x0, &target, h, world, &lagged);
-        for iteration in 0..self.max_iterations {
-            stats.newton_iterations = iteration + 1;
-            self.assemble(&x, &x0, &target, h, world, &lagged, &mut rhs);
-            self.matrix
-                .factor()
-                .map_err(|e| StepError::Indefinite(e.pivot))?;
-            // rhs holds −∇Φ; solve H Δ = −∇Φ.
-            let slope: f64 = -rhs.iter().map(|r| r * r).sum::<f64>();
-            let gradient = rhs.clone();
+        let mut gradient = vec![0.0; m];
+        // Modified Newton: the factor of an earlier Hessian (of this step or an earlier one) is
+        // kept while its steps still contract by at least `refactor_ratio` per iteration and
+        // the full step is accepted; otherwise the Hessian is rebuilt at the current x. In the
+        // quasi-static scenes the Hessian hardly changes from step to step (rest lengths move
+        // by ~1e-4 per step), so most steps need no factorisation at all.
+        let mut fresh_needed = self.factored_for != Some(h);
+        let mut previous_step = f64::INFINITY;
+        let mut iteration = 0;
+        while iteration < self.max_iterations {
+            iteration += 1;
+            stats.newton_iterations = iteration;
+            let fresh = fresh_needed;
+            let kind = if fresh { Hessian::Exact } else { Hessian::None };
+            self.assemble(&x, &x0, &target, h, world, &lagged, &mut rhs, kind);
+            if fresh {
+                self.factored_for = None;
+                // The exact Hessian keeps Newton quadratic where springs are compressed (a
+                // plate resting on its tips converged in 30 iterations with the clamped one);
+                // where compression makes it indefinite, the clamped one (positive definite by
+                // construction) takes over for this factorisation.
+                if self.matrix.factor().is_err() {
+                    self.assemble(
+                        &x,
+                        &x0,
+                        &target,
+                        h,
+                        world,
+                        &lagged,
+                        &mut rhs,
+                        Hessian::Clamped,
+                    );
+                    self.matrix
+                        .factor()
+                        .map_err(|e| StepError::Indefinite(e.pivot))?;
+                }
+                self.factored_for = Some(h);
+                stats.factorizations += 1;
+                fresh_needed = false;
+            }
+            // rhs holds −∇Φ; solve H Δ = −∇Φ (H possibly an earlier Hessian: still positive
+            // definite, so Δ is a descent direction).
+            gradient.copy_from_slice(&rhs);
             self.matrix.solve(&mut rhs);
             let directional: f64 = -gradient.iter().zip(&rhs).map(|(g, d)| g * d).sum::<f64>();
-            let _ = slope;
             let mut alpha = 1.0;
-            let mut trial = x.clone();
             let mut accepted = false;
             for _ in 0..30 {
                 for v in 0..n {
@@ -373,11 +417,27 @@ impl Body {
             }
             if accepted {
                 std::mem::swap(&mut x, &mut trial);
+                trial.copy_from_slice(&x);
             }
-            if step_max < self.tolerance || !accepted {
-                stats.converged = accepted || step_max < 10.0 * self.tolerance;
+            if step_max < self.tolerance {
+                stats.converged = true;
                 break;
             }
+            if !accepted {
+                if fresh {
+                    // Even the exact Newton direction found no decrease: Φ is flat to round-off.
+                    stats.converged = step_max < 10.0 * self.tolerance;
+                    break;
+                }
+                fresh_needed = true;
+                continue;
+            }
+            // A stale factor that shortens the step (line search) or contracts slowly is
+            // replaced; a fresh one always gets its next iteration.
+            if !fresh && (alpha < 1.0 || step_max > self.refactor_ratio * previous_step) {
+                fresh_needed = true;
+            }
+            previous_step = step_max;
         }
         // Velocities, and the checks that stop a run going bad.
         let mut fastest: f64 = 0.0;
@@ -474,7 +534,7 @@ impl Body {
         e
     }
 
-    /// Fills the matrix with ∇²Φ and `rhs` with −∇Φ.
+    /// Fills `rhs` with −∇Φ and, if `hessian`, the matrix with ∇²Φ.
     #[allow(clippy::too_many_arguments)]
     fn assemble(
         &mut self,
@@ -485,14 +545,18 @@ impl Body {
         world: &Surroundings,
         lagged: &[LaggedContact],
         rhs: &mut [f64],
+        hessian: Hessian,
     ) {
-        self.matrix.clear();
+        let with_hessian = hessian != Hessian::None;
+        if with_hessian {
+            self.matrix.clear();
+        }
         rhs.iter_mut().for_each(|r| *r = 0.0);
         let dof = &self.dof;
         let matrix = &mut self.matrix;
         let add_block = |i: usize, j: usize, b: &Matrix3<f64>, matrix: &mut Envelope| {
             let (di, dj) = (dof[i], dof[j]);
-            if di == usize::MAX || dj == usize::MAX {
+            if !with_hessian || di == usize::MAX || dj == usize::MAX {
                 return;
             }
             for r in 0..3 {
@@ -533,8 +597,14 @@ impl Body {
             let g = s.k * (l - s.rest) * nrm;
             add_grad(s.a, &g, rhs);
             add_grad(s.b, &(-g), rhs);
+            if !with_hessian {
+                continue;
+            }
             let nn = nrm * nrm.transpose();
-            let geometric = (1.0 - s.rest / l).max(0.0);
+            let geometric = match hessian {
+                Hessian::Clamped => (1.0 - s.rest / l).max(0.0),
+                _ => 1.0 - s.rest / l,
+            };
             let block = s.k * (nn + geometric * (Matrix3::identity() - nn));
             add_block(s.a, s.a, &block, matrix);
             add_block(s.b, s.b, &block, matrix);
@@ -559,6 +629,17 @@ impl Body {
             add_block(c.node, c.node, &(w * proj), matrix);
         }
     }
+}
+
+/// Which Hessian `Body::assemble` builds along with the gradient.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Hessian {
+    /// Gradient only (the stored factor is reused).
+    None,
+    /// The springs' full geometric stiffness.
+    Exact,
+    /// Geometric stiffness of compressed springs dropped: positive definite.
+    Clamped,
 }
 
 /// Penalty energy of one particle against the floor and obstacles.

@@ -5,7 +5,8 @@
 //! Storing each row from its first non-zero to the diagonal and factoring in place keeps the
 //! cost near `n · b²` (b the mean row width) with no fill outside the envelope, in plain safe
 //! Rust with no dependency. The structure is fixed when the body is built; the values are
-//! refilled and refactored every Newton iteration.
+//! refilled and refactored only when the Newton solver asks for it (`elastic`: a factor is
+//! reused across iterations and steps while it still contracts fast).
 
 /// A symmetric matrix stored by rows, each from column `first[i]` to the diagonal.
 #[derive(Debug, Clone)]
@@ -73,13 +74,13 @@ impl Envelope {
                 let sj = self.start[j];
                 let row_i = &self.values[si + k0 - fi..si + j - fi];
                 let row_j = &self.values[sj + k0 - fj..sj + j - fj];
-                let dot: f64 = row_i.iter().zip(row_j).map(|(a, b)| a * b).sum();
+                let dot = dot(row_i, row_j);
                 let diag_j = self.values[sj + j - fj];
                 let idx = si + j - fi;
                 self.values[idx] = (self.values[idx] - dot) / diag_j;
             }
             let row = &self.values[si..si + i - fi];
-            let sq: f64 = row.iter().map(|a| a * a).sum();
+            let sq = dot(row, row);
             let d = self.values[si + i - fi] - sq;
             if !(d > 0.0 && d.is_finite()) {
                 return Err(NotPositive { row: i, pivot: d });
@@ -95,7 +96,7 @@ impl Envelope {
         for i in 0..n {
             let (fi, si) = (self.first[i], self.start[i]);
             let row = &self.values[si..si + i - fi];
-            let dot: f64 = row.iter().zip(&b[fi..i]).map(|(a, x)| a * x).sum();
+            let dot = dot(row, &b[fi..i]);
             b[i] = (b[i] - dot) / self.values[si + i - fi];
         }
         for i in (0..n).rev() {
@@ -107,6 +108,32 @@ impl Envelope {
             }
         }
     }
+}
+
+/// Dot product with four running sums: the compiler may not reorder a floating-point sum, so a
+/// single accumulator runs at one add per cycle's latency; four independent ones let it
+/// vectorise (the factorisation spends nearly all its time here). The order of operations is
+/// fixed, so results are the same on every run.
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; 4];
+    let mut ca = a.chunks_exact(4);
+    let mut cb = b.chunks_exact(4);
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
+    }
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
 }
 
 /// Reverse Cuthill–McKee order of a graph given as sorted adjacency lists: `order[k]` is the

@@ -352,6 +352,7 @@ pub fn simulate(
     push_snapshot(&mut result, &scene, t);
     next_snapshot += snapshot_every;
     let mut unconverged = 0u64;
+    let (mut iterations, mut factorizations) = (0u64, 0u64);
     for _ in 0..steps {
         let h = dt.min(duration - t).max(1e-12);
         scene.surface.update(
@@ -374,6 +375,8 @@ pub fn simulate(
         if !stats.converged {
             unconverged += 1;
         }
+        iterations += stats.newton_iterations as u64;
+        factorizations += stats.factorizations as u64;
         t += h;
         let obs = scene.observables(Some(angle));
         angle = obs.tip_angle;
@@ -392,6 +395,13 @@ pub fn simulate(
         ));
     }
     result.finish();
+    // Solver effort, deterministic like the rest of `final` (docs/result-format.md).
+    result
+        .final_values
+        .insert("newton_iterations".into(), iterations.into());
+    result
+        .final_values
+        .insert("factorizations".into(), factorizations.into());
     Ok(result)
 }
 
