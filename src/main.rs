@@ -90,9 +90,10 @@ enum Command {
         #[command(flatten)]
         set: SetArgs,
     },
-    /// Write the 3-D body mesh of DESIGN (VTK) for inspection.
+    /// Write the 3-D body mesh of DESIGN (VTK: lattice.vtk hexahedra, surface.vtk tagged faces).
     Mesh {
         design: PathBuf,
+        /// Output folder (created if needed).
         #[arg(long)]
         out: PathBuf,
         #[command(flatten)]
@@ -166,9 +167,7 @@ fn main() -> ExitCode {
         Command::Field { design, set, .. } => {
             load(Some(&design), &set).and_then(|_| missing("field", "issue [field]"))
         }
-        Command::Mesh { design, set, .. } => {
-            load(Some(&design), &set).and_then(|_| missing("mesh", "issue [lattice]"))
-        }
+        Command::Mesh { design, out, set } => cmd_mesh(&design, &out, &set, quiet),
         Command::Compare { designs, out, set } => cmd_compare(&designs, &out, &set, quiet),
         Command::Sweep {
             design,
@@ -338,6 +337,24 @@ fn cmd_run(path: Option<&Path>, out: Option<PathBuf>, set: &SetArgs, quiet: bool
             dir.display()
         )))
     }
+}
+
+/// `gelcad mesh`: the design's lattice as VTK (`lattice.vtk`, `surface.vtk`). A design that
+/// loads but cannot be meshed (e.g. a resolution coarser than a feature) is bad input, exit 2;
+/// a folder that cannot be written is a failed run, exit 1.
+fn cmd_mesh(path: &Path, out: &Path, set: &SetArgs, quiet: bool) -> CmdResult {
+    use gelcad::body::lattice::{LatticeError, write_mesh};
+    let loaded = load(Some(path), set)?;
+    let files = write_mesh(&loaded, out).map_err(|e| match e {
+        LatticeError::Io { .. } => Failure::Run(format!("error: {e}")),
+        _ => Failure::Input(format!("error: {}: {e}", loaded.source)),
+    })?;
+    if !quiet {
+        for p in files {
+            eprintln!("  wrote {}", p.display());
+        }
+    }
+    Ok(())
 }
 
 /// `gelcad fit`: identifies a and d (or a alone, --one-point) and writes fit.json and

@@ -255,3 +255,60 @@ fn simulate_records_the_model_its_reason_and_the_overrides() {
     }
     assert!(v["wall_seconds"].is_number());
 }
+
+#[test]
+fn mesh_writes_the_lattice_of_a_design() {
+    // free-a-minus: 16 × 4 mm at the default 1 mm resolution, 2 layers → 17 × 5 columns × 2 =
+    // 170 particles and 16 × 4 = 64 hexahedra (the counts the lattice builder documents).
+    let dir = tempfile::tempdir().unwrap();
+    let design = repo().join("designs/free-a-minus.toml");
+    let out = gelcad(
+        &["mesh", design.to_str().unwrap(), "--out", "m", "-q"],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let volume = std::fs::read_to_string(dir.path().join("m/lattice.vtk")).unwrap();
+    assert!(volume.contains("POINTS 170 double"), "{}", &volume[..200]);
+    assert!(volume.contains("CELLS 64 576"));
+    let surface = std::fs::read_to_string(dir.path().join("m/surface.vtk")).unwrap();
+    assert!(surface.contains("POLYGONS 168 840"));
+    // Placed in the world on the floor: the lowest particle is at z = 0.
+    let lowest = volume
+        .lines()
+        .skip_while(|l| !l.starts_with("POINTS"))
+        .skip(1)
+        .take(170)
+        .map(|l| l.split_whitespace().nth(2).unwrap().parse::<f64>().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert!(lowest.abs() < 1e-9, "lowest particle at z = {lowest}");
+}
+
+#[test]
+fn mesh_errors_exit_2_for_bad_input_and_1_for_an_unwritable_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let design = repo().join("designs/free-a-minus.toml");
+    let d = design.to_str().unwrap();
+    // Loads, but at 1 µm the lattice would be far too large: the mesher's error, exit 2.
+    let bad = gelcad(
+        &[
+            "mesh",
+            d,
+            "--out",
+            "m",
+            "--set",
+            "simulate.resolution=0.001",
+        ],
+        dir.path(),
+    );
+    assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
+    assert!(
+        stderr(&bad).contains("increase simulate.resolution"),
+        "{}",
+        stderr(&bad)
+    );
+    assert!(!dir.path().join("m").exists());
+    std::fs::write(dir.path().join("blocked"), b"").unwrap();
+    let out = gelcad(&["mesh", d, "--out", "blocked/sub", "-q"], dir.path());
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("blocked"), "{}", stderr(&out));
+}
