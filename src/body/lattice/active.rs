@@ -14,121 +14,45 @@
 //! stiffness calibration. `tests/lattice_validation.rs` checks a clamped strip in a uniform field
 //! against the multi-link model.
 //!
-//! The field enters through [`SurfaceDrive`]; [`UniformDrive`] is the ideal uniform field of
-//! `electrodes.kind = "uniform"`. When `src/field` lands, an adapter from its `FieldSolver`
-//! (current density at world points per voltage pattern) implements this trait.
+//! The field enters through [`SurfaceDrive`], the current density held over one model step;
+//! [`HeldCurrent`] is the ideal uniform field of `electrodes.kind = "uniform"`. Timing and
+//! waveforms come from `control::program::ProgramRunner`, the law and its integrators from
+//! `crate::chem`.
 
 use nalgebra::{Point3, Vector3};
 
 use super::elastic::{Spring, bending_scale, c11_shares};
-use crate::design::{Design, Electrodes, Program, WaveShape, Waveform};
+use crate::chem::AdsorptionStep;
+use crate::control::program::Drive;
+use crate::design::{Design, Electrodes};
 use crate::geometry::mesh::{FaceTag, Mesh};
 
-/// Current density in the solution, mA/mm², at world point `p` and time `t` (s).
+/// Current density in the solution, mA/mm², at world point `p`, held over one model step (the
+/// program runner's drive over that step: SPEC 2.2, each held pattern is quasi-static).
 pub trait SurfaceDrive {
-    fn current_density(&self, p: &Point3<f64>, t: f64) -> Vector3<f64>;
+    fn current_density(&self, p: &Point3<f64>) -> Vector3<f64>;
 }
 
-/// One held step of a program, in absolute time.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Segment {
-    pub start: f64,
-    pub end: f64,
-    /// Current density vector while the step's waveform factor is 1, mA/mm².
-    pub current: Vector3<f64>,
-    pub waveform: Option<Waveform>,
-}
+/// The same current density everywhere: the ideal uniform field of `electrodes.kind =
+/// "uniform"` (SPEC 2.1), or zero when the program is off.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeldCurrent(pub Vector3<f64>);
 
-/// An ideal uniform field following the program (SPEC 2.1: i = σ E; galvanostat steps give i).
-#[derive(Debug, Clone, PartialEq)]
-pub struct UniformDrive {
-    pub segments: Vec<Segment>,
-}
-
-impl UniformDrive {
-    /// The drive of a design with `electrodes.kind = "uniform"`; `None` for other layouts.
-    pub fn from_design(design: &Design) -> Option<UniformDrive> {
-        let Electrodes::Uniform(u) = &design.electrodes else {
-            return None;
-        };
-        let axis = Vector3::from(u.axis.unit());
-        let sigma = design.solution.conductivity;
-        let mut segments = Vec::new();
-        let mut t = 0.0;
-        for _ in 0..design.program.repeat.max(1) {
-            for step in &design.program.step {
-                // Positive values make the +axis plate the anode: current flows toward −axis.
-                let i = match (step.current_density, step.voltage, u.gap) {
-                    (Some(i), _, _) => i,
-                    // S/m × V/mm = 1e3 A/m² ... in mA/mm²: σ[S/m] · V / gap[mm].
-                    (None, Some(v), Some(gap)) if gap > 0.0 => sigma * v / gap,
-                    _ => 0.0,
-                };
-                segments.push(Segment {
-                    start: t,
-                    end: t + step.duration,
-                    current: -i * axis,
-                    waveform: step.waveform.clone(),
-                });
-                t += step.duration;
-            }
-        }
-        Some(UniformDrive { segments })
+impl SurfaceDrive for HeldCurrent {
+    fn current_density(&self, _p: &Point3<f64>) -> Vector3<f64> {
+        self.0
     }
 }
 
-impl SurfaceDrive for UniformDrive {
-    fn current_density(&self, _p: &Point3<f64>, t: f64) -> Vector3<f64> {
-        for s in &self.segments {
-            if t >= s.start && t < s.end {
-                let f = s
-                    .waveform
-                    .as_ref()
-                    .map_or(1.0, |w| waveform_factor(w, t - s.start));
-                return f * s.current;
-            }
+/// The uniform current vector of a runner's drive in a uniform-field design, mA/mm²
+/// (`None` for electrode potentials, which need the field solver).
+pub fn uniform_current(design: &Design, drive: &Drive) -> Option<Vector3<f64>> {
+    match (drive, &design.electrodes) {
+        (Drive::Off, _) => Some(Vector3::zeros()),
+        (Drive::CurrentDensity(_), Electrodes::Uniform(u)) => {
+            Some(Vector3::from(drive.uniform_current(u.axis.unit())))
         }
-        Vector3::zeros()
-    }
-}
-
-/// Total duration of a program, s.
-pub fn program_duration(program: &Program) -> f64 {
-    program.repeat.max(1) as f64 * program.step.iter().map(|s| s.duration).sum::<f64>()
-}
-
-/// The factor a waveform multiplies a step's drive by at time `t` into the step.
-pub fn waveform_factor(w: &Waveform, t: f64) -> f64 {
-    let phase = (t * w.frequency).rem_euclid(1.0);
-    match w.shape {
-        WaveShape::Square => {
-            if phase < w.duty {
-                1.0
-            } else {
-                -1.0
-            }
-        }
-        WaveShape::Sine => (2.0 * std::f64::consts::PI * phase).sin(),
-        WaveShape::Saw => {
-            if phase < w.duty {
-                phase / w.duty
-            } else {
-                (1.0 - phase) / (1.0 - w.duty).max(1e-12)
-            }
-        }
-    }
-}
-
-/// The adsorption law [2.7] over one step with the flux held: exact for the linear decay, so
-/// stable at any dt. SWAP FOR `crate::chem` when branch `kinematic` lands (same law, shared
-/// integrator and the explicit variant of `simulate.integrator`).
-pub fn adsorption_step(alpha: f64, i_dot_n: f64, a: f64, d: f64, dt: f64) -> f64 {
-    let source = -a * i_dot_n;
-    if d > 0.0 {
-        let decay = (-d * dt).exp();
-        alpha * decay + source / d * (1.0 - decay)
-    } else {
-        alpha + source * dt
+        _ => None,
     }
 }
 
@@ -180,17 +104,15 @@ impl Surface {
         }
     }
 
-    /// Advances every face's α by `dt` with the drive at time `t` on the body at `x`.
-    #[allow(clippy::too_many_arguments)]
+    /// Advances every face's α over one step of the adsorption law (`crate::chem`, SPEC [2.7])
+    /// with the drive held over that step, on the body at `x` (the step's start: the flux
+    /// through a face follows its current normal, the book's cos θ).
     pub fn update(
         &mut self,
         mesh: &Mesh,
         x: &[Vector3<f64>],
         drive: &dyn SurfaceDrive,
-        t: f64,
-        dt: f64,
-        adsorption: f64,
-        dissociation: f64,
+        law: &AdsorptionStep,
     ) {
         let pts: Vec<Point3<f64>> = x.iter().map(|v| Point3::from(*v)).collect();
         for (f, face) in mesh.faces.iter().enumerate() {
@@ -199,8 +121,8 @@ impl Surface {
                 continue;
             }
             let centre = Point3::from(face.nodes.iter().map(|&k| x[k]).sum::<Vector3<f64>>() / 4.0);
-            let i = drive.current_density(&centre, t);
-            self.alpha[f] = adsorption_step(self.alpha[f], i.dot(&n), adsorption, dissociation, dt);
+            let i = drive.current_density(&centre);
+            self.alpha[f] = law.apply(self.alpha[f], i.dot(&n));
         }
     }
 
@@ -258,35 +180,34 @@ pub fn rest_strain_factor(mesh: &Mesh) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::design::load_bytes;
 
     #[test]
-    fn exact_update_matches_the_closed_form() {
-        // dα/dt = s − d α from 0: α(t) = s/d (1 − e^{−dt}); stepping in pieces is exact.
-        let (a, d, i_n) = (2.19e-2, 2.01e-3, -0.1);
-        let mut alpha = 0.0;
-        for _ in 0..60 {
-            alpha = adsorption_step(alpha, i_n, a, d, 1.0);
-        }
-        let exact = a * 0.1 / d * (1.0 - (-d * 60.0f64).exp());
-        assert!((alpha - exact).abs() < 1e-12 * exact.abs().max(1.0));
-        assert!((adsorption_step(0.5, 0.0, a, 0.0, 3.0) - 0.5).abs() < 1e-15);
-    }
-
-    #[test]
-    fn waveforms() {
-        let w = Waveform {
-            shape: WaveShape::Square,
-            frequency: 0.5,
-            duty: 0.5,
+    fn uniform_drive_follows_the_design_axis_and_sign() {
+        // Positive current density: the +axis plate is the anode, current flows toward −axis
+        // (control::program::Drive); potentials are not a uniform current.
+        let text = r#"name = "u"
+[gel]
+outline = { kind = "rectangle", length = 4.0, width = 2.0 }
+thickness = { kind = "uniform", value = 1.0 }
+placement = { on = "floor" }
+[electrodes]
+kind = "uniform"
+axis = "z"
+[[program.step]]
+current_density = 0.1
+duration = 1.0
+"#;
+        let d = match load_bytes("u.toml", text.as_bytes(), &[]) {
+            Ok(l) => l.design,
+            Err(e) => panic!("{e}"),
         };
-        assert_eq!(waveform_factor(&w, 0.1), 1.0);
-        assert_eq!(waveform_factor(&w, 1.1), -1.0);
-        let saw = Waveform {
-            shape: WaveShape::Saw,
-            frequency: 1.0,
-            duty: 0.8,
-        };
-        assert!((waveform_factor(&saw, 0.4) - 0.5).abs() < 1e-12);
-        assert!((waveform_factor(&saw, 0.9) - 0.5).abs() < 1e-12);
+        let i = uniform_current(&d, &Drive::CurrentDensity(0.1)).unwrap();
+        assert!((i - Vector3::new(0.0, 0.0, -0.1)).norm() < 1e-15);
+        assert_eq!(uniform_current(&d, &Drive::Off), Some(Vector3::zeros()));
+        assert_eq!(
+            uniform_current(&d, &Drive::Potentials(vec![Some(1.0)])),
+            None
+        );
     }
 }

@@ -19,11 +19,13 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Point3, Vector3};
 
+use crate::chem::AdsorptionLaw;
+use crate::control::program::ProgramRunner;
 use crate::design::{End, Fixture, LoadedDesign, Obstacle as DesignObstacle, Placement};
 use crate::geometry::mesh::{self, Mesh, MeshError};
 use crate::geometry::{Frame, GelShape, GeometryError};
 use crate::sim::{Model, Progress, SimError, SimResult, Snapshot};
-use active::{Surface, UniformDrive};
+use active::{HeldCurrent, Surface};
 use elastic::{Body, Obstacle, Surroundings};
 
 /// Why a lattice scene cannot be set up.
@@ -318,7 +320,9 @@ fn obstacle(o: &DesignObstacle) -> Obstacle {
 /// step at the book's currents). Stable range: docs/VALIDATION.md.
 pub const DEFAULT_DT: f64 = 0.1;
 
-/// Runs a design with the lattice model.
+/// Runs a design with the lattice model, stepped by the design's program
+/// (`control::program::ProgramRunner`: step ends, waveforms averaged over each step, `until`
+/// events on the lattice's observables).
 pub fn simulate(
     loaded: &LoadedDesign,
     reason: String,
@@ -326,71 +330,79 @@ pub fn simulate(
 ) -> Result<SimResult, SimError> {
     let design = &loaded.design;
     let material = loaded.material;
-    let drive = UniformDrive::from_design(design).ok_or_else(|| {
-        SimError::Unsupported(format!(
+    if !matches!(design.electrodes, crate::design::Electrodes::Uniform(_)) {
+        return Err(SimError::Unsupported(format!(
             "the lattice model can drive only electrodes.kind = \"uniform\" for now; \"{}\" needs \
              the field solver (issue [field]), which plugs in through \
              body::lattice::active::SurfaceDrive",
             electrode_kind(design)
-        ))
-    })?;
+        )));
+    }
+    let mut runner =
+        ProgramRunner::new(design).map_err(|e| SimError::Unsupported(e.to_string()))?;
+    let law = AdsorptionLaw::new(material.adsorption, material.dissociation);
+    let integrator = design.simulate.integrator;
     let mut scene = Scene::new(loaded)?;
     let dt = design.simulate.dt.unwrap_or(DEFAULT_DT);
-    let duration = design
-        .simulate
-        .duration
-        .unwrap_or_else(|| active::program_duration(&design.program));
-    let steps = (duration / dt - 1e-9).ceil().max(0.0) as u64;
+    let steps = (runner.end_time() / dt - 1e-9).ceil().max(0.0) as u64;
     let mut result = SimResult::new(loaded, Model::Lattice, reason, dt);
     progress.start(steps, "lattice");
     let mut t = 0.0;
-    let first = scene.observables(None);
-    result.push(t, &first.named())?;
-    let mut angle = first.tip_angle;
+    let mut obs = scene.observables(None);
+    result.push(t, &obs.named())?;
     let snapshot_every = design.simulate.snapshot_interval.max(dt);
     let mut next_snapshot = 0.0;
     push_snapshot(&mut result, &scene, t);
     next_snapshot += snapshot_every;
-    let mut unconverged = 0u64;
+    let (mut taken, mut unconverged) = (0u64, 0u64);
     let (mut iterations, mut factorizations) = (0u64, 0u64);
-    for _ in 0..steps {
-        let h = dt.min(duration - t).max(1e-12);
+    while let Some(t1) = runner.next_time(t, dt) {
+        let h = t1 - t;
+        let drive = runner.drive(t, t1);
+        let current = active::uniform_current(design, &drive).ok_or_else(|| {
+            SimError::Unsupported("electrode potentials need the field solver".into())
+        })?;
         scene.surface.update(
             &scene.mesh,
             &scene.body.x,
-            &drive,
-            t,
-            h,
-            material.adsorption,
-            material.dissociation,
+            &HeldCurrent(current),
+            &law.step(integrator, h),
         );
         scene.surface.apply(&mut scene.body.springs);
         let stats = scene
             .body
             .step(h, &scene.world)
             .map_err(|e| SimError::Numerical {
-                time: t + h,
+                time: t1,
                 message: e.to_string(),
             })?;
+        taken += 1;
         if !stats.converged {
             unconverged += 1;
         }
         iterations += stats.newton_iterations as u64;
         factorizations += stats.factorizations as u64;
-        t += h;
-        let obs = scene.observables(Some(angle));
-        angle = obs.tip_angle;
+        t = t1;
+        obs = scene.observables(Some(obs.tip_angle));
         result.push(t, &obs.named())?;
         if t + 1e-9 >= next_snapshot {
             push_snapshot(&mut result, &scene, t);
             next_snapshot += snapshot_every;
         }
+        let named = obs.named();
+        runner
+            .advance(
+                t,
+                &|name| named.iter().find(|(n, _)| *n == name).map(|(_, v)| *v),
+                "lattice",
+            )
+            .map_err(|e| SimError::Unsupported(e.to_string()))?;
         progress.advance(1);
     }
     progress.finish();
     if unconverged > 0 {
         result.warnings.push(format!(
-            "Newton did not reach its tolerance in {unconverged} of {steps} steps; results may \
+            "Newton did not reach its tolerance in {unconverged} of {taken} steps; results may \
              lag the equilibrium — reduce simulate.dt"
         ));
     }
