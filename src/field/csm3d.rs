@@ -1,0 +1,420 @@
+//! 3-D charge simulation for plate electrodes (matrices, finite strips).
+//!
+//! The book's point charges set back behind the surface do not fit a 0.2 mm plate: the ripple
+//! of the potential between contour points decays like exp(−2π·setback/spacing), and the
+//! set-back cannot exceed the thickness, so spacings of ~0.15 mm (thousands of unknowns per
+//! 10 mm square) would be needed. Instead the plate's surface is divided into patches carrying
+//! uniform surface charge, collocated at the patch centres: both faces and the rims (the
+//! 0.2 mm side faces, two layers). A uniformly charged rectangle has a closed-form potential and
+//! field, so nothing is singular on the plate; further away a point charge with the patch's quadrupole,
+//! and beyond `far_ratio` diagonals a single point charge at its centre (the 1/r kernel).
+//! Modelling the plate as its mid-surface alone is cheaper but misses the charge on the rims,
+//! which moves the field near a 2 mm gap by 4–7 % (VALIDATION.md); `box_faces = false` keeps
+//! that option.
+
+use nalgebra::{Point3, Vector3};
+
+use super::FieldError;
+use super::csm::{ChargeSystem, Discretised, Kernel, graded_cuts};
+use super::images::{ImagePlanes, Mirror, ZMap};
+use super::layout::{Discretisation, Layout};
+
+/// Below this many patch diagonals the closed form is used.
+const MIDDLE_RATIO: f64 = 1.5;
+
+/// A rectangle `center ± a·e1 ± b·e2` with unit total charge spread uniformly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Patch {
+    pub center: Point3<f64>,
+    pub e1: Vector3<f64>,
+    pub e2: Vector3<f64>,
+    /// Half sides along e1 and e2, mm.
+    pub a: f64,
+    pub b: f64,
+}
+
+impl Mirror for Patch {
+    fn map_z(&self, m: &ZMap) -> Self {
+        let flip = |v: Vector3<f64>| {
+            if m.flip {
+                Vector3::new(v.x, v.y, -v.z)
+            } else {
+                v
+            }
+        };
+        Patch {
+            center: Point3::new(self.center.x, self.center.y, m.apply(self.center.z)),
+            e1: flip(self.e1),
+            e2: flip(self.e2),
+            a: self.a,
+            b: self.b,
+        }
+    }
+}
+
+/// Uniform rectangular patches, exact near and point charges far (φ = q/r, 1/4πε absorbed).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PatchKernel {
+    pub far_ratio: f64,
+}
+
+/// Antiderivative G(u, v, z) with ∂²G/∂u∂v = 1/√(u²+v²+z²), `eps2` regularising the edge
+/// lines where the asinh arguments blow up (their differences stay finite).
+#[inline]
+fn corner_g(u: f64, v: f64, z: f64, eps2: f64) -> f64 {
+    let r = (u * u + v * v + z * z).sqrt();
+    let az = z.abs();
+    let mut g = u * (v / (u * u + z * z + eps2).sqrt()).asinh()
+        + v * (u / (v * v + z * z + eps2).sqrt()).asinh();
+    if az > 0.0 {
+        g -= az * (u * v).atan2(az * r);
+    }
+    g
+}
+
+impl PatchKernel {
+    #[inline]
+    fn local(s: &Patch, p: &Point3<f64>) -> (f64, f64, f64) {
+        let d = p - s.center;
+        let n = s.e1.cross(&s.e2);
+        (d.dot(&s.e1), d.dot(&s.e2), d.dot(&n))
+    }
+
+    /// Squared distance beyond which the patch is a plain point charge. A square patch has no
+    /// quadrupole, so its monopole is good to (size/distance)⁴ from `MIDDLE_RATIO` diagonals;
+    /// an elongated one (a rim) needs `far_ratio` diagonals, scaled by its anisotropy.
+    #[inline]
+    fn far2(&self, s: &Patch) -> f64 {
+        let (a2, b2) = (s.a * s.a, s.b * s.b);
+        let diag2 = 4.0 * (a2 + b2);
+        let anisotropy = (a2 - b2).abs() / (a2 + b2);
+        (MIDDLE_RATIO * MIDDLE_RATIO * diag2)
+            .max(self.far_ratio * self.far_ratio * diag2 * anisotropy)
+    }
+
+    /// 0 = near (closed form), 1 = middle (point + quadrupole), 2 = far (one point).
+    #[inline]
+    fn zone(&self, s: &Patch, d2: f64) -> u8 {
+        let diag2 = 4.0 * (s.a * s.a + s.b * s.b);
+        if d2 > self.far2(s) {
+            2
+        } else if d2 > MIDDLE_RATIO * MIDDLE_RATIO * diag2 {
+            1
+        } else {
+            0
+        }
+    }
+
+    /// Point charge plus the rectangle's quadrupole: the octupole vanishes by symmetry, so the
+    /// error falls like (size/distance)⁴ — ~1 % of the field at 1.5 diagonals along a long thin
+    /// rim patch, far less for square ones — at a fraction of the closed form's cost.
+    #[inline]
+    fn quadrupole(s: &Patch, d: &Vector3<f64>, with_field: bool) -> (f64, Vector3<f64>) {
+        let n = s.e1.cross(&s.e2);
+        let (u, v, w) = (d.dot(&s.e1), d.dot(&s.e2), d.dot(&n));
+        let (a2, b2) = (s.a * s.a, s.b * s.b);
+        // Traceless second moments of a uniform rectangle of unit charge.
+        let (q11, q22, q33) = (
+            (2.0 * a2 - b2) / 3.0,
+            (2.0 * b2 - a2) / 3.0,
+            -(a2 + b2) / 3.0,
+        );
+        let r2 = d.norm_squared();
+        let inv = 1.0 / r2.sqrt();
+        let inv2 = inv * inv;
+        let inv5 = inv2 * inv2 * inv;
+        let quad = q11 * u * u + q22 * v * v + q33 * w * w;
+        let phi = inv + 0.5 * quad * inv5;
+        if !with_field {
+            return (phi, Vector3::zeros());
+        }
+        let grad_quad = s.e1 * (q11 * u) + s.e2 * (q22 * v) + n * (q33 * w);
+        let e = d * (inv2 * inv + 2.5 * quad * inv5 * inv2) - grad_quad * inv5;
+        (phi, e)
+    }
+
+    fn near_potential(s: &Patch, x: f64, y: f64, z: f64) -> f64 {
+        let eps2 = 1e-18 * (s.a * s.a + s.b * s.b);
+        let us = [-s.a - x, s.a - x];
+        let vs = [-s.b - y, s.b - y];
+        let mut sum = 0.0;
+        for (i, &u) in us.iter().enumerate() {
+            for (j, &v) in vs.iter().enumerate() {
+                let sign = if i == j { 1.0 } else { -1.0 };
+                sum += sign * corner_g(u, v, z, eps2);
+            }
+        }
+        sum / (4.0 * s.a * s.b)
+    }
+
+    fn near_field(s: &Patch, x: f64, y: f64, z: f64) -> Vector3<f64> {
+        let eps2 = 1e-18 * (s.a * s.a + s.b * s.b);
+        let us = [-s.a - x, s.a - x];
+        let vs = [-s.b - y, s.b - y];
+        let (mut ex, mut ey, mut ez) = (0.0, 0.0, 0.0);
+        let az = z.abs();
+        for (i, &u) in us.iter().enumerate() {
+            for (j, &v) in vs.iter().enumerate() {
+                let sign = if i == j { 1.0 } else { -1.0 };
+                ex += sign * (v / (u * u + z * z + eps2).sqrt()).asinh();
+                ey += sign * (u / (v * v + z * z + eps2).sqrt()).asinh();
+                if az > 0.0 {
+                    let r = (u * u + v * v + z * z).sqrt();
+                    ez += sign * (u * v).atan2(az * r);
+                }
+            }
+        }
+        // On the sheet itself E_z jumps by 4πσ; z = 0 returns the mean of both sides, 0.
+        let ez = ez * z.signum() * if az > 0.0 { 1.0 } else { 0.0 };
+        let k = 1.0 / (4.0 * s.a * s.b);
+        let n = s.e1.cross(&s.e2);
+        // The local u axis runs from the point to the patch, so ∂/∂x = −∂/∂u: E_x = +∂G/∂u.
+        (s.e1 * ex + s.e2 * ey + n * ez) * k
+    }
+}
+
+impl Kernel for PatchKernel {
+    type Source = Patch;
+
+    fn anchor(&self, s: &Patch) -> Point3<f64> {
+        s.center
+    }
+
+    fn far_radius2(&self, s: &Patch) -> f64 {
+        self.far2(s)
+    }
+
+    #[inline]
+    fn far(&self, d: &Vector3<f64>) -> (f64, Vector3<f64>) {
+        let inv = 1.0 / d.norm_squared().sqrt();
+        (inv, d * (inv * inv * inv))
+    }
+
+    #[inline]
+    fn potential(&self, s: &Patch, p: &Point3<f64>) -> f64 {
+        let d = p - s.center;
+        let d2 = d.norm_squared();
+        match self.zone(s, d2) {
+            2 => 1.0 / d2.sqrt(),
+            1 => Self::quadrupole(s, &d, false).0,
+            _ => {
+                let (x, y, z) = Self::local(s, p);
+                Self::near_potential(s, x, y, z)
+            }
+        }
+    }
+
+    #[inline]
+    fn potential_and_field(&self, s: &Patch, p: &Point3<f64>) -> (f64, Vector3<f64>) {
+        let d = p - s.center;
+        let d2 = d.norm_squared();
+        let point = |d: Vector3<f64>| {
+            let inv = 1.0 / d.norm();
+            (inv, d * (inv * inv * inv))
+        };
+        match self.zone(s, d2) {
+            2 => point(d),
+            1 => Self::quadrupole(s, &d, true),
+            _ => {
+                let (x, y, z) = Self::local(s, p);
+                (
+                    Self::near_potential(s, x, y, z),
+                    Self::near_field(s, x, y, z),
+                )
+            }
+        }
+    }
+}
+
+/// A factorised 3-D layout; [`ChargeSystem::with_pattern`] gives the field of a pattern.
+pub type Csm3d = ChargeSystem<PatchKernel>;
+
+impl ChargeSystem<PatchKernel> {
+    /// Factorises a layout of plates in 3-D.
+    pub fn plates(
+        layout: Layout,
+        disc: &Discretisation,
+        planes: ImagePlanes,
+    ) -> Result<Csm3d, FieldError> {
+        layout.validate()?;
+        disc.validate()?;
+        planes.validate(&layout)?;
+        let d = discretise(&layout, disc);
+        ChargeSystem::new(
+            PatchKernel {
+                far_ratio: disc.far_ratio,
+            },
+            layout,
+            planes,
+            d,
+        )
+    }
+}
+
+fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
+    let mut out = Discretised {
+        sources: Vec::new(),
+        collocation: Vec::new(),
+        owner: Vec::new(),
+        test_points: Vec::new(),
+    };
+    for (e, el) in layout.electrodes.iter().enumerate() {
+        let p = el.as_plate();
+        let (lu, lv) = (p.half_u.norm(), p.half_v.norm());
+        let (e1, e2) = (p.half_u / lu, p.half_v / lv);
+        // Cuts on [−1, 1] along each side.
+        // At least two patches per side, so a narrow strip still resolves its two edges.
+        let cuts = |half: f64| -> Vec<f64> {
+            graded_cuts(2.0 * half, disc.patch_size.min(half), disc.edge_levels)
+                .iter()
+                .map(|c| c / half - 1.0)
+                .collect()
+        };
+        let (eu, ev) = (cuts(lu), cuts(lv));
+        let half_t = p.thickness / 2.0;
+        let n = p.normal();
+        let sheets: &[f64] = if disc.box_faces { &[-1.0, 1.0] } else { &[0.0] };
+        for &sheet in sheets {
+            for wu in eu.windows(2) {
+                for wv in ev.windows(2) {
+                    let (cu, cv) = (0.5 * (wu[0] + wu[1]) * lu, 0.5 * (wv[0] + wv[1]) * lv);
+                    let center = p.center + e1 * cu + e2 * cv + n * (sheet * half_t);
+                    out.sources.push(Patch {
+                        center,
+                        e1,
+                        e2,
+                        a: 0.5 * (wu[1] - wu[0]) * lu,
+                        b: 0.5 * (wv[1] - wv[0]) * lv,
+                    });
+                    out.collocation.push(center);
+                    out.owner.push(e);
+                }
+            }
+        }
+        if disc.rim_layers > 0 {
+            // The plate's side faces, one patch per sheet cell along each edge: the 0.2 mm
+            // rims facing a 2 mm gap carry enough charge to move the field 4–6 % (VALIDATION.md).
+            let nl = disc.rim_layers as usize;
+            let layers: Vec<f64> = (0..nl)
+                .map(|k| -1.0 + (2 * k + 1) as f64 / nl as f64)
+                .collect();
+            let rim_b = half_t / nl as f64;
+            for (along, cuts_along, len_along, across, len_across) in
+                [(e2, &ev, lv, e1, lu), (e1, &eu, lu, e2, lv)]
+            {
+                for side in [-1.0, 1.0] {
+                    for w in cuts_along.windows(2) {
+                        for &layer in &layers {
+                            let center = p.center
+                                + across * (side * len_across)
+                                + along * (0.5 * (w[0] + w[1]) * len_along)
+                                + n * (layer * half_t);
+                            out.sources.push(Patch {
+                                center,
+                                e1: along,
+                                e2: n,
+                                a: 0.5 * (w[1] - w[0]) * len_along,
+                                b: rim_b,
+                            });
+                            out.collocation.push(center);
+                            out.owner.push(e);
+                        }
+                    }
+                }
+            }
+        }
+        // Boundary check on the upper face, at patch corners and mid-edges: the points furthest
+        // from the collocation points.
+        let face = p.normal() * (p.thickness / 2.0);
+        let refine = |ed: &[f64]| -> Vec<f64> {
+            let mut r: Vec<f64> = Vec::new();
+            for w in ed.windows(2) {
+                r.push(w[0]);
+                r.push(0.5 * (w[0] + w[1]));
+            }
+            r.push(*ed.last().unwrap_or(&1.0));
+            r
+        };
+        let (ru, rv) = (refine(&eu), refine(&ev));
+        for (i, &tu) in ru.iter().enumerate() {
+            for (j, &tv) in rv.iter().enumerate() {
+                if i % 2 == 1 && j % 2 == 1 {
+                    continue; // patch centres are collocation points
+                }
+                out.test_points
+                    .push((e, p.center + e1 * (tu * lu) + e2 * (tv * lv) + face));
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Reference: direct midpoint quadrature (400 × 400) of a uniformly charged 2 × 1 patch;
+    /// the closed form agrees to 1e-3 (the quadrature's own error) near and on the patch plane.
+    #[test]
+    fn closed_form_matches_quadrature() {
+        let s = Patch {
+            center: Point3::origin(),
+            e1: Vector3::x(),
+            e2: Vector3::y(),
+            a: 1.0,
+            b: 0.5,
+        };
+        for p in [
+            Point3::new(0.3, 0.2, 0.4),
+            Point3::new(1.5, 0.2, 0.0),
+            Point3::new(2.0, 1.0, -1.0),
+        ] {
+            let n = 400;
+            let (mut q, mut ef) = (0.0, Vector3::zeros());
+            for i in 0..n {
+                for j in 0..n {
+                    let x = -1.0 + 2.0 * (i as f64 + 0.5) / n as f64;
+                    let y = -0.5 + (j as f64 + 0.5) / n as f64;
+                    let d = p - Point3::new(x, y, 0.0);
+                    let r = d.norm();
+                    q += 1.0 / r / (n * n) as f64;
+                    ef += d / (r * r * r) / (n * n) as f64;
+                }
+            }
+            let (x, y, z) = PatchKernel::local(&s, &p);
+            let ph = PatchKernel::near_potential(&s, x, y, z);
+            let e = PatchKernel::near_field(&s, x, y, z);
+            assert!((ph - q).abs() < 1e-3 * q, "{p:?}: {ph} vs {q}");
+            assert!((e - ef).norm() < 1e-3 * ef.norm(), "{p:?}: {e:?} vs {ef:?}");
+        }
+    }
+
+    /// The quadrupole zone agrees with the closed form to 1.5 % of the field at 1.5 diagonals
+    /// for a long thin rim patch (the worst case, along its length: (a/d)⁴ ≈ 1 %).
+    #[test]
+    fn quadrupole_zone_is_accurate() {
+        let s = Patch {
+            center: Point3::origin(),
+            e1: Vector3::x(),
+            e2: Vector3::z(),
+            a: 2.5,
+            b: 0.05,
+        };
+        let diag = 2.0 * (s.a * s.a + s.b * s.b).sqrt();
+        for dir in [
+            Vector3::new(1.0, 0.2, 0.1),
+            Vector3::new(0.3, 1.0, -0.5),
+            Vector3::new(0.0, 0.0, 1.0),
+        ] {
+            let d = dir.normalize() * (1.5 * diag);
+            let p = Point3::from(d);
+            let (x, y, z) = PatchKernel::local(&s, &p);
+            let exact = PatchKernel::near_field(&s, x, y, z);
+            let (_, approx) = PatchKernel::quadrupole(&s, &d, true);
+            assert!(
+                (approx - exact).norm() < 1.5e-2 * exact.norm(),
+                "{dir:?}: {approx:?} vs {exact:?}"
+            );
+        }
+    }
+}
