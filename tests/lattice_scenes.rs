@@ -1,7 +1,7 @@
 //! Free-gel behaviour of the lattice model on the tank floor (issue [lattice] item 5).
 //!
-//! The book's free-gel scenes run under electrode arrays, whose field waits for `src/field`;
-//! until then these check the same mechanics — contact, friction, gravity less buoyancy and
+//! The book's free-gel scenes (`designs/free-*.toml`) run under the 16-ch array with the
+//! charge-simulation field; the uniform-current strips below check the same mechanics — contact, friction, gravity less buoyancy and
 //! adsorption on the faces that see the current — in a uniform vertical current, which the
 //! sign rules of SPEC 4.3 decide as well: current flowing up (surfactant pulled up, as under
 //! a central cathode) loads the lower face and the strip arches convex; current flowing down
@@ -92,26 +92,106 @@ fn a_step_that_blows_up_is_a_numerical_error() {
     }
 }
 
+fn shipped(name: &str) -> LoadedDesign {
+    // The book's scenes as shipped in designs/ (array 10 mm above the floor, SPEC 8).
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("designs/{name}.toml"));
+    gelcad::design::load_file(&path, &[]).expect("shipped design loads")
+}
+
+/// The final shape's world points.
+fn final_points(r: &SimResult) -> &[[f64; 3]] {
+    &r.snapshots.last().expect("a final snapshot").points
+}
+
+/// Lowest z among points with x in [lo, hi], mm (the bottom face there).
+fn lowest_between(points: &[[f64; 3]], lo: f64, hi: f64) -> f64 {
+    points
+        .iter()
+        .filter(|p| (lo..=hi).contains(&p[0].abs()))
+        .map(|p| p[2])
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Mean height of the particles within 0.5 mm of the −x end and of the +x end, mm.
+fn end_heights(points: &[[f64; 3]]) -> (f64, f64) {
+    let xs = points.iter().map(|p| p[0]);
+    let (lo, hi) = (
+        xs.clone().fold(f64::INFINITY, f64::min),
+        xs.fold(f64::NEG_INFINITY, f64::max),
+    );
+    let mean = |pred: &dyn Fn(f64) -> bool| {
+        let z: Vec<f64> = points.iter().filter(|p| pred(p[0])).map(|p| p[2]).collect();
+        z.iter().sum::<f64>() / z.len() as f64
+    };
+    (mean(&|x| x < lo + 0.5), mean(&|x| x > hi - 0.5))
+}
+
+/// free-a-minus is run once and shared by the tests that compare against it.
+fn free_a_minus() -> &'static SimResult {
+    static RUN: std::sync::OnceLock<SimResult> = std::sync::OnceLock::new();
+    RUN.get_or_init(|| simulate(&shipped("free-a-minus"), "test".into(), &Silent).unwrap())
+}
+
 #[test]
-fn unsupported_fields_are_a_clear_error() {
-    let text = r#"name = "array"
-[gel]
-outline = { kind = "rectangle", length = 16.0, width = 4.0 }
-thickness = { kind = "uniform", value = 1.0 }
-placement = { on = "floor" }
-[electrodes]
-kind = "array"
-count = 16
-strip = [4.0, 20.0]
-gap = 2.0
-height = 10.0
-[[program.step]]
-voltages = { 8 = -10.0 }
-duration = 1.0
-"#;
-    let loaded = load_bytes("array.toml", text.as_bytes(), &[]).unwrap();
-    let err = simulate(&loaded, "test".into(), &Silent).unwrap_err();
-    assert!(err.to_string().contains("field solver"), "{err}");
+fn free_a_minus_central_cathode_is_convex() {
+    // Book section 5.5.2, SPEC 4.3: a central cathode pulls the surfactant up onto the lower
+    // face, the centre rises and the strip is convex there. Measured (this lattice, 70 s): the
+    // centre's bottom at 0.85 mm, the bottom at |x| = 4–5.5 mm at 0.22 mm (the ends, under the
+    // anodes, curl up again to ~1 mm: the book's simulation figures show the same wings).
+    let r = free_a_minus();
+    let centre = last(r, "center_height");
+    let flank = lowest_between(final_points(r), 3.5, 5.5);
+    assert!(centre > 0.5, "centre bottom at {centre:.3} mm");
+    assert!(
+        centre - flank > 0.3,
+        "centre {centre:.3} mm vs flanks {flank:.3} mm"
+    );
+    // Centred under the array: symmetric to well under a tenth of a millimetre.
+    let (left, right) = end_heights(final_points(r));
+    assert!(
+        (left - right).abs() < 0.05,
+        "ends at {left:.3} and {right:.3} mm"
+    );
+}
+
+#[test]
+fn free_a_plus_central_anode_is_concave() {
+    // Book section 5.5.2, SPEC 4.3: a central anode loads the upper face; the centre stays on
+    // the floor and the ends rise. Measured: centre −0.002 mm, end mid-plane 0.81 mm (0.5 at rest).
+    let r = simulate(&shipped("free-a-plus"), "test".into(), &Silent).unwrap();
+    let (centre, tip) = (last(&r, "center_height"), last(&r, "tip_z"));
+    assert!(centre < 0.05, "centre at {centre:.3} mm");
+    assert!(tip > 0.65, "end mid-plane at {tip:.3} mm");
+}
+
+#[test]
+fn free_d_minus_offset_gel_bends_asymmetrically() {
+    // Book section 5.5.2, SPEC 4.3: a gel offset by 2 mm from the electrode centre takes an
+    // asymmetric shape. Measured: the end nearer the anode side at 2.4 mm, the other 0.25 mm.
+    let r = simulate(&shipped("free-d-minus"), "test".into(), &Silent).unwrap();
+    let (left, right) = end_heights(final_points(&r));
+    assert!(
+        (left - right).abs() > 1.0,
+        "ends at {left:.3} and {right:.3} mm"
+    );
+}
+
+#[test]
+fn free_b_minus_three_cathodes_bend_the_centre_more() {
+    // SPEC 4.3 (book simulation only): three central cathodes give a larger central curvature
+    // than one. Measured: end-to-end 1.6 mm against 15.6 mm, centre 1.41 against 0.95 mm. The
+    // strip folds — the book's own simulation let the tips pass through each other here, and
+    // so does this lattice until self-contact lands (docs/VALIDATION.md).
+    let a = free_a_minus();
+    let b = simulate(&shipped("free-b-minus"), "test".into(), &Silent).unwrap();
+    assert!(
+        last(&b, "end_to_end") < last(a, "end_to_end") - 5.0,
+        "end to end {:.3} vs {:.3} mm",
+        last(&b, "end_to_end"),
+        last(a, "end_to_end")
+    );
+    assert!(last(&b, "center_height") > last(a, "center_height") + 0.2);
 }
 
 #[test]

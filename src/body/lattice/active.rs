@@ -25,6 +25,7 @@ use super::elastic::{Spring, bending_scale, c11_shares};
 use crate::chem::AdsorptionStep;
 use crate::control::program::Drive;
 use crate::design::{Design, Electrodes};
+use crate::field::FieldSolver;
 use crate::geometry::mesh::{FaceTag, Mesh};
 
 /// Current density in the solution, mA/mm², at world point `p`, held over one model step (the
@@ -41,6 +42,62 @@ pub struct HeldCurrent(pub Vector3<f64>);
 impl SurfaceDrive for HeldCurrent {
     fn current_density(&self, _p: &Point3<f64>) -> Vector3<f64> {
         self.0
+    }
+}
+
+/// A solved field (one voltage pattern of `crate::field`) as a surface drive.
+pub struct SolvedField<'a>(pub &'a dyn FieldSolver);
+
+impl SurfaceDrive for SolvedField<'_> {
+    /// i at `p`; zero inside an electrode (the solver's own fallback: no current in a conductor).
+    fn current_density(&self, p: &Point3<f64>) -> Vector3<f64> {
+        self.0.current_density(p)
+    }
+}
+
+/// Current density at every surface face's centre, re-evaluated only where it may have
+/// changed: for every face after [`invalidate`](Self::invalidate) (a new voltage pattern), else
+/// only at faces whose centre moved more than `refresh_distance` since their last evaluation.
+/// A charge-simulation field costs a sum over thousands of charges per point, and it varies on
+/// the electrodes' scale (mm to cm), so a face that moved 0.1 mm sees the same i to ~1 %; i·n
+/// still uses every step's normal (the book's cos θ).
+#[derive(Debug, Clone)]
+pub struct FaceCurrents {
+    pub current: Vec<Vector3<f64>>,
+    at: Vec<Point3<f64>>,
+    valid: bool,
+    pub refresh_distance: f64,
+    /// Field evaluations so far (solver effort).
+    pub evaluations: u64,
+}
+
+impl FaceCurrents {
+    pub fn new(faces: usize, refresh_distance: f64) -> FaceCurrents {
+        FaceCurrents {
+            current: vec![Vector3::zeros(); faces],
+            at: vec![Point3::origin(); faces],
+            valid: false,
+            refresh_distance,
+            evaluations: 0,
+        }
+    }
+
+    /// The drive changed: every face is evaluated at the next refresh.
+    pub fn invalidate(&mut self) {
+        self.valid = false;
+    }
+
+    /// Brings the face currents up to date for the body at `x`.
+    pub fn refresh(&mut self, mesh: &Mesh, x: &[Vector3<f64>], drive: &dyn SurfaceDrive) {
+        for (f, face) in mesh.faces.iter().enumerate() {
+            let centre = Point3::from(face.nodes.iter().map(|&k| x[k]).sum::<Vector3<f64>>() / 4.0);
+            if !self.valid || (centre - self.at[f]).norm() > self.refresh_distance {
+                self.current[f] = drive.current_density(&centre);
+                self.at[f] = centre;
+                self.evaluations += 1;
+            }
+        }
+        self.valid = true;
     }
 }
 
@@ -111,7 +168,7 @@ impl Surface {
         &mut self,
         mesh: &Mesh,
         x: &[Vector3<f64>],
-        drive: &dyn SurfaceDrive,
+        currents: &FaceCurrents,
         law: &AdsorptionStep,
     ) {
         let pts: Vec<Point3<f64>> = x.iter().map(|v| Point3::from(*v)).collect();
@@ -120,9 +177,7 @@ impl Surface {
             if area <= 0.0 {
                 continue;
             }
-            let centre = Point3::from(face.nodes.iter().map(|&k| x[k]).sum::<Vector3<f64>>() / 4.0);
-            let i = drive.current_density(&centre);
-            self.alpha[f] = law.apply(self.alpha[f], i.dot(&n));
+            self.alpha[f] = law.apply(self.alpha[f], currents.current[f].dot(&n));
         }
     }
 

@@ -7,9 +7,11 @@
 //! there and in docs/PERFORMANCE.md); [`active`] turns the field into α and rest lengths.
 //! [`simulate`] runs a design and fills the result contract of `sim`.
 //!
+//! Fields: the ideal uniform one, or the charge simulation of `crate::field` for electrode
+//! arrays and matrices, sampled at the surface faces (`active::FaceCurrents`).
+//!
 //! Not yet here (issue [lattice], next sessions): self-contact between distant parts of the
-//! body, fields other than the ideal uniform one (waits for `src/field`), rapier for rigid
-//! objects that move.
+//! body, rapier for rigid objects that move.
 
 pub mod active;
 pub mod elastic;
@@ -20,12 +22,14 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Point3, Vector3};
 
 use crate::chem::AdsorptionLaw;
+use crate::control::program::Drive;
 use crate::control::program::ProgramRunner;
 use crate::design::{End, Fixture, LoadedDesign, Obstacle as DesignObstacle, Placement};
+use crate::field::{DesignField, FieldSolver, Potential};
 use crate::geometry::mesh::{self, Mesh, MeshError};
 use crate::geometry::{Frame, GelShape, GeometryError};
 use crate::sim::{Model, Progress, SimError, SimResult, Snapshot};
-use active::{HeldCurrent, Surface};
+use active::{FaceCurrents, HeldCurrent, SolvedField, Surface};
 use elastic::{Body, Obstacle, Surroundings};
 
 /// Why a lattice scene cannot be set up.
@@ -330,14 +334,12 @@ pub fn simulate(
 ) -> Result<SimResult, SimError> {
     let design = &loaded.design;
     let material = loaded.material;
-    if !matches!(design.electrodes, crate::design::Electrodes::Uniform(_)) {
-        return Err(SimError::Unsupported(format!(
-            "the lattice model can drive only electrodes.kind = \"uniform\" for now; \"{}\" needs \
-             the field solver (issue [field]), which plugs in through \
-             body::lattice::active::SurfaceDrive",
-            electrode_kind(design)
-        )));
-    }
+    // Electrode layouts get the design's field solver, factorised once; each voltage pattern
+    // is a superposition of its unit solutions (`crate::field`).
+    let field = match design.electrodes {
+        crate::design::Electrodes::Uniform(_) => None,
+        _ => Some(DesignField::from_design(design).map_err(|e| SimError::Field(e.to_string()))?),
+    };
     let mut runner =
         ProgramRunner::new(design).map_err(|e| SimError::Unsupported(e.to_string()))?;
     let law = AdsorptionLaw::new(material.adsorption, material.dissociation);
@@ -355,19 +357,28 @@ pub fn simulate(
     push_snapshot(&mut result, &scene, t);
     next_snapshot += snapshot_every;
     let (mut taken, mut unconverged) = (0u64, 0u64);
+    let mut faces = FaceCurrents::new(scene.mesh.faces.len(), FIELD_REFRESH_DISTANCE);
+    let mut held: Option<(Drive, Box<dyn FieldSolver + '_>)> = None;
     let (mut iterations, mut factorizations) = (0u64, 0u64);
     while let Some(t1) = runner.next_time(t, dt) {
         let h = t1 - t;
         let drive = runner.drive(t, t1);
-        let current = active::uniform_current(design, &drive).ok_or_else(|| {
-            SimError::Unsupported("electrode potentials need the field solver".into())
-        })?;
-        scene.surface.update(
-            &scene.mesh,
-            &scene.body.x,
-            &HeldCurrent(current),
-            &law.step(integrator, h),
-        );
+        if let Some(c) = active::uniform_current(design, &drive) {
+            faces.invalidate();
+            faces.refresh(&scene.mesh, &scene.body.x, &HeldCurrent(c));
+        } else {
+            if held.as_ref().is_none_or(|(d, _)| *d != drive) {
+                let solver = pattern_field(field.as_ref(), &drive)?;
+                held = Some((drive, solver));
+                faces.invalidate();
+            }
+            if let Some((_, solver)) = &held {
+                faces.refresh(&scene.mesh, &scene.body.x, &SolvedField(solver.as_ref()));
+            }
+        }
+        scene
+            .surface
+            .update(&scene.mesh, &scene.body.x, &faces, &law.step(integrator, h));
         scene.surface.apply(&mut scene.body.springs);
         let stats = scene
             .body
@@ -414,17 +425,42 @@ pub fn simulate(
     result
         .final_values
         .insert("factorizations".into(), factorizations.into());
+    result
+        .final_values
+        .insert("field_evaluations".into(), faces.evaluations.into());
     Ok(result)
 }
 
-fn electrode_kind(design: &crate::design::Design) -> &'static str {
-    use crate::design::Electrodes::*;
-    match design.electrodes {
-        Uniform(_) => "uniform",
-        Parallel(_) => "parallel",
-        Array(_) => "array",
-        Matrix(_) => "matrix",
-        Custom(_) => "custom",
+/// How far a face centre may move before the field is evaluated there again, mm (see
+/// `active::FaceCurrents`).
+pub const FIELD_REFRESH_DISTANCE: f64 = 0.1;
+
+/// The solved field of one drive of an electrode layout.
+fn pattern_field<'a>(
+    field: Option<&'a DesignField>,
+    drive: &Drive,
+) -> Result<Box<dyn FieldSolver + 'a>, SimError> {
+    let potentials = match drive {
+        Drive::Potentials(v) => v,
+        _ => {
+            return Err(SimError::Unsupported(
+                "a current density needs electrodes.kind = \"uniform\"".into(),
+            ));
+        }
+    };
+    let pattern: Vec<Potential> = potentials
+        .iter()
+        .map(|p| p.map_or(Potential::Floating, Potential::Fixed))
+        .collect();
+    let field_err = |e: crate::field::FieldError| SimError::Field(e.to_string());
+    match field {
+        Some(DesignField::Csm2d(s)) => Ok(Box::new(s.with_pattern(&pattern).map_err(field_err)?)),
+        Some(DesignField::Csm3d(s)) => Ok(Box::new(s.with_pattern(&pattern).map_err(field_err)?)),
+        _ => Err(SimError::Unsupported(
+            "the lattice model drives electrode layouts through the charge simulation; set \
+             field.solver = \"csm2d\" or \"csm3d\" (or use electrodes.kind = \"uniform\")"
+                .into(),
+        )),
     }
 }
 
