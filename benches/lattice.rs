@@ -1,4 +1,5 @@
-//! Lattice model speed (issue [lattice] item 6): whole runs at default settings, one core.
+//! Lattice model speed (issue [lattice] item 6): whole runs at default settings, one core:
+//! uniform-current stand-ins for the body alone, then the shipped scenes with their field.
 //! Numbers and machine in docs/PERFORMANCE.md. Run: `cargo bench --bench lattice`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -48,6 +49,16 @@ fn bench(c: &mut Criterion) {
     g.bench_function("starfish-25mm-60s", |b| {
         b.iter(|| simulate(&star, "bench".into(), &Silent).unwrap())
     });
+    // The shipped scenes themselves, with the charge-simulation field (issue targets: free-a-minus
+    // ≤ 1 s, starfish-turnover ≤ 5 s). The field's factorisation is part of each run.
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("designs");
+    for name in ["free-a-minus", "starfish-turnover"] {
+        let loaded = gelcad::design::load_file(&root.join(format!("{name}.toml")), &[])
+            .expect("shipped design");
+        g.bench_function(name, |b| {
+            b.iter(|| simulate(&loaded, "bench".into(), &Silent).unwrap())
+        });
+    }
     g.finish();
 }
 
