@@ -118,25 +118,41 @@ fn unit_label(name: &str) -> String {
     }
 }
 
-/// The snapshots' points projected on the two world axes they spread over most, one line
-/// per snapshot, coloured from early (light) to late (dark): the book's filmstrip on one page.
+/// The body's shape at every snapshot, coloured from early (light) to late (dark): the book's
+/// filmstrip on one page, equal scales on both axes so curvature looks like curvature.
+/// A centre line (kinematic) is drawn as a line in the plane it spans most; a 3-D body's surface
+/// points (lattice) as dots in a side view, the horizontal axis it spans most against height z.
 pub fn plot_snapshots(result: &SimResult, title: &str) -> Result<Vec<u8>, String> {
     register_font();
+    let cloud = result.model == crate::sim::Model::Lattice;
     let pts = || result.snapshots.iter().flat_map(|s| s.points.iter());
     let spread = |k: usize| {
         let (lo, hi) = bounds(pts().map(|p| p[k]));
         hi - lo
     };
-    let mut axes = [0usize, 1, 2];
-    axes.sort_by(|a, b| spread(*b).total_cmp(&spread(*a)).then(a.cmp(b)));
-    let (ax, ay) = (axes[0].min(axes[1]), axes[0].max(axes[1]));
+    let (ax, ay) = if cloud {
+        (if spread(1) > spread(0) { 1 } else { 0 }, 2)
+    } else {
+        let mut axes = [0usize, 1, 2];
+        axes.sort_by(|a, b| spread(*b).total_cmp(&spread(*a)).then(a.cmp(b)));
+        (axes[0].min(axes[1]), axes[0].max(axes[1]))
+    };
     let names = ["x", "y", "z"];
     let (x0, x1) = bounds(pts().map(|p| p[ax]));
     let (y0, y1) = bounds(pts().map(|p| p[ay]));
-    // Equal scales on both axes, so curvature looks like curvature.
-    let span = (x1 - x0).max(y1 - y0);
     let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-    let size = (H, H);
+    // Pixel size and mm spans with one scale for both axes.
+    let (size, wspan, hspan) = if cloud {
+        let w = W;
+        let plot_w = (w - 80) as f64;
+        let hspan_needed = (y1 - y0).max(0.2 * (x1 - x0));
+        let h = ((plot_w * hspan_needed / (x1 - x0)) as u32 + 90).clamp(260, H);
+        let wspan = x1 - x0;
+        ((w, h), wspan, wspan * (h - 90) as f64 / plot_w)
+    } else {
+        let span = (x1 - x0).max(y1 - y0);
+        ((H, H), span, span)
+    };
     let mut buf = vec![255u8; (size.0 * size.1 * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
@@ -148,8 +164,8 @@ pub fn plot_snapshots(result: &SimResult, title: &str) -> Result<Vec<u8>, String
             .x_label_area_size(36)
             .y_label_area_size(48)
             .build_cartesian_2d(
-                (cx - 0.5 * span)..(cx + 0.5 * span),
-                (cy - 0.5 * span)..(cy + 0.5 * span),
+                (cx - 0.5 * wspan)..(cx + 0.5 * wspan),
+                (cy - 0.5 * hspan)..(cy + 0.5 * hspan),
             )
             .map_err(|e| format!("plotting failed: {e:?}"))?;
         chart
@@ -167,18 +183,27 @@ pub fn plot_snapshots(result: &SimResult, title: &str) -> Result<Vec<u8>, String
                 (60.0 + 180.0 * shade) as u8,
                 255,
             );
-            chart
-                .draw_series(LineSeries::new(
+            let label = format!("t = {:.0} s", s.time);
+            let drawn = if cloud {
+                chart.draw_series(
+                    s.points
+                        .iter()
+                        .map(|p| Circle::new((p[ax], p[ay]), 1, colour.filled())),
+                )
+            } else {
+                chart.draw_series(LineSeries::new(
                     s.points.iter().map(|p| (p[ax], p[ay])),
                     colour.stroke_width(2),
                 ))
+            };
+            drawn
                 .map_err(|e| format!("plotting failed: {e:?}"))?
-                .label(format!("t = {:.0} s", s.time))
+                .label(label)
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour));
         }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
+            .position(SeriesLabelPosition::UpperRight)
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .label_font(("sans-serif", 12))
