@@ -124,11 +124,15 @@ impl<K: Kernel> ChargeSystem<K> {
         for (i, &e) in disc.owner.iter().enumerate() {
             rhs[(i, e)] = 1.0;
         }
-        let lu = a.lu();
-        let u = lu.u();
-        let diag = u.diagonal().map(f64::abs);
-        let (dmax, dmin) = (diag.max(), diag.min());
-        if dmin.is_nan() || dmin <= dmax * 1e-13 {
+        // faer's blocked LU: an order of magnitude faster than nalgebra's unblocked one on the
+        // 1,000–2,000 unknowns of a 16-strip array, and single-threaded, so deterministic.
+        let af = faer::Mat::<f64>::from_fn(n + 1, n + 1, |i, j| a[(i, j)]);
+        let lu = af.partial_piv_lu();
+        let u = lu.U();
+        let diag: Vec<f64> = (0..=n).map(|k| u[(k, k)].abs()).collect();
+        let dmax = diag.iter().copied().fold(0.0f64, f64::max);
+        let dmin = diag.iter().copied().fold(f64::INFINITY, f64::min);
+        if diag.iter().any(|d| d.is_nan()) || dmin <= dmax * 1e-13 {
             return Err(FieldError::Singular(format!(
                 "collocation matrix ({} unknowns) is singular or nearly so (pivot ratio {:e}); \
                  are two electrodes coincident or the discretisation degenerate?",
@@ -136,9 +140,9 @@ impl<K: Kernel> ChargeSystem<K> {
                 if dmax > 0.0 { dmin / dmax } else { 0.0 }
             )));
         }
-        let sol = lu
-            .solve(&rhs)
-            .ok_or_else(|| FieldError::Singular("LU solve failed".into()))?;
+        let rhs_f = faer::Mat::<f64>::from_fn(n + 1, ne, |i, j| rhs[(i, j)]);
+        let sol_f = faer::linalg::solvers::Solve::solve(&lu, &rhs_f);
+        let sol = DMatrix::<f64>::from_fn(n + 1, ne, |i, j| sol_f[(i, j)]);
         if sol.iter().any(|v| !v.is_finite()) {
             return Err(FieldError::Singular("unit solutions are not finite".into()));
         }
