@@ -36,8 +36,8 @@ use nalgebra::{Point3, Vector3};
 use crate::chem::{AdsorptionLaw, AdsorptionStep, Integrator};
 use crate::control::{Drive, ProgramRunner};
 use crate::design::{Electrodes, End, Fixture, LoadedDesign, Material};
+use crate::field::FieldSolver;
 use crate::field::design::DesignField;
-use crate::field::{FieldSolver, Potential};
 use crate::geometry::{Frame, GelShape};
 use crate::sim::{Model, Progress, SimError, SimResult, Snapshot};
 
@@ -712,15 +712,15 @@ fn field_of<'a>(
     field: &'a DesignField,
     drive: &Drive,
 ) -> Result<Box<dyn FieldSolver + 'a>, String> {
-    let n = field.layout().map_or(0, |l| l.electrodes.len());
-    let pattern: Vec<Potential> = match drive {
-        Drive::Potentials(v) => v
-            .iter()
-            .map(|p| p.map_or(Potential::Floating, Potential::Fixed))
-            .collect(),
-        _ => vec![Potential::Fixed(0.0); n],
+    let grounded;
+    let potentials = match drive {
+        Drive::Potentials(v) => v.as_slice(),
+        _ => {
+            grounded = vec![Some(0.0); field.layout().map_or(0, |l| l.electrodes.len())];
+            grounded.as_slice()
+        }
     };
-    field.with_pattern(&pattern).map_err(|e| e.to_string())
+    field.with_potentials(potentials).map_err(|e| e.to_string())
 }
 
 /// Runs a clamped strip with the multi-link model: the design's strip and field (uniform, or

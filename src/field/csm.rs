@@ -65,6 +65,18 @@ pub struct Discretised<S> {
     pub test_points: Vec<(usize, Point3<f64>)>,
 }
 
+// Not derived: a derive would demand `S: Default`, which sources need not be.
+impl<S> Default for Discretised<S> {
+    fn default() -> Self {
+        Discretised {
+            sources: Vec::new(),
+            collocation: Vec::new(),
+            owner: Vec::new(),
+            test_points: Vec::new(),
+        }
+    }
+}
+
 /// A factorised layout: unit solutions for every electrode, ready for any voltage pattern.
 #[derive(Debug, Clone)]
 pub struct ChargeSystem<K: Kernel> {

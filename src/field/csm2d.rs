@@ -105,12 +105,7 @@ fn discretise(
     disc: &Discretisation,
 ) -> Result<Discretised<Point3<f64>>, FieldError> {
     let setback = disc.setback_ratio * disc.spacing;
-    let mut out = Discretised {
-        sources: Vec::new(),
-        collocation: Vec::new(),
-        owner: Vec::new(),
-        test_points: Vec::new(),
-    };
+    let mut out = Discretised::default();
     for (e, el) in layout.electrodes.iter().enumerate() {
         let p = el.as_plate();
         let parallel = |v: &Vector3<f64>| v.cross(axis).norm() < 1e-9 * v.norm();

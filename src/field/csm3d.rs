@@ -252,12 +252,7 @@ impl ChargeSystem<PatchKernel> {
 }
 
 fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
-    let mut out = Discretised {
-        sources: Vec::new(),
-        collocation: Vec::new(),
-        owner: Vec::new(),
-        test_points: Vec::new(),
-    };
+    let mut out = Discretised::default();
     for (e, el) in layout.electrodes.iter().enumerate() {
         let p = el.as_plate();
         let (lu, lv) = (p.half_u.norm(), p.half_v.norm());

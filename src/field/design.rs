@@ -219,6 +219,19 @@ impl DesignField {
         }
     }
 
+    /// The field of a program drive's electrode potentials (`None`: floating), as
+    /// [`with_pattern`](Self::with_pattern).
+    pub fn with_potentials<'a>(
+        &'a self,
+        potentials: &[Option<f64>],
+    ) -> Result<Box<dyn FieldSolver + 'a>, FieldError> {
+        let pattern: Vec<Potential> = potentials
+            .iter()
+            .map(|p| p.map_or(Potential::Floating, Potential::Fixed))
+            .collect();
+        self.with_pattern(&pattern)
+    }
+
     /// The field of program step `index` (0-based).
     pub fn step<'a>(
         &'a self,

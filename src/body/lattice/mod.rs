@@ -25,7 +25,7 @@ use crate::chem::AdsorptionLaw;
 use crate::control::program::Drive;
 use crate::control::program::ProgramRunner;
 use crate::design::{End, Fixture, LoadedDesign, Obstacle as DesignObstacle, Placement};
-use crate::field::{DesignField, FieldSolver, Potential};
+use crate::field::{DesignField, FieldSolver};
 use crate::geometry::mesh::{self, Mesh, MeshError};
 use crate::geometry::{Frame, GelShape, GeometryError};
 use crate::sim::{Model, Progress, SimError, SimResult, Snapshot};
@@ -448,14 +448,10 @@ fn pattern_field<'a>(
             ));
         }
     };
-    let pattern: Vec<Potential> = potentials
-        .iter()
-        .map(|p| p.map_or(Potential::Floating, Potential::Fixed))
-        .collect();
-    let field_err = |e: crate::field::FieldError| SimError::Field(e.to_string());
     match field {
-        Some(DesignField::Csm2d(s)) => Ok(Box::new(s.with_pattern(&pattern).map_err(field_err)?)),
-        Some(DesignField::Csm3d(s)) => Ok(Box::new(s.with_pattern(&pattern).map_err(field_err)?)),
+        Some(f @ (DesignField::Csm2d(_) | DesignField::Csm3d(_))) => f
+            .with_potentials(potentials)
+            .map_err(|e| SimError::Field(e.to_string())),
         _ => Err(SimError::Unsupported(
             "the lattice model drives electrode layouts through the charge simulation; set \
              field.solver = \"csm2d\" or \"csm3d\" (or use electrodes.kind = \"uniform\")"
