@@ -28,6 +28,7 @@
 
 use nalgebra::{Matrix3, Point3, Vector3};
 
+use super::contact::SelfContact;
 use super::envelope::{Envelope, reverse_cuthill_mckee};
 use crate::geometry::mesh::{Mesh, SpringKind, cell_springs};
 
@@ -206,9 +207,15 @@ pub struct Body {
     pub pinned: Vec<bool>,
     /// Cells (for the inverted-element check).
     pub cells: Vec<[usize; 8]>,
+    /// Contact of the body's surface with itself (None: parts may pass through each other).
+    pub self_contact: Option<SelfContact>,
     /// Unknown index of each free particle (pinned: `usize::MAX`).
     dof: Vec<usize>,
     matrix: Envelope,
+    /// Spring neighbours of each particle (the matrix's graph before self-contact).
+    adjacency: Vec<Vec<usize>>,
+    /// The envelope's first column of each row (`matrix`'s structure).
+    first: Vec<usize>,
     /// The step length the stored factor was built for (None: no valid factor).
     factored_for: Option<f64>,
     /// A reused factor is replaced when an iteration's step is longer than this fraction of
@@ -281,31 +288,7 @@ impl Body {
             a.sort_unstable();
             a.dedup()
         });
-        let order = reverse_cuthill_mckee(&adjacency);
-        let mut dof = vec![usize::MAX; n];
-        let mut next = 0;
-        for &v in &order {
-            if !pinned[v] {
-                dof[v] = next;
-                next += 1;
-            }
-        }
-        let mut first = vec![0; 3 * next];
-        for v in 0..n {
-            if pinned[v] {
-                continue;
-            }
-            let lo = adjacency[v]
-                .iter()
-                .filter(|&&w| !pinned[w])
-                .map(|&w| dof[w])
-                .chain(std::iter::once(dof[v]))
-                .min()
-                .unwrap_or(dof[v]);
-            for c in 0..3 {
-                first[3 * dof[v] + c] = 3 * lo;
-            }
-        }
+        let (dof, first) = layout(&adjacency, &pinned);
         Body {
             v: vec![Vector3::zeros(); n],
             x,
@@ -315,8 +298,11 @@ impl Body {
             springs,
             pinned,
             cells: mesh.cells.clone(),
+            self_contact: None,
             dof,
-            matrix: Envelope::new(first),
+            matrix: Envelope::new(first.clone()),
+            first,
+            adjacency,
             factored_for: None,
             refactor_ratio: 0.25,
             tolerance: 1e-5,
@@ -339,6 +325,7 @@ impl Body {
         let n = self.x.len();
         let x0 = self.x.clone();
         let lagged = self.lagged_contacts(world);
+        self.refresh_self_contact(&x0);
         // Inertial target and a start inside the admissible side of the floor.
         let target: Vec<Vector3<f64>> = (0..n).map(|i| x0[i] + h * self.v[i]).collect();
         let mut x = x0.clone();
@@ -392,7 +379,10 @@ impl Body {
             gradient.copy_from_slice(&rhs);
             self.matrix.solve(&mut rhs);
             let directional: f64 = -gradient.iter().zip(&rhs).map(|(g, d)| g * d).sum::<f64>();
-            let mut alpha = 1.0;
+            // Self-contact caps the step: no pair may cross, no node leave the broad phase's
+            // reach (`contact::SelfContact::max_step`).
+            let alpha_max = self.self_contact_step(&x, &mut rhs, &mut fresh_needed);
+            let mut alpha = alpha_max;
             let mut accepted = false;
             for _ in 0..30 {
                 for v in 0..n {
@@ -419,7 +409,9 @@ impl Body {
                 std::mem::swap(&mut x, &mut trial);
                 trial.copy_from_slice(&x);
             }
-            if step_max < self.tolerance {
+            // A step cut short by self-contact has not shown that Newton is done.
+            let full_step = step_max / alpha.max(f64::MIN_POSITIVE);
+            if step_max < self.tolerance && (alpha_max >= 1.0 || full_step < self.tolerance) {
                 stats.converged = true;
                 break;
             }
@@ -434,7 +426,7 @@ impl Body {
             }
             // A stale factor that shortens the step (line search) or contracts slowly is
             // replaced; a fresh one always gets its next iteration.
-            if !fresh && (alpha < 1.0 || step_max > self.refactor_ratio * previous_step) {
+            if !fresh && (alpha < alpha_max || step_max > self.refactor_ratio * previous_step) {
                 fresh_needed = true;
             }
             previous_step = step_max;
@@ -469,6 +461,92 @@ impl Body {
             }
         }
         Ok(stats)
+    }
+
+    /// Rebuilds the self-contact candidates if the body has moved far enough, and widens or
+    /// narrows the matrix's envelope to the couplings they may need.
+    fn refresh_self_contact(&mut self, x: &[Vector3<f64>]) -> bool {
+        let Some(contact) = self.self_contact.as_mut() else {
+            return false;
+        };
+        if !contact.refresh(x) {
+            return false;
+        }
+        self.restructure()
+    }
+
+    /// Gives the body self-contact (see `contact`) and fits the matrix to its couplings.
+    pub fn enable_self_contact(&mut self, contact: SelfContact) {
+        self.self_contact = Some(contact);
+        self.restructure();
+    }
+
+    /// Sets the matrix's envelope to the springs' plus the self-contact candidates' couplings;
+    /// returns whether it changed (the factor is then void).
+    fn restructure(&mut self) -> bool {
+        let Some(contact) = self.self_contact.as_ref() else {
+            return false;
+        };
+        // The contact couplings join the spring graph and the unknowns are renumbered by
+        // reverse Cuthill–McKee of the whole: a hairpin's two legs then sit side by side in the
+        // ordering instead of widening the rows between its ends to the full matrix.
+        let mut graph = self.adjacency.clone();
+        for (p, v) in contact.couplings() {
+            graph[p].push(v);
+            graph[v].push(p);
+        }
+        graph.iter_mut().for_each(|a| {
+            a.sort_unstable();
+            a.dedup()
+        });
+        let (dof, first) = layout(&graph, &self.pinned);
+        if dof == self.dof && first == self.first {
+            return false;
+        }
+        self.dof = dof;
+        self.matrix = Envelope::new(first.clone());
+        self.first = first;
+        self.factored_for = None;
+        true
+    }
+
+    /// The largest fraction of the Newton step `dx` (per unknown) self-contact allows from `x`;
+    /// sets `fresh_needed` when the matrix structure had to change.
+    fn self_contact_step(
+        &mut self,
+        x: &[Vector3<f64>],
+        dx: &mut [f64],
+        fresh_needed: &mut bool,
+    ) -> f64 {
+        if self.self_contact.is_none() {
+            return 1.0;
+        }
+        let moves: Vec<Vector3<f64>> = self
+            .dof
+            .iter()
+            .map(|&d| {
+                if d == usize::MAX {
+                    Vector3::zeros()
+                } else {
+                    Vector3::new(dx[3 * d], dx[3 * d + 1], dx[3 * d + 2])
+                }
+            })
+            .collect();
+        // Candidates are rebuilt around x (where every touching pair is already a candidate,
+        // so the energy at x is unchanged) once a node has used half the reach.
+        if self.refresh_self_contact(x) {
+            *fresh_needed = true;
+            // The unknowns were renumbered: put the step back in the new order.
+            for (v, m) in moves.iter().enumerate() {
+                let d = self.dof[v];
+                if d != usize::MAX {
+                    dx[3 * d..3 * d + 3].copy_from_slice(m.as_slice());
+                }
+            }
+        }
+        self.self_contact
+            .as_ref()
+            .map_or(1.0, |c| c.max_step(x, &moves))
     }
 
     /// Contacts at the step's start: which particles touch, with what normal and force.
@@ -530,6 +608,9 @@ impl Body {
             let u = x[c.node] - x0[c.node];
             let ut = u - c.normal * c.normal.dot(&u);
             e += world.friction * c.force * friction_potential(ut.norm(), friction_eps(h));
+        }
+        if let Some(contact) = &self.self_contact {
+            e += contact.energy(x);
         }
         e
     }
@@ -628,7 +709,53 @@ impl Body {
             add_grad(c.node, &(w * ut), rhs);
             add_block(c.node, c.node, &(w * proj), matrix);
         }
+        // Self-contact: gradient κ b'(d) ∇d, and the Gauss–Newton Hessian κ b''(d) ∇d ∇dᵀ
+        // (b'' > 0, so it is positive; the dropped b'(d) ∇²d is negative where it matters).
+        if let Some(contact) = &self.self_contact {
+            contact.for_each_touch(x, |t| {
+                let nn = t.normal * t.normal.transpose();
+                for i in 0..4 {
+                    add_grad(t.nodes[i], &(t.slope * t.coefficients[i] * t.normal), rhs);
+                    for j in 0..4 {
+                        let block = t.curvature * t.coefficients[i] * t.coefficients[j] * nn;
+                        add_block(t.nodes[i], t.nodes[j], &block, matrix);
+                    }
+                }
+            });
+        }
     }
+}
+
+/// Unknown index of each free particle in reverse Cuthill–McKee order of `adjacency`
+/// (`usize::MAX` for pinned ones), and the envelope's first column of each unknown's row.
+fn layout(adjacency: &[Vec<usize>], pinned: &[bool]) -> (Vec<usize>, Vec<usize>) {
+    let n = adjacency.len();
+    let order = reverse_cuthill_mckee(adjacency);
+    let mut dof = vec![usize::MAX; n];
+    let mut next = 0;
+    for &v in &order {
+        if !pinned[v] {
+            dof[v] = next;
+            next += 1;
+        }
+    }
+    let mut first = vec![0; 3 * next];
+    for v in 0..n {
+        if pinned[v] {
+            continue;
+        }
+        let lo = adjacency[v]
+            .iter()
+            .filter(|&&w| !pinned[w])
+            .map(|&w| dof[w])
+            .chain(std::iter::once(dof[v]))
+            .min()
+            .unwrap_or(dof[v]);
+        for c in 0..3 {
+            first[3 * dof[v] + c] = 3 * lo;
+        }
+    }
+    (dof, first)
 }
 
 /// Which Hessian `Body::assemble` builds along with the gradient.

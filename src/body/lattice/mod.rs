@@ -10,10 +10,12 @@
 //! Fields: the ideal uniform one, or the charge simulation of `crate::field` for electrode
 //! arrays and matrices, sampled at the surface faces (`active::FaceCurrents`).
 //!
-//! Not yet here (issue [lattice], next sessions): self-contact between distant parts of the
-//! body, rapier for rigid objects that move.
+//! [`contact`] keeps the body's surface off itself (a barrier in the same Newton solve).
+//!
+//! Not yet here (issue [lattice], next sessions): rapier for rigid objects that move.
 
 pub mod active;
+pub mod contact;
 pub mod elastic;
 pub mod envelope;
 
@@ -92,6 +94,13 @@ impl Scene {
             *f = Vector3::new(0.0, 0.0, -g * net * v);
         }
         body.drag = drag_coefficients(&mesh, &body, design.solution.viscosity * PASCAL);
+        let self_contact = contact::SelfContact::new(
+            &mesh,
+            body.springs.iter().map(|s| (s.a, s.b)),
+            &body.x,
+            material.youngs_modulus * PASCAL,
+        );
+        body.enable_self_contact(self_contact);
         // The floor is the tank's, at z = 0; a held gel that reaches below it is in a scene
         // without one (e.g. a strip between plates described about the world origin).
         let lowest = body.x.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
@@ -119,8 +128,13 @@ impl Scene {
 
     /// The observables of the result contract at the body's current shape.
     pub fn observables(&self, previous_angle: Option<f64>) -> Observables {
-        self.probe
-            .measure(&self.body.x, &self.world, previous_angle)
+        let mut obs = self
+            .probe
+            .measure(&self.body.x, &self.world, previous_angle);
+        if let Some(c) = &self.body.self_contact {
+            obs.self_contacts = c.touching_nodes(&self.body.x) as f64;
+        }
+        obs
     }
 }
 
@@ -132,10 +146,12 @@ pub struct Observables {
     pub center_height: f64,
     pub end_to_end: f64,
     pub floor_contacts: f64,
+    /// Surface nodes within the self-contact margin of another part of the body.
+    pub self_contacts: f64,
 }
 
 impl Observables {
-    pub fn named(&self) -> [(&'static str, f64); 7] {
+    pub fn named(&self) -> [(&'static str, f64); 8] {
         [
             ("tip_x", self.tip.x),
             ("tip_y", self.tip.y),
@@ -144,6 +160,7 @@ impl Observables {
             ("center_height", self.center_height),
             ("end_to_end", self.end_to_end),
             ("floor_contacts", self.floor_contacts),
+            ("self_contacts", self.self_contacts),
         ]
     }
 }
@@ -239,6 +256,7 @@ impl Probe {
             center_height: x[self.centre].z,
             end_to_end: (tip - mean(&self.other_end)).norm(),
             floor_contacts,
+            self_contacts: 0.0,
         }
     }
 }
