@@ -1,0 +1,225 @@
+//! Self-contact of the lattice body (issue [lattice] item 2; SPEC 3.2: "gelcad's 3-D body
+//! collides with itself", where the book's 2-D model let the tips pass through each other).
+//!
+//! The check of non-intersection is independent of the contact code: every pair of surface
+//! triangles that share no node is tested for intersection with parry3d's exact
+//! triangle–triangle query (`parry3d::query::intersection_test`) at every snapshot. A closed
+//! lattice surface at rest has no such intersections; a body folded through itself does (the
+//! checker is shown to catch one below).
+//!
+//! Duration of the suite: the two folding scenes run as shipped up to the hairpin and a little
+//! past it (free-b-minus 70 s, width-4 60 s at dt = 0.1 s); that is where the two legs press
+//! together and where, without self-contact, free-b-minus went through itself (measured with
+//! the model before self-contact: docs/VALIDATION.md).
+
+use std::path::Path;
+
+use gelcad::body::lattice::{Scene, simulate};
+use gelcad::design::{LoadedDesign, Override, load_bytes, load_file};
+use gelcad::geometry::mesh::Mesh;
+use gelcad::sim::{Silent, SimResult};
+use parry3d::math::{Pose, Vector};
+use parry3d::query::intersection_test;
+use parry3d::shape::Triangle;
+
+fn shipped(name: &str, overrides: &[&str]) -> LoadedDesign {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("designs")
+        .join(format!("{name}.toml"));
+    let overrides: Vec<Override> = overrides
+        .iter()
+        .map(|o| Override::parse(o).expect("valid override"))
+        .collect();
+    load_file(&path, &overrides).expect("shipped design")
+}
+
+/// Surface triangles of a lattice (each quad split along one diagonal, as the body does).
+fn triangles(mesh: &Mesh) -> Vec<[usize; 3]> {
+    mesh.faces
+        .iter()
+        .flat_map(|f| {
+            let [a, b, c, d] = f.nodes;
+            [[a, b, c], [a, c, d]]
+        })
+        .collect()
+}
+
+/// Pairs of surface triangles sharing no node that intersect at positions `x` (parry3d's
+/// exact test, after a bounding-box prune).
+fn intersecting_pairs(tris: &[[usize; 3]], x: &[[f64; 3]]) -> Vec<(usize, usize)> {
+    let v = |i: usize| Vector::new(x[i][0] as f32, x[i][1] as f32, x[i][2] as f32);
+    let shapes: Vec<Triangle> = tris
+        .iter()
+        .map(|t| Triangle::new(v(t[0]), v(t[1]), v(t[2])))
+        .collect();
+    let boxes: Vec<([f64; 3], [f64; 3])> = tris
+        .iter()
+        .map(|t| {
+            let mut lo = [f64::INFINITY; 3];
+            let mut hi = [f64::NEG_INFINITY; 3];
+            for &n in t {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(x[n][k]);
+                    hi[k] = hi[k].max(x[n][k]);
+                }
+            }
+            (lo, hi)
+        })
+        .collect();
+    let id = Pose::IDENTITY;
+    let mut out = Vec::new();
+    for i in 0..tris.len() {
+        for j in i + 1..tris.len() {
+            if tris[i].iter().any(|n| tris[j].contains(n)) {
+                continue;
+            }
+            let (a, b) = (&boxes[i], &boxes[j]);
+            if (0..3).any(|k| a.0[k] > b.1[k] || b.0[k] > a.1[k]) {
+                continue;
+            }
+            let hit = intersection_test(&id, &shapes[i], &id, &shapes[j])
+                .expect("triangle pairs are supported");
+            if hit.intersecting {
+                out.push((i, j));
+            }
+        }
+    }
+    out
+}
+
+/// Checks every snapshot of `r` for intersecting surface triangles and returns how many
+/// snapshots were checked.
+fn assert_no_self_intersection(r: &SimResult, mesh: &Mesh) -> usize {
+    let tris = triangles(mesh);
+    for s in &r.snapshots {
+        let bad = intersecting_pairs(&tris, &s.points);
+        assert!(
+            bad.is_empty(),
+            "{}: {} intersecting surface triangle pairs at t = {} s (first {:?})",
+            r.design,
+            bad.len(),
+            s.time,
+            bad.first()
+        );
+    }
+    r.snapshots.len()
+}
+
+fn series<'a>(r: &'a SimResult, name: &str) -> &'a [f64] {
+    &r.series[name]
+}
+
+#[test]
+fn the_checker_catches_a_strip_folded_through_itself() {
+    // Reference: geometry. A flat 16 × 4 × 1 mm strip has no intersecting non-adjacent
+    // triangles; its right half turned by 200° about a hinge across the mid-plane at x = 0
+    // lies 20° past flat on the left half, i.e. through it.
+    let loaded = shipped("free-a-minus", &[]);
+    let scene = Scene::new(&loaded).unwrap();
+    let tris = triangles(&scene.mesh);
+    let rest: Vec<[f64; 3]> = scene.body.x.iter().map(|p| [p.x, p.y, p.z]).collect();
+    assert!(intersecting_pairs(&tris, &rest).is_empty());
+    let (s, c) = 200f64.to_radians().sin_cos();
+    let folded: Vec<[f64; 3]> = rest
+        .iter()
+        .map(|&[x, y, z]| {
+            if x > 0.0 {
+                let (u, w) = (x, z - 0.5);
+                [c * u - s * w, y, 0.5 + s * u + c * w]
+            } else {
+                [x, y, z]
+            }
+        })
+        .collect();
+    assert!(!intersecting_pairs(&tris, &folded).is_empty());
+}
+
+#[test]
+fn free_b_minus_folds_without_passing_through_itself() {
+    // free-b-minus as shipped (three central cathodes, 70 s): the strip folds into a hairpin
+    // whose legs press together from ~45 s. Without self-contact the legs passed through each
+    // other (docs/VALIDATION.md). Criteria: no intersecting surface triangles at any of the
+    // 1 s snapshots, and contact did engage (else the scene would not test anything).
+    let loaded = shipped("free-b-minus", &["simulate.snapshot_interval=1"]);
+    let r = simulate(&loaded, "test".into(), &Silent).unwrap();
+    let mesh = Scene::new(&loaded).unwrap().mesh;
+    let checked = assert_no_self_intersection(&r, &mesh);
+    assert!(checked >= 70, "{checked} snapshots");
+    let most = series(&r, "self_contacts")
+        .iter()
+        .cloned()
+        .fold(0.0, f64::max);
+    assert!(most >= 2.0, "self-contact never engaged ({most} nodes)");
+}
+
+#[test]
+fn width_4_folds_into_a_hairpin_without_passing_through_itself() {
+    // SPEC 5.1 (book section 6.1): a 4 mm wide beam under three cathodes folds into a hairpin.
+    // A hairpin, numerically: the two halves stand up facing each other, so at some instant the
+    // centre is higher than 0.35 L (a half-circle arch of length L reaches only L/π = 0.32 L)
+    // while the ends are closer than L/4 (the arch's ends are 2L/π = 0.64 L apart); L = 16 mm.
+    // 60 s covers the fold (the legs meet at ~45 s in the shipped 120 s run).
+    let loaded = shipped(
+        "width-4",
+        &[
+            "program.step[0].duration=60",
+            "simulate.snapshot_interval=1",
+        ],
+    );
+    let r = simulate(&loaded, "test".into(), &Silent).unwrap();
+    let length = 16.0;
+    let (h, e) = (series(&r, "center_height"), series(&r, "end_to_end"));
+    let hairpin = h
+        .iter()
+        .zip(e)
+        .position(|(&h, &e)| h > 0.35 * length && e < 0.25 * length);
+    assert!(
+        hairpin.is_some(),
+        "no hairpin: max centre height {:.2} mm, min end distance {:.2} mm",
+        h.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+        e.iter().cloned().fold(f64::INFINITY, f64::min)
+    );
+    let mesh = Scene::new(&loaded).unwrap().mesh;
+    assert!(assert_no_self_intersection(&r, &mesh) >= 60);
+}
+
+#[test]
+fn a_flat_strip_on_the_floor_has_no_self_contact() {
+    // Reference: geometry. On a flat 1 mm lattice the nearest surface a node does not share a
+    // cell with is one cell (1 mm) away, ten margins (0.1 mm): the broad phase must leave no
+    // candidate pair at all, and a strip lying on the floor under its weight and a weak
+    // current for 20 s (a mild arch, centre < 1 mm) must never report a contact.
+    let text = r#"name = "flat-strip"
+[gel]
+outline = { kind = "rectangle", length = 16.0, width = 4.0 }
+thickness = { kind = "uniform", value = 1.0 }
+placement = { on = "floor" }
+[electrodes]
+kind = "uniform"
+axis = "z"
+[[program.step]]
+current_density = -0.005
+duration = 20.0
+[simulate]
+model = "lattice"
+"#;
+    let loaded = load_bytes("flat-strip.toml", text.as_bytes(), &[]).unwrap();
+    let scene = Scene::new(&loaded).unwrap();
+    let contact = scene.body.self_contact.as_ref().expect("self-contact on");
+    assert_eq!(contact.candidates(), 0);
+    assert!(
+        (contact.margin - 0.1).abs() < 1e-9,
+        "margin {}",
+        contact.margin
+    );
+    let r = simulate(&loaded, "test".into(), &Silent).unwrap();
+    assert!(series(&r, "self_contacts").iter().all(|&c| c == 0.0));
+    let top = r.series["center_height"]
+        .iter()
+        .cloned()
+        .fold(0.0, f64::max);
+    assert!(
+        top < 1.0,
+        "the strip was meant to stay nearly flat ({top:.2} mm)"
+    );
+}
