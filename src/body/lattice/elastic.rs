@@ -173,6 +173,18 @@ pub enum StepError {
     },
     #[error("the stiffness system lost positive definiteness (pivot {0:.3e}); reduce simulate.dt")]
     Indefinite(f64),
+    #[error(
+        "particle {node} is {depth:.3} mm inside the floor or an obstacle (limit {limit:.3} mm, \
+         half a lattice cell): the contact (stiffness E × spacing) cannot hold the load; check \
+         material.youngs_modulus and material.density, or reduce simulate.dt below \
+         {dt_hint:.3} s if the body struck it fast"
+    )]
+    Penetration {
+        node: usize,
+        depth: f64,
+        limit: f64,
+        dt_hint: f64,
+    },
 }
 
 /// What one step did.
@@ -226,6 +238,9 @@ pub struct Body {
     /// tips and moved its centre by 0.1 µm).
     pub tolerance: f64,
     pub max_iterations: usize,
+    /// Deepest a particle may sink into the floor or an obstacle before the step fails, mm
+    /// (half the shortest spring at rest).
+    pub penetration_limit: f64,
 }
 
 impl Body {
@@ -307,6 +322,13 @@ impl Body {
             refactor_ratio: 0.25,
             tolerance: 1e-5,
             max_iterations: 40,
+            penetration_limit: 0.5
+                * mesh
+                    .springs
+                    .iter()
+                    .map(|s| s.rest)
+                    .fold(f64::INFINITY, f64::min)
+                    .min(1e3),
         }
     }
 
@@ -447,6 +469,23 @@ impl Body {
                 limit: SPEED_LIMIT,
                 dt_hint: h * 0.1,
             });
+        }
+        // Penalty contact lets a particle sink by load / stiffness; deeper than half a cell it
+        // no longer describes touching (a body that sinks through the floor, or one whose top
+        // layer is pushed through its bottom).
+        for (i, p) in x.iter().enumerate() {
+            let mut depth = if world.floor { -p.z } else { 0.0 };
+            for o in &world.obstacles {
+                depth = depth.max(-o.distance(p).0);
+            }
+            if depth > self.penetration_limit {
+                return Err(StepError::Penetration {
+                    node: i,
+                    depth,
+                    limit: self.penetration_limit,
+                    dt_hint: h * 0.5,
+                });
+            }
         }
         self.x = x;
         for (c, cell) in self.cells.iter().enumerate() {
