@@ -223,3 +223,20 @@ model = "lattice"
         "the strip was meant to stay nearly flat ({top:.2} mm)"
     );
 }
+
+#[test]
+fn folding_with_self_contact_is_deterministic() {
+    // Same input, same output: the candidate pairs are sorted, the BVH is built on one thread,
+    // the renumbering depends only on the graph. free-b-minus to 50 s (contact engages at
+    // ~45 s) run twice must give identical series and snapshots.
+    let loaded = shipped("free-b-minus", &["program.step[0].duration=50"]);
+    let a = simulate(&loaded, "test".into(), &Silent).unwrap();
+    let b = simulate(&loaded, "test".into(), &Silent).unwrap();
+    let most = series(&a, "self_contacts")
+        .iter()
+        .cloned()
+        .fold(0.0, f64::max);
+    assert!(most >= 1.0, "self-contact never engaged ({most} nodes)");
+    assert_eq!(a.series, b.series);
+    assert_eq!(a.snapshots, b.snapshots);
+}
