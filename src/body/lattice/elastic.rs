@@ -10,6 +10,7 @@
 //! ```text
 //! Φ(x) = Σ mᵢ/(2h²)|xᵢ − xᵢⁿ − h vᵢⁿ|² + Σ cᵢ/(2h)|xᵢ − xᵢⁿ|² − Σ fᵢ·xᵢ
 //!        + Σ_springs ½ k (|x_a − x_b| − l₀)² + contact and friction potentials
+//!        + the self-contact barrier (`contact`)
 //! ```
 //!
 //! by Newton's method with a line search; the Hessian (springs' geometric term clamped so it
