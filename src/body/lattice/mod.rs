@@ -96,9 +96,19 @@ impl Scene {
         // without one (e.g. a strip between plates described about the world origin).
         let lowest = body.x.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
         let floor = matches!(design.gel.placement, Placement::Floor(_)) || lowest >= -1e-9;
+        // The electrodes are solid plates in the solution: a gel that rises to them presses on
+        // them instead of passing through (free-c-* reaches the array 5 mm up within ~10 s).
+        // Plates out of the body's reach (further than its own largest extent) cannot be
+        // touched and are left out, so contact costs nothing in the usual scenes.
+        let obstacles = env
+            .obstacles
+            .iter()
+            .map(obstacle)
+            .chain(electrode_obstacles(design, &frame, &shape))
+            .collect();
         let world = Surroundings {
             floor,
-            obstacles: env.obstacles.iter().map(obstacle).collect(),
+            obstacles,
             friction: env.friction,
             contact_stiffness: material.youngs_modulus
                 * PASCAL
@@ -132,10 +142,15 @@ pub struct Observables {
     pub center_height: f64,
     pub end_to_end: f64,
     pub floor_contacts: f64,
+    /// Curvature of the body's mid-surface along the gel's own x and y axes, 1/mm, positive
+    /// when it bulges toward the gel's top normal (on the floor: a dome, the book's convex).
+    pub curvature: [f64; 2],
+    /// Principal curvatures of the same fit, largest first, 1/mm.
+    pub principal_curvatures: [f64; 2],
 }
 
 impl Observables {
-    pub fn named(&self) -> [(&'static str, f64); 7] {
+    pub fn named(&self) -> [(&'static str, f64); 11] {
         [
             ("tip_x", self.tip.x),
             ("tip_y", self.tip.y),
@@ -144,8 +159,49 @@ impl Observables {
             ("center_height", self.center_height),
             ("end_to_end", self.end_to_end),
             ("floor_contacts", self.floor_contacts),
+            ("curvature_x", self.curvature[0]),
+            ("curvature_y", self.curvature[1]),
+            ("curvature_max", self.principal_curvatures[0]),
+            ("curvature_min", self.principal_curvatures[1]),
         ]
     }
+}
+
+/// Curvatures of a surface given as points (world frame), measured in the frame whose in-plane
+/// axes are `u`, `v` and normal `w` (unit, orthogonal): the least-squares quadric
+/// `w = c0 + c1 u + c2 v + c3 u² + c4 u v + c5 v²` through the points, centred on their mean.
+/// Its second derivatives are the curvatures where the surface is nearly flat in that frame
+/// (slopes small), and a body-wide average of them where it is not: a plate bent into an arch
+/// of radius R over its length gives ~1/R along the arch. Returns ([κ_u, κ_v], [κ_1, κ_2]),
+/// signed positive toward −w·(second derivative), i.e. bulging toward +w; zeros when the
+/// points do not span a quadric (fewer than 6, or all on a line).
+pub fn quadric_curvatures(
+    points: &[Vector3<f64>],
+    u: &Vector3<f64>,
+    v: &Vector3<f64>,
+    w: &Vector3<f64>,
+) -> ([f64; 2], [f64; 2]) {
+    if points.len() < 6 {
+        return ([0.0; 2], [0.0; 2]);
+    }
+    let mean = points.iter().sum::<Vector3<f64>>() / points.len() as f64;
+    let mut ata = nalgebra::Matrix6::<f64>::zeros();
+    let mut atb = nalgebra::Vector6::<f64>::zeros();
+    for p in points {
+        let d = p - mean;
+        let (a, b, h) = (d.dot(u), d.dot(v), d.dot(w));
+        let row = nalgebra::Vector6::new(1.0, a, b, a * a, a * b, b * b);
+        ata += row * row.transpose();
+        atb += row * h;
+    }
+    let Some(c) = ata.cholesky().map(|f| f.solve(&atb)) else {
+        return ([0.0; 2], [0.0; 2]);
+    };
+    // Bulging toward +w is a negative second derivative: κ = −∂²w.
+    let (huu, huv, hvv) = (-2.0 * c[3], -c[4], -2.0 * c[5]);
+    let mean_k = 0.5 * (huu + hvv);
+    let radius = (0.25 * (huu - hvv).powi(2) + huv * huv).sqrt();
+    ([huu, hvv], [mean_k + radius, mean_k - radius])
 }
 
 /// Where observables are read on the lattice.
@@ -161,6 +217,10 @@ struct Probe {
     /// World directions of the tip's rest tangent and of the bending normal (the top face).
     along: Vector3<f64>,
     normal: Vector3<f64>,
+    /// World directions of the gel's own x and y axes (curvatures are measured along them).
+    axes: [Vector3<f64>; 2],
+    /// Particle layers per column (node `column * layers + k`).
+    layers: usize,
 }
 
 impl Probe {
@@ -208,6 +268,11 @@ impl Probe {
             centre: centre_col * mesh.layers,
             along: frame.dir_to_world(along),
             normal: frame.dir_to_world(Vector3::z()),
+            axes: [
+                frame.dir_to_world(Vector3::x()),
+                frame.dir_to_world(Vector3::y()),
+            ],
+            layers: mesh.layers,
         }
     }
 
@@ -233,12 +298,22 @@ impl Probe {
         } else {
             0.0
         };
+        // The mid-surface: the mean of each column's particles (the column's mid-thickness
+        // point, wave faces included), fitted by a quadric in the gel's frame.
+        let mid: Vec<Vector3<f64>> = x
+            .chunks(self.layers)
+            .map(|c| c.iter().sum::<Vector3<f64>>() / c.len() as f64)
+            .collect();
+        let (curvature, principal_curvatures) =
+            quadric_curvatures(&mid, &self.axes[0], &self.axes[1], &self.normal);
         Observables {
             tip,
             tip_angle: angle,
             center_height: x[self.centre].z,
             end_to_end: (tip - mean(&self.other_end)).norm(),
             floor_contacts,
+            curvature,
+            principal_curvatures,
         }
     }
 }
@@ -292,6 +367,31 @@ fn drag_coefficients(mesh: &Mesh, body: &Body, viscosity: f64) -> Vec<f64> {
     let c_body = 16.0 * viscosity * radius;
     area.iter()
         .map(|a| if total > 0.0 { c_body * a / total } else { 0.0 })
+        .collect()
+}
+
+/// The design's electrode plates within the body's reach, as rigid boxes (cylinder electrodes
+/// as their bounding boxes' cylinders are not plates and are left to the field's own check).
+fn electrode_obstacles(
+    design: &crate::design::Design,
+    frame: &Frame,
+    shape: &GelShape,
+) -> Vec<Obstacle> {
+    let (lo, hi) = frame.world_bounds(shape);
+    let reach = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+    design
+        .electrodes
+        .plates()
+        .into_iter()
+        .filter(|p| p.cylinder_radius.is_none())
+        .filter(|p| {
+            let (a, b) = (p.min(), p.max());
+            (0..3).all(|k| a[k] < hi[k] + reach && b[k] > lo[k] - reach)
+        })
+        .map(|p| Obstacle::Box {
+            center: Vector3::from(p.center),
+            half: Vector3::from(p.half),
+        })
         .collect()
 }
 
@@ -360,6 +460,7 @@ pub fn simulate(
     let mut faces = FaceCurrents::new(scene.mesh.faces.len(), FIELD_REFRESH_DISTANCE);
     let mut held: Option<(Drive, Box<dyn FieldSolver + '_>)> = None;
     let (mut iterations, mut factorizations) = (0u64, 0u64);
+    let mut strain = SurfaceStrain::default();
     while let Some(t1) = runner.next_time(t, dt) {
         let h = t1 - t;
         let drive = runner.drive(t, t1);
@@ -380,12 +481,13 @@ pub fn simulate(
             .surface
             .update(&scene.mesh, &scene.body.x, &faces, &law.step(integrator, h));
         scene.surface.apply(&mut scene.body.springs);
+        strain.observe(&scene.surface, t1);
         let stats = scene
             .body
             .step(h, &scene.world)
             .map_err(|e| SimError::Numerical {
                 time: t1,
-                message: e.to_string(),
+                message: strain.explain(&e),
             })?;
         taken += 1;
         if !stats.converged {
@@ -417,6 +519,9 @@ pub fn simulate(
              lag the equilibrium — reduce simulate.dt"
         ));
     }
+    if let Some(w) = strain.warning() {
+        result.warnings.push(w);
+    }
     result.finish();
     // Solver effort, deterministic like the rest of `final` (docs/result-format.md).
     result
@@ -429,6 +534,63 @@ pub fn simulate(
         .final_values
         .insert("field_evaluations".into(), faces.evaluations.into());
     Ok(result)
+}
+
+/// Largest surface strain p_l·|α| the scenes are read at: the adsorption law is the book's for
+/// small α (SPEC 2.2), and a face whose rest lengths change by more than ~30 % bends a 1 mm
+/// cell to a radius near its own thickness, where the lattice's cells turn inside out (free-c-*
+/// at 5 mm below the array: inverted at strains 0.5–1.0, whatever simulate.dt).
+pub const SMALL_ALPHA_STRAIN: f64 = 0.3;
+
+/// The largest surface strain a run reached, and when it first left the small-α range.
+#[derive(Debug, Clone, Copy, Default)]
+struct SurfaceStrain {
+    peak: f64,
+    exceeded_at: Option<f64>,
+}
+
+impl SurfaceStrain {
+    fn observe(&mut self, surface: &Surface, t: f64) {
+        let largest = surface.alpha.iter().fold(0.0f64, |m, a| m.max(a.abs())) * surface.p_l;
+        self.peak = self.peak.max(largest);
+        if self.exceeded_at.is_none() && largest > SMALL_ALPHA_STRAIN {
+            self.exceeded_at = Some(t);
+        }
+    }
+
+    fn beyond(&self) -> String {
+        format!(
+            "the surface strain p_l·|α| reached {:.2} (above {SMALL_ALPHA_STRAIN} from t = {:.1} s): \
+             adsorption beyond the small-α range of the law (SPEC 2.2); lower the voltages or \
+             current, move the electrodes further from the gel, or shorten the program",
+            self.peak,
+            self.exceeded_at.unwrap_or(f64::NAN)
+        )
+    }
+
+    /// The step error's message, with the cause when it is the adsorption, not the step: an
+    /// inversion under out-of-range strain happens at the same time whatever simulate.dt.
+    fn explain(&self, e: &elastic::StepError) -> String {
+        match e {
+            elastic::StepError::Inverted { cell, volume, .. } if self.exceeded_at.is_some() => {
+                format!(
+                    "cell {cell} turned inside out (volume {volume:.3e} mm³) because {}; a \
+                     smaller simulate.dt does not help",
+                    self.beyond()
+                )
+            }
+            _ => e.to_string(),
+        }
+    }
+
+    fn warning(&self) -> Option<String> {
+        self.exceeded_at.map(|_| {
+            format!(
+                "{}; the shapes after that time go beyond the book's model",
+                self.beyond()
+            )
+        })
+    }
 }
 
 /// How far a face centre may move before the field is evaluated there again, mm (see
