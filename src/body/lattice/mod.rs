@@ -666,3 +666,53 @@ pub fn write_mesh(loaded: &LoadedDesign, dir: &Path) -> Result<Vec<PathBuf>, Lat
         .map_err(io(&surface))?;
     Ok(vec![volume, surface])
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Points of the surface w = f(u, v) on a grid of half-width `half`, in the world frame
+    /// (u = x, v = y, w = z).
+    fn grid(half: f64, f: impl Fn(f64, f64) -> f64) -> Vec<Vector3<f64>> {
+        let n = 9;
+        let mut out = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                let u = -half + 2.0 * half * i as f64 / (n - 1) as f64;
+                let v = -half + 2.0 * half * j as f64 / (n - 1) as f64;
+                out.push(Vector3::new(u, v, f(u, v)));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn quadric_curvatures_of_analytic_surfaces() {
+        let (x, y, z) = (Vector3::x(), Vector3::y(), Vector3::z());
+        // A cylinder arch of radius 20 mm along x (a dome's section), exact circle, over ±4 mm:
+        // the quadric's second derivative is 1/R to the circle's quartic term, (4/20)² / 2 ≈ 2 %.
+        let r = 20.0;
+        let arch = grid(4.0, |u, _| (r * r - u * u).sqrt() - r);
+        let ([arch_kx, ky], [k1, k2]) = quadric_curvatures(&arch, &x, &y, &z);
+        assert!((arch_kx * r - 1.0).abs() < 0.03, "κx {arch_kx}");
+        assert!(ky.abs() < 1e-9 && (k1 - arch_kx).abs() < 1e-9 && k2.abs() < 1e-9);
+        // The same paraboloid saddle turned by 30° about z: principal values are invariant, the
+        // component along x is κ1 cos² + κ2 sin².
+        let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+        let saddle = grid(3.0, |u, v| {
+            let (a, b) = (c * u + s * v, -s * u + c * v);
+            -0.5 * (0.2 * a * a - 0.1 * b * b)
+        });
+        let ([kx, _], [k1, k2]) = quadric_curvatures(&saddle, &x, &y, &z);
+        assert!(
+            (k1 - 0.2).abs() < 1e-9 && (k2 + 0.1).abs() < 1e-9,
+            "{k1} {k2}"
+        );
+        assert!((kx - (0.2 * c * c - 0.1 * s * s)).abs() < 1e-9);
+        // Upside down (w = −z) the sign flips; collinear points give zeros, not NaN.
+        let ([kx_down, _], _) = quadric_curvatures(&arch, &x, &y, &(-z));
+        assert!((kx_down + arch_kx).abs() < 1e-12, "{kx_down} vs {arch_kx}");
+        let line: Vec<Vector3<f64>> = (0..10).map(|i| Vector3::new(i as f64, 0.0, 0.0)).collect();
+        assert_eq!(quadric_curvatures(&line, &x, &y, &z), ([0.0; 2], [0.0; 2]));
+    }
+}
