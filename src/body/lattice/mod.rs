@@ -1,6 +1,6 @@
 //! The 3-D mass-spring gel body (SPEC 3.2): a particle lattice following the real faces,
 //! springs from E and density, adsorption on every surface element, gravity less buoyancy,
-//! viscous drag, the tank floor and obstacles with friction, and a clamp.
+//! viscous drag, the tank floor, obstacles and the electrode plates with friction, and a clamp.
 //!
 //! Pieces: `geometry::mesh` builds the lattice; [`elastic`] carries its elasticity and motion
 //! (implicit Euler, Newton on an envelope Cholesky — why not rapier's own mechanisms is said
