@@ -83,6 +83,18 @@ pub enum Obstacle {
 }
 
 impl Obstacle {
+    /// False only when `p` is certainly outside (distance > 0): a box's three comparisons,
+    /// cheaper than its distance. Contacts act at distance ≤ `CONTACT_BAND` (0), so the scene's
+    /// electrode plates (`lattice::Scene::new`), far from most particles, then cost almost nothing.
+    pub fn may_touch(&self, p: &Vector3<f64>) -> bool {
+        match *self {
+            Obstacle::Box { center, half } => {
+                (0..3).all(|k| (p[k] - center[k]).abs() <= half[k] + CONTACT_BAND)
+            }
+            Obstacle::Cylinder { .. } => true,
+        }
+    }
+
     /// Signed distance from `p` (negative inside) and its outward gradient.
     pub fn distance(&self, p: &Vector3<f64>) -> (f64, Vector3<f64>) {
         match *self {
@@ -488,7 +500,7 @@ impl Body {
                     force: -world.contact_stiffness * p.z,
                 });
             }
-            for o in &world.obstacles {
+            for o in world.obstacles.iter().filter(|o| o.may_touch(p)) {
                 let (d, n) = o.distance(p);
                 if d < 0.0 {
                     out.push(LaggedContact {
@@ -649,7 +661,7 @@ fn contact_energy(p: &Vector3<f64>, world: &Surroundings) -> f64 {
     if world.floor && p.z < 0.0 {
         e += 0.5 * k * p.z * p.z;
     }
-    for o in &world.obstacles {
+    for o in world.obstacles.iter().filter(|o| o.may_touch(p)) {
         let (d, _) = o.distance(p);
         if d < 0.0 {
             e += 0.5 * k * d * d;
@@ -676,7 +688,7 @@ fn contact_derivatives(p: &Vector3<f64>, world: &Surroundings) -> (Vector3<f64>,
         }
         hm[(2, 2)] += k;
     }
-    for o in &world.obstacles {
+    for o in world.obstacles.iter().filter(|o| o.may_touch(p)) {
         let (d, n) = o.distance(p);
         if d <= CONTACT_BAND {
             if d < 0.0 {
