@@ -370,8 +370,8 @@ fn drag_coefficients(mesh: &Mesh, body: &Body, viscosity: f64) -> Vec<f64> {
         .collect()
 }
 
-/// The design's electrode plates within the body's reach, as rigid boxes (cylinder electrodes
-/// as their bounding boxes' cylinders are not plates and are left to the field's own check).
+/// The design's electrode plates within the body's reach, as rigid boxes. Cylinder electrodes
+/// are left out: the field solver rejects them before a run gets here.
 fn electrode_obstacles(
     design: &crate::design::Design,
     frame: &Frame,
