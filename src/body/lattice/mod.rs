@@ -1,6 +1,6 @@
 //! The 3-D mass-spring gel body (SPEC 3.2): a particle lattice following the real faces,
 //! springs from E and density, adsorption on every surface element, gravity less buoyancy,
-//! viscous drag, the tank floor and obstacles with friction, and a clamp.
+//! viscous drag, the tank floor, obstacles and the electrode plates with friction, and a clamp.
 //!
 //! Pieces: `geometry::mesh` builds the lattice; [`elastic`] carries its elasticity and motion
 //! (implicit Euler, Newton on an envelope Cholesky — why not rapier's own mechanisms is said
@@ -105,9 +105,19 @@ impl Scene {
         // without one (e.g. a strip between plates described about the world origin).
         let lowest = body.x.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
         let floor = matches!(design.gel.placement, Placement::Floor(_)) || lowest >= -1e-9;
+        // The electrodes are solid plates in the solution: a gel that rises to them presses on
+        // them instead of passing through (free-c-* reaches the array 5 mm up within ~10 s).
+        // Plates out of the body's reach (further than its own largest extent) cannot be
+        // touched and are left out, so contact costs nothing in the usual scenes.
+        let obstacles = env
+            .obstacles
+            .iter()
+            .map(obstacle)
+            .chain(electrode_obstacles(design, &frame, &shape))
+            .collect();
         let world = Surroundings {
             floor,
-            obstacles: env.obstacles.iter().map(obstacle).collect(),
+            obstacles,
             friction: env.friction,
             contact_stiffness: material.youngs_modulus
                 * PASCAL
@@ -148,10 +158,15 @@ pub struct Observables {
     pub floor_contacts: f64,
     /// Surface nodes within the self-contact margin of another part of the body.
     pub self_contacts: f64,
+    /// Curvature of the body's mid-surface along the gel's own x and y axes, 1/mm, positive
+    /// when it bulges toward the gel's top normal (on the floor: a dome, the book's convex).
+    pub curvature: [f64; 2],
+    /// Principal curvatures of the same fit, largest first, 1/mm.
+    pub principal_curvatures: [f64; 2],
 }
 
 impl Observables {
-    pub fn named(&self) -> [(&'static str, f64); 8] {
+    pub fn named(&self) -> [(&'static str, f64); 12] {
         [
             ("tip_x", self.tip.x),
             ("tip_y", self.tip.y),
@@ -161,8 +176,49 @@ impl Observables {
             ("end_to_end", self.end_to_end),
             ("floor_contacts", self.floor_contacts),
             ("self_contacts", self.self_contacts),
+            ("curvature_x", self.curvature[0]),
+            ("curvature_y", self.curvature[1]),
+            ("curvature_max", self.principal_curvatures[0]),
+            ("curvature_min", self.principal_curvatures[1]),
         ]
     }
+}
+
+/// Curvatures of a surface given as points (world frame), measured in the frame whose in-plane
+/// axes are `u`, `v` and normal `w` (unit, orthogonal): the least-squares quadric
+/// `w = c0 + c1 u + c2 v + c3 u² + c4 u v + c5 v²` through the points, centred on their mean.
+/// Its second derivatives are the curvatures where the surface is nearly flat in that frame
+/// (slopes small), and a body-wide average of them where it is not: a plate bent into an arch
+/// of radius R over its length gives ~1/R along the arch. Returns ([κ_u, κ_v], [κ_1, κ_2]),
+/// signed positive toward −w·(second derivative), i.e. bulging toward +w; zeros when the
+/// points do not span a quadric (fewer than 6, or all on a line).
+pub fn quadric_curvatures(
+    points: &[Vector3<f64>],
+    u: &Vector3<f64>,
+    v: &Vector3<f64>,
+    w: &Vector3<f64>,
+) -> ([f64; 2], [f64; 2]) {
+    if points.len() < 6 {
+        return ([0.0; 2], [0.0; 2]);
+    }
+    let mean = points.iter().sum::<Vector3<f64>>() / points.len() as f64;
+    let mut ata = nalgebra::Matrix6::<f64>::zeros();
+    let mut atb = nalgebra::Vector6::<f64>::zeros();
+    for p in points {
+        let d = p - mean;
+        let (a, b, h) = (d.dot(u), d.dot(v), d.dot(w));
+        let row = nalgebra::Vector6::new(1.0, a, b, a * a, a * b, b * b);
+        ata += row * row.transpose();
+        atb += row * h;
+    }
+    let Some(c) = ata.cholesky().map(|f| f.solve(&atb)) else {
+        return ([0.0; 2], [0.0; 2]);
+    };
+    // Bulging toward +w is a negative second derivative: κ = −∂²w.
+    let (huu, huv, hvv) = (-2.0 * c[3], -c[4], -2.0 * c[5]);
+    let mean_k = 0.5 * (huu + hvv);
+    let radius = (0.25 * (huu - hvv).powi(2) + huv * huv).sqrt();
+    ([huu, hvv], [mean_k + radius, mean_k - radius])
 }
 
 /// Where observables are read on the lattice.
@@ -178,6 +234,10 @@ struct Probe {
     /// World directions of the tip's rest tangent and of the bending normal (the top face).
     along: Vector3<f64>,
     normal: Vector3<f64>,
+    /// World directions of the gel's own x and y axes (curvatures are measured along them).
+    axes: [Vector3<f64>; 2],
+    /// Particle layers per column (node `column * layers + k`).
+    layers: usize,
 }
 
 impl Probe {
@@ -225,6 +285,11 @@ impl Probe {
             centre: centre_col * mesh.layers,
             along: frame.dir_to_world(along),
             normal: frame.dir_to_world(Vector3::z()),
+            axes: [
+                frame.dir_to_world(Vector3::x()),
+                frame.dir_to_world(Vector3::y()),
+            ],
+            layers: mesh.layers,
         }
     }
 
@@ -250,6 +315,14 @@ impl Probe {
         } else {
             0.0
         };
+        // The mid-surface: the mean of each column's particles (the column's mid-thickness
+        // point, wave faces included), fitted by a quadric in the gel's frame.
+        let mid: Vec<Vector3<f64>> = x
+            .chunks(self.layers)
+            .map(|c| c.iter().sum::<Vector3<f64>>() / c.len() as f64)
+            .collect();
+        let (curvature, principal_curvatures) =
+            quadric_curvatures(&mid, &self.axes[0], &self.axes[1], &self.normal);
         Observables {
             tip,
             tip_angle: angle,
@@ -257,6 +330,8 @@ impl Probe {
             end_to_end: (tip - mean(&self.other_end)).norm(),
             floor_contacts,
             self_contacts: 0.0,
+            curvature,
+            principal_curvatures,
         }
     }
 }
@@ -310,6 +385,31 @@ fn drag_coefficients(mesh: &Mesh, body: &Body, viscosity: f64) -> Vec<f64> {
     let c_body = 16.0 * viscosity * radius;
     area.iter()
         .map(|a| if total > 0.0 { c_body * a / total } else { 0.0 })
+        .collect()
+}
+
+/// The design's electrode plates within the body's reach, as rigid boxes. Cylinder electrodes
+/// are left out: the field solver rejects them before a run gets here.
+fn electrode_obstacles(
+    design: &crate::design::Design,
+    frame: &Frame,
+    shape: &GelShape,
+) -> Vec<Obstacle> {
+    let (lo, hi) = frame.world_bounds(shape);
+    let reach = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+    design
+        .electrodes
+        .plates()
+        .into_iter()
+        .filter(|p| p.cylinder_radius.is_none())
+        .filter(|p| {
+            let (a, b) = (p.min(), p.max());
+            (0..3).all(|k| a[k] < hi[k] + reach && b[k] > lo[k] - reach)
+        })
+        .map(|p| Obstacle::Box {
+            center: Vector3::from(p.center),
+            half: Vector3::from(p.half),
+        })
         .collect()
 }
 
@@ -378,6 +478,7 @@ pub fn simulate(
     let mut faces = FaceCurrents::new(scene.mesh.faces.len(), FIELD_REFRESH_DISTANCE);
     let mut held: Option<(Drive, Box<dyn FieldSolver + '_>)> = None;
     let (mut iterations, mut factorizations) = (0u64, 0u64);
+    let mut strain = SurfaceStrain::default();
     while let Some(t1) = runner.next_time(t, dt) {
         let h = t1 - t;
         let drive = runner.drive(t, t1);
@@ -398,12 +499,13 @@ pub fn simulate(
             .surface
             .update(&scene.mesh, &scene.body.x, &faces, &law.step(integrator, h));
         scene.surface.apply(&mut scene.body.springs);
+        strain.observe(&scene.surface, t1);
         let stats = scene
             .body
             .step(h, &scene.world)
             .map_err(|e| SimError::Numerical {
                 time: t1,
-                message: e.to_string(),
+                message: strain.explain(&e),
             })?;
         taken += 1;
         if !stats.converged {
@@ -435,6 +537,9 @@ pub fn simulate(
              lag the equilibrium — reduce simulate.dt"
         ));
     }
+    if let Some(w) = strain.warning() {
+        result.warnings.push(w);
+    }
     result.finish();
     // Solver effort, deterministic like the rest of `final` (docs/result-format.md).
     result
@@ -447,6 +552,63 @@ pub fn simulate(
         .final_values
         .insert("field_evaluations".into(), faces.evaluations.into());
     Ok(result)
+}
+
+/// Largest surface strain p_l·|α| the scenes are read at: the adsorption law is the book's for
+/// small α (SPEC 2.2), and a face whose rest lengths change by more than ~30 % bends a 1 mm
+/// cell to a radius near its own thickness, where the lattice's cells turn inside out (free-c-*
+/// at 5 mm below the array: inverted at strains 0.5–1.0, whatever simulate.dt).
+pub const SMALL_ALPHA_STRAIN: f64 = 0.3;
+
+/// The largest surface strain a run reached, and when it first left the small-α range.
+#[derive(Debug, Clone, Copy, Default)]
+struct SurfaceStrain {
+    peak: f64,
+    exceeded_at: Option<f64>,
+}
+
+impl SurfaceStrain {
+    fn observe(&mut self, surface: &Surface, t: f64) {
+        let largest = surface.alpha.iter().fold(0.0f64, |m, a| m.max(a.abs())) * surface.p_l;
+        self.peak = self.peak.max(largest);
+        if self.exceeded_at.is_none() && largest > SMALL_ALPHA_STRAIN {
+            self.exceeded_at = Some(t);
+        }
+    }
+
+    fn beyond(&self) -> String {
+        format!(
+            "the surface strain p_l·|α| reached {:.2} (above {SMALL_ALPHA_STRAIN} from t = {:.1} s): \
+             adsorption beyond the small-α range of the law (SPEC 2.2); lower the voltages or \
+             current, move the electrodes further from the gel, or shorten the program",
+            self.peak,
+            self.exceeded_at.unwrap_or(f64::NAN)
+        )
+    }
+
+    /// The step error's message, with the cause when it is the adsorption, not the step: an
+    /// inversion under out-of-range strain happens at the same time whatever simulate.dt.
+    fn explain(&self, e: &elastic::StepError) -> String {
+        match e {
+            elastic::StepError::Inverted { cell, volume, .. } if self.exceeded_at.is_some() => {
+                format!(
+                    "cell {cell} turned inside out (volume {volume:.3e} mm³) because {}; a \
+                     smaller simulate.dt does not help",
+                    self.beyond()
+                )
+            }
+            _ => e.to_string(),
+        }
+    }
+
+    fn warning(&self) -> Option<String> {
+        self.exceeded_at.map(|_| {
+            format!(
+                "{}; the shapes after that time go beyond the book's model",
+                self.beyond()
+            )
+        })
+    }
 }
 
 /// How far a face centre may move before the field is evaluated there again, mm (see
@@ -521,4 +683,54 @@ pub fn write_mesh(loaded: &LoadedDesign, dir: &Path) -> Result<Vec<PathBuf>, Lat
     mesh::write_vtk_surface(&surface, &title, &world, &mesh.faces, &[], &[])
         .map_err(io(&surface))?;
     Ok(vec![volume, surface])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Points of the surface w = f(u, v) on a grid of half-width `half`, in the world frame
+    /// (u = x, v = y, w = z).
+    fn grid(half: f64, f: impl Fn(f64, f64) -> f64) -> Vec<Vector3<f64>> {
+        let n = 9;
+        let mut out = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                let u = -half + 2.0 * half * i as f64 / (n - 1) as f64;
+                let v = -half + 2.0 * half * j as f64 / (n - 1) as f64;
+                out.push(Vector3::new(u, v, f(u, v)));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn quadric_curvatures_of_analytic_surfaces() {
+        let (x, y, z) = (Vector3::x(), Vector3::y(), Vector3::z());
+        // A cylinder arch of radius 20 mm along x (a dome's section), exact circle, over ±4 mm:
+        // the quadric's second derivative is 1/R to the circle's quartic term, (4/20)² / 2 ≈ 2 %.
+        let r = 20.0;
+        let arch = grid(4.0, |u, _| (r * r - u * u).sqrt() - r);
+        let ([arch_kx, ky], [k1, k2]) = quadric_curvatures(&arch, &x, &y, &z);
+        assert!((arch_kx * r - 1.0).abs() < 0.03, "κx {arch_kx}");
+        assert!(ky.abs() < 1e-9 && (k1 - arch_kx).abs() < 1e-9 && k2.abs() < 1e-9);
+        // The same paraboloid saddle turned by 30° about z: principal values are invariant, the
+        // component along x is κ1 cos² + κ2 sin².
+        let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+        let saddle = grid(3.0, |u, v| {
+            let (a, b) = (c * u + s * v, -s * u + c * v);
+            -0.5 * (0.2 * a * a - 0.1 * b * b)
+        });
+        let ([kx, _], [k1, k2]) = quadric_curvatures(&saddle, &x, &y, &z);
+        assert!(
+            (k1 - 0.2).abs() < 1e-9 && (k2 + 0.1).abs() < 1e-9,
+            "{k1} {k2}"
+        );
+        assert!((kx - (0.2 * c * c - 0.1 * s * s)).abs() < 1e-9);
+        // Upside down (w = −z) the sign flips; collinear points give zeros, not NaN.
+        let ([kx_down, _], _) = quadric_curvatures(&arch, &x, &y, &(-z));
+        assert!((kx_down + arch_kx).abs() < 1e-12, "{kx_down} vs {arch_kx}");
+        let line: Vec<Vector3<f64>> = (0..10).map(|i| Vector3::new(i as f64, 0.0, 0.0)).collect();
+        assert_eq!(quadric_curvatures(&line, &x, &y, &z), ([0.0; 2], [0.0; 2]));
+    }
 }
