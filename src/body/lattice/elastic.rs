@@ -347,6 +347,17 @@ impl Body {
         let m = self.unknowns();
         let mut rhs = vec![0.0; m];
         let mut energy = self.energy(&x, &x0, &target, h, world, &lagged);
+        // Predictor: start from the previous step's velocity continued (the inertial target)
+        // when that lowers Φ. A curling body moves steadily, so this start is already close to
+        // the solution and the kept factor converges from it; from x⁰ the first iteration
+        // overshot and cost a fresh factorisation most steps (starfish-turnover: 1.3k instead
+        // of 2.4k factorisations, docs/PERFORMANCE.md).
+        let predicted = self.energy(&target, &x0, &target, h, world, &lagged);
+        if predicted < energy {
+            x.copy_from_slice(&target);
+            trial.copy_from_slice(&target);
+            energy = predicted;
+        }
         let mut gradient = vec![0.0; m];
         // Modified Newton: the factor of an earlier Hessian (of this step or an earlier one) is
         // kept while its steps still contract by at least `refactor_ratio` per iteration and
@@ -618,15 +629,26 @@ impl Body {
             let ut = proj * u;
             let r = ut.norm();
             let scale = world.friction * c.force * friction_slope(r, eps);
-            // ∇ of μN f0(|u_t|) is μN f1(r) u_t/r; its Hessian is replaced by the positive
-            // μN f1(r)/r P (exact below eps, a safe bound above).
+            // ∇ of μN f0(|u_t|) is μN f1(r) u_t/r; its Hessian is μN [f1'(r) t tᵀ +
+            // f1(r)/r (P − t tᵀ)] with t = u_t/r, positive semi-definite since f1' ≥ 0. The
+            // bound μN f1(r)/r P used before overstated the stiffness along the slip of a
+            // sliding particle, so Newton crept along it (starfish-turnover: 4.3k → 2.4k
+            // factorisations, docs/PERFORMANCE.md).
             let w = if r > 1e-15 {
                 scale / r
             } else {
                 world.friction * c.force * 2.0 / eps
             };
             add_grad(c.node, &(w * ut), rhs);
-            add_block(c.node, c.node, &(w * proj), matrix);
+            let block = if r > 1e-15 {
+                let t = ut / r;
+                let tt = t * t.transpose();
+                let along = world.friction * c.force * friction_curvature(r, eps);
+                w * (proj - tt) + along * tt
+            } else {
+                w * proj
+            };
+            add_block(c.node, c.node, &block, matrix);
         }
     }
 }
@@ -701,6 +723,15 @@ fn friction_potential(r: f64, eps: f64) -> f64 {
         r
     } else {
         r * r / eps - r * r * r / (3.0 * eps * eps) + eps / 3.0
+    }
+}
+
+/// f1' (the slope's derivative): 0 when sliding.
+fn friction_curvature(r: f64, eps: f64) -> f64 {
+    if r >= eps {
+        0.0
+    } else {
+        2.0 / eps - 2.0 * r / (eps * eps)
     }
 }
 
