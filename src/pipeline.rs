@@ -73,8 +73,14 @@ pub fn simulate(
         .map_err(SimError::Unsupported)?;
         files.add("series.png", series);
         if !result.snapshots.is_empty() {
-            let shapes = report::plot_snapshots(&result, &format!("{name} — shape snapshots"))
-                .map_err(SimError::Unsupported)?;
+            let title = format!("{name} — shape snapshots");
+            let shapes = if result.model == sim::Model::Lattice {
+                let marks = report::electrode_marks(&loaded.design, &result);
+                report::plot_body_snapshots(&result, &marks, &title)
+            } else {
+                report::plot_snapshots(&result, &title)
+            }
+            .map_err(SimError::Unsupported)?;
             files.add("snapshots.png", shapes);
         }
     }

@@ -4,7 +4,9 @@
 
 mod plot;
 
-pub use plot::{encode_png, plot_series, plot_snapshots, register_font};
+pub use plot::{
+    ElectrodeMark, encode_png, plot_body_snapshots, plot_series, plot_snapshots, register_font,
+};
 
 use crate::sim::SimResult;
 
@@ -66,4 +68,76 @@ pub fn snapshots_csv(result: &SimResult) -> Vec<u8> {
         }
     }
     out.into_bytes()
+}
+
+/// The electrodes above (or below) the body as the top views of [`plot_body_snapshots`] show
+/// them: every horizontal plate's outline and its potential at each snapshot of `result`.
+/// Empty when the layout has no horizontal plates, or when the program's timing is not fixed
+/// by its durations (`until` events or waveforms), so the polarity drawn is never a guess.
+pub fn electrode_marks(design: &crate::design::Design, result: &SimResult) -> Vec<ElectrodeMark> {
+    use crate::field::{Potential, layout_from_design, pattern_from_step};
+    let program = &design.program;
+    if program
+        .step
+        .iter()
+        .any(|s| s.until.is_some() || s.waveform.is_some())
+    {
+        return Vec::new();
+    }
+    let Ok(Some(layout)) = layout_from_design(design) else {
+        return Vec::new();
+    };
+    let patterns: Vec<Vec<Potential>> = (0..program.step.len())
+        .map_while(|k| pattern_from_step(design, k).ok())
+        .collect();
+    let period: f64 = program.step.iter().map(|s| s.duration).sum();
+    if patterns.len() != program.step.len() || !(period > 0.0) {
+        return Vec::new();
+    }
+    // The step that produced the shape at time t: the one held just before t (the first at 0).
+    let step_at = |t: f64| {
+        let mut local = (t - 1e-9).max(0.0) % period;
+        for (k, s) in program.step.iter().enumerate() {
+            if local < s.duration {
+                return k;
+            }
+            local -= s.duration;
+        }
+        program.step.len() - 1
+    };
+    let steps: Vec<usize> = result.snapshots.iter().map(|s| step_at(s.time)).collect();
+    let mut marks = Vec::new();
+    for (e, electrode) in layout.electrodes.iter().enumerate() {
+        let plate = electrode.as_plate();
+        let normal = plate.half_u.cross(&plate.half_v);
+        if normal.norm() <= 0.0 || normal.z.abs() < 0.99 * normal.norm() {
+            continue;
+        }
+        let (du, dv) = (plate.half_u, plate.half_v);
+        let corners = [du + dv, du - dv, -du + dv, -du - dv];
+        let xs = corners.iter().map(|c| plate.center.x + c.x);
+        let ys = corners.iter().map(|c| plate.center.y + c.y);
+        let min = [
+            xs.clone().fold(f64::INFINITY, f64::min),
+            ys.clone().fold(f64::INFINITY, f64::min),
+        ];
+        let max = [
+            xs.fold(f64::NEG_INFINITY, f64::max),
+            ys.fold(f64::NEG_INFINITY, f64::max),
+        ];
+        let volts = steps
+            .iter()
+            .map(|&k| match patterns[k][e] {
+                Potential::Fixed(v) => Some(v),
+                Potential::Floating => None,
+            })
+            .collect();
+        marks.push(ElectrodeMark {
+            label: electrode.label.clone(),
+            min,
+            max,
+            volts,
+        });
+    }
+    marks
 }

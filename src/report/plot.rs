@@ -125,6 +125,9 @@ fn unit_label(name: &str) -> String {
 pub fn plot_snapshots(result: &SimResult, title: &str) -> Result<Vec<u8>, String> {
     register_font();
     let cloud = result.model == crate::sim::Model::Lattice;
+    if cloud {
+        return plot_body_snapshots(result, &[], title);
+    }
     let pts = || result.snapshots.iter().flat_map(|s| s.points.iter());
     let spread = |k: usize| {
         let (lo, hi) = bounds(pts().map(|p| p[k]));
@@ -213,4 +216,255 @@ pub fn plot_snapshots(result: &SimResult, title: &str) -> Result<Vec<u8>, String
             .map_err(|e| format!("plotting failed: {e:?}"))?;
     }
     encode_png(&buf, size.0, size.1)
+}
+
+/// An electrode seen from above: its outline in the world x–y plane (mm) and its potential at
+/// each snapshot (V, `None` floating), for the top views of [`plot_body_snapshots`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ElectrodeMark {
+    pub label: String,
+    pub min: [f64; 2],
+    pub max: [f64; 2],
+    /// One entry per snapshot of the result (shorter: the last one holds).
+    pub volts: Vec<Option<f64>>,
+}
+
+/// Colour of height `f` in [0, 1]: a viridis-like ramp (dark blue low, yellow high), readable
+/// in grey scale too.
+fn height_colour(f: f64) -> RGBColor {
+    const STOPS: [(f64, [f64; 3]); 5] = [
+        (0.00, [68.0, 1.0, 84.0]),
+        (0.25, [59.0, 82.0, 139.0]),
+        (0.50, [33.0, 145.0, 140.0]),
+        (0.75, [94.0, 201.0, 98.0]),
+        (1.00, [253.0, 231.0, 37.0]),
+    ];
+    let f = if f.is_finite() {
+        f.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let k = STOPS
+        .windows(2)
+        .position(|w| f <= w[1].0)
+        .unwrap_or(STOPS.len() - 2);
+    let ((a, ca), (b, cb)) = (STOPS[k], STOPS[k + 1]);
+    let u = (f - a) / (b - a);
+    let c = |i: usize| (ca[i] + u * (cb[i] - ca[i])).round() as u8;
+    RGBColor(c(0), c(1), c(2))
+}
+
+/// Pixels of a chart's margins and label areas (fixed, so equal scales can be computed).
+const PANEL_MARGIN: u32 = 6;
+const X_LABELS: u32 = 36;
+const Y_LABELS: u32 = 44;
+
+/// The deforming 3-D body as small multiples: for every snapshot a top view (x–y, particles
+/// coloured by height z, the electrodes' outlines with their polarity when given: red +,
+/// blue −) above a side view (the horizontal axis the body spans most against z, same
+/// colours). One scale for all panels and both axes of each, so shapes and motions compare
+/// directly; the colour bar at the bottom gives the heights.
+pub fn plot_body_snapshots(
+    result: &SimResult,
+    electrodes: &[ElectrodeMark],
+    title: &str,
+) -> Result<Vec<u8>, String> {
+    register_font();
+    let err = |e: &dyn std::fmt::Debug| format!("plotting failed: {e:?}");
+    let snaps = &result.snapshots;
+    let n = snaps.len().max(1);
+    let cols = n.min(4);
+    let rows = n.div_ceil(cols);
+    let pts = || snaps.iter().flat_map(|s| s.points.iter());
+    let (x0, x1) = bounds(pts().map(|p| p[0]));
+    let (y0, y1) = bounds(pts().map(|p| p[1]));
+    let (z0, z1) = bounds(pts().map(|p| p[2]).chain([0.0]));
+    let along = if y1 - y0 > x1 - x0 { 1 } else { 0 };
+    let names = ["x", "y", "z"];
+    let (a0, a1) = if along == 0 { (x0, x1) } else { (y0, y1) };
+    // Pixel geometry: equal mm per pixel in every view.
+    let width: u32 = 1200;
+    let panel_w = (width - 20) / cols as u32;
+    let plot_w = (panel_w - 2 * PANEL_MARGIN - Y_LABELS) as f64;
+    let top_span = (x1 - x0).max(y1 - y0);
+    let mm_per_px = top_span / plot_w;
+    let top_h = (plot_w as u32 + 2 * PANEL_MARGIN + X_LABELS).min(700);
+    let side_plot_h = (((z1 - z0) / mm_per_px).ceil() as u32).clamp(40, 400);
+    let side_h = side_plot_h + 2 * PANEL_MARGIN + X_LABELS;
+    let caption_h = 22;
+    let cell_h = caption_h + top_h + side_h;
+    let (title_h, bar_h) = (36, 56);
+    let height = title_h + rows as u32 * cell_h + bar_h;
+    let mut buf = vec![255u8; (width * height * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        root.draw(&Text::new(
+            title.to_string(),
+            (10, 8),
+            ("sans-serif", 20).into_font(),
+        ))
+        .map_err(|e| err(&e))?;
+        let zf = |z: f64| (z - z0) / (z1 - z0);
+        for (k, s) in snaps.iter().enumerate() {
+            let (r, c) = (k / cols, k % cols);
+            let left = 10 + c as i32 * panel_w as i32;
+            let top = (title_h + r as u32 * cell_h) as i32;
+            let cell = root.clone().shrink((left, top), (panel_w, cell_h));
+            cell.draw(&Text::new(
+                format!("t = {:.0} s", s.time),
+                (Y_LABELS as i32 + 8, 4),
+                ("sans-serif", 15).into_font(),
+            ))
+            .map_err(|e| err(&e))?;
+            // Top view: centred on the whole run's extent.
+            let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+            let half = 0.5 * top_span;
+            let top_area = cell.clone().shrink((0, caption_h as i32), (panel_w, top_h));
+            let mut chart = ChartBuilder::on(&top_area)
+                .margin(PANEL_MARGIN)
+                .x_label_area_size(X_LABELS)
+                .y_label_area_size(Y_LABELS)
+                .build_cartesian_2d((cx - half)..(cx + half), (cy - half)..(cy + half))
+                .map_err(|e| err(&e))?;
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_labels(5)
+                .y_labels(5)
+                .x_desc("x [mm]")
+                .y_desc("y [mm]")
+                .label_style(("sans-serif", 11))
+                .draw()
+                .map_err(|e| err(&e))?;
+            for e in electrodes {
+                let v = e.volts.get(k).or(e.volts.last()).copied().flatten();
+                let colour = match v {
+                    Some(v) if v > 0.0 => RGBColor(200, 40, 40),
+                    Some(v) if v < 0.0 => RGBColor(40, 70, 210),
+                    _ => RGBColor(150, 150, 150),
+                };
+                // Only the part over the view: the matrix is larger than the body.
+                let lo = [e.min[0].max(cx - half), e.min[1].max(cy - half)];
+                let hi = [e.max[0].min(cx + half), e.max[1].min(cy + half)];
+                if lo[0] >= hi[0] || lo[1] >= hi[1] {
+                    continue;
+                }
+                let rect = [
+                    (lo[0], lo[1]),
+                    (hi[0], lo[1]),
+                    (hi[0], hi[1]),
+                    (lo[0], hi[1]),
+                    (lo[0], lo[1]),
+                ];
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        rect.to_vec(),
+                        colour.stroke_width(2),
+                    )))
+                    .map_err(|e| err(&e))?;
+                let sign = match v {
+                    Some(v) if v > 0.0 => "+",
+                    Some(v) if v < 0.0 => "−",
+                    _ => "f",
+                };
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        format!("{} {sign}", e.label),
+                        (
+                            lo[0] + 0.3 * mm_per_px * 10.0,
+                            hi[1] - 0.3 * mm_per_px * 10.0,
+                        ),
+                        ("sans-serif", 16).into_font().color(&colour),
+                    )))
+                    .map_err(|e| err(&e))?;
+            }
+            // Higher particles drawn last, so the view shows the body's upper surface.
+            let mut order: Vec<usize> = (0..s.points.len()).collect();
+            order.sort_by(|&a, &b| s.points[a][2].total_cmp(&s.points[b][2]).then(a.cmp(&b)));
+            chart
+                .draw_series(order.iter().map(|&i| {
+                    let p = s.points[i];
+                    Circle::new((p[0], p[1]), 2, height_colour(zf(p[2])).filled())
+                }))
+                .map_err(|e| err(&e))?;
+            // Side view: the same mm per pixel, floor at z = 0 drawn.
+            let side_area = cell
+                .clone()
+                .shrink((0, (caption_h + top_h) as i32), (panel_w, side_h));
+            let ca = 0.5 * (a0 + a1);
+            let side_half_z = 0.5 * side_plot_h as f64 * mm_per_px;
+            let zc = 0.5 * (z0 + z1);
+            let mut side = ChartBuilder::on(&side_area)
+                .margin(PANEL_MARGIN)
+                .x_label_area_size(X_LABELS)
+                .y_label_area_size(Y_LABELS)
+                .build_cartesian_2d(
+                    (ca - half)..(ca + half),
+                    (zc - side_half_z)..(zc + side_half_z),
+                )
+                .map_err(|e| err(&e))?;
+            side.configure_mesh()
+                .disable_mesh()
+                .x_labels(5)
+                .y_labels(3)
+                .x_desc(format!("{} [mm]", names[along]))
+                .y_desc("z [mm]")
+                .label_style(("sans-serif", 11))
+                .draw()
+                .map_err(|e| err(&e))?;
+            side.draw_series(std::iter::once(PathElement::new(
+                vec![(ca - half, 0.0), (ca + half, 0.0)],
+                RGBColor(120, 120, 120).stroke_width(1),
+            )))
+            .map_err(|e| err(&e))?;
+            let depth = 1 - along;
+            let mut order: Vec<usize> = (0..s.points.len()).collect();
+            // Far side (large depth coordinate) first, near side over it.
+            order.sort_by(|&a, &b| {
+                s.points[b][depth]
+                    .total_cmp(&s.points[a][depth])
+                    .then(a.cmp(&b))
+            });
+            side.draw_series(order.iter().map(|&i| {
+                let p = s.points[i];
+                Circle::new((p[along], p[2]), 2, height_colour(zf(p[2])).filled())
+            }))
+            .map_err(|e| err(&e))?;
+        }
+        // Colour bar.
+        let bar_top = (title_h + rows as u32 * cell_h) as i32 + 8;
+        let (bar_left, bar_w) = (80i32, 600i32);
+        for px in 0..bar_w {
+            let colour = height_colour(px as f64 / (bar_w - 1) as f64);
+            root.draw(&Rectangle::new(
+                [(bar_left + px, bar_top), (bar_left + px + 1, bar_top + 14)],
+                colour.filled(),
+            ))
+            .map_err(|e| err(&e))?;
+        }
+        for k in 0..=4 {
+            let f = k as f64 / 4.0;
+            let x = bar_left + (f * (bar_w - 1) as f64) as i32;
+            root.draw(&Text::new(
+                format!("{:.1}", z0 + f * (z1 - z0)),
+                (x - 10, bar_top + 18),
+                ("sans-serif", 12).into_font(),
+            ))
+            .map_err(|e| err(&e))?;
+        }
+        let legend = if electrodes.is_empty() {
+            "height z [mm] (colour of every particle)".to_string()
+        } else {
+            "height z [mm] (colour of every particle); electrodes above: red +, blue −".to_string()
+        };
+        root.draw(&Text::new(
+            legend,
+            (bar_left + bar_w + 16, bar_top),
+            ("sans-serif", 13).into_font(),
+        ))
+        .map_err(|e| err(&e))?;
+        root.present().map_err(|e| err(&e))?;
+    }
+    encode_png(&buf, width, height)
 }
