@@ -141,3 +141,86 @@ pub fn electrode_marks(design: &crate::design::Design, result: &SimResult) -> Ve
     }
     marks
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::{Model, Snapshot};
+
+    fn starfish() -> crate::design::LoadedDesign {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("designs")
+            .join("starfish-turnover.toml");
+        crate::design::load_file(&path, &[]).expect("shipped design")
+    }
+
+    fn snapshot(time: f64, lift: f64) -> Snapshot {
+        Snapshot {
+            time,
+            points: (0..40)
+                .map(|i| {
+                    let (x, y) = ((i % 8) as f64 - 11.0, (i / 8) as f64 - 10.0);
+                    [x, y, 0.5 + lift * (1.0 - (x + 7.5).abs() / 4.0)]
+                })
+                .collect(),
+            values: Default::default(),
+        }
+    }
+
+    #[test]
+    fn electrode_marks_follow_the_starfish_program() {
+        // Reference: designs/starfish-turnover.toml — E21, E32, E43 at −10 V for the first
+        // 40 s, then E12, E23, E34 at −10 V for 20 s; every other plate +10 V. The 4 × 4
+        // matrix is 10 mm plates at a 15 mm pitch centred on the origin: E32 spans
+        // x ∈ [−12.5, −2.5], y ∈ [−12.5, −2.5] (row 3 from the north, column 2 from the west).
+        let loaded = starfish();
+        let mut result = SimResult::new(&loaded, Model::Lattice, "test".into(), 0.1);
+        for t in [0.0, 40.0, 50.0, 60.0] {
+            result.snapshots.push(snapshot(t, 1.0));
+        }
+        let marks = electrode_marks(&loaded.design, &result);
+        assert_eq!(marks.len(), 16);
+        let get = |label: &str| marks.iter().find(|m| m.label == label).expect(label);
+        let e32 = get("E32");
+        for (got, want) in e32.min.iter().zip([-12.5, -12.5]) {
+            assert!((got - want).abs() < 1e-9, "E32 min {:?}", e32.min);
+        }
+        for (got, want) in e32.max.iter().zip([-2.5, -2.5]) {
+            assert!((got - want).abs() < 1e-9, "E32 max {:?}", e32.max);
+        }
+        // The shape at 40 s was made by the first pattern; 50 and 60 s by the second.
+        assert_eq!(
+            e32.volts,
+            vec![Some(-10.0), Some(-10.0), Some(10.0), Some(10.0)]
+        );
+        assert_eq!(
+            get("E23").volts,
+            vec![Some(10.0), Some(10.0), Some(-10.0), Some(-10.0)]
+        );
+    }
+
+    #[test]
+    fn body_snapshots_plot_is_a_deterministic_png() {
+        let loaded = starfish();
+        let mut result = SimResult::new(&loaded, Model::Lattice, "test".into(), 0.1);
+        for (k, t) in [0.0, 20.0, 40.0, 60.0, 80.0].iter().enumerate() {
+            result.snapshots.push(snapshot(*t, k as f64));
+        }
+        let marks = electrode_marks(&loaded.design, &result);
+        let a = plot_body_snapshots(&result, &marks, "test").expect("plot");
+        let b = plot_body_snapshots(&result, &marks, "test").expect("plot");
+        assert_eq!(a, b, "same result, same bytes");
+        // PNG signature, and 4 columns → two rows for five snapshots: taller than one row.
+        assert_eq!(&a[..8], b"\x89PNG\r\n\x1a\n");
+        let height = u32::from_be_bytes([a[20], a[21], a[22], a[23]]);
+        result.snapshots.truncate(4);
+        let one_row = plot_body_snapshots(&result, &marks, "test").expect("plot");
+        let height_one = u32::from_be_bytes([
+            one_row[20],
+            one_row[21],
+            one_row[22],
+            one_row[23],
+        ]);
+        assert!(height > height_one, "{height} vs {height_one}");
+    }
+}
