@@ -61,6 +61,12 @@ pub fn simulate(
         if !result.snapshots.is_empty() {
             files.add("snapshots.csv", report::snapshots_csv(&result));
         }
+        // A 3-D body's surface per snapshot, for ParaView (snapshots/body.vtk.series).
+        if result.model == sim::Model::Lattice {
+            for (name, bytes) in report::snapshot_series(&result, &lattice_quads(loaded)?) {
+                files.add(name, bytes);
+            }
+        }
     }
     if outputs.plots {
         let name = &loaded.design.name;
@@ -85,6 +91,21 @@ pub fn simulate(
         }
     }
     Ok((result, files))
+}
+
+/// The surface quads of the design's lattice (the particle order of a lattice result's
+/// snapshots: the mesh is rebuilt from the design, deterministically).
+fn lattice_quads(loaded: &LoadedDesign) -> Result<Vec<[usize; 4]>, SimError> {
+    let design = &loaded.design;
+    let shape = crate::geometry::GelShape::from_gel(&design.gel)
+        .map_err(|e| SimError::Unsupported(e.to_string()))?;
+    let mesh = crate::geometry::mesh::Mesh::build(
+        &shape,
+        design.simulate.resolution,
+        design.simulate.layers,
+    )
+    .map_err(|e| SimError::Unsupported(e.to_string()))?;
+    Ok(mesh.faces.iter().map(|f| f.nodes).collect())
 }
 
 /// Runs every stage for `loaded`.

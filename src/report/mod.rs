@@ -3,10 +3,12 @@
 //! Everything here returns bytes; `output::Artifacts` decides when they reach the disk.
 
 mod plot;
+mod vtk;
 
 pub use plot::{
     ElectrodeMark, encode_png, plot_body_snapshots, plot_series, plot_snapshots, register_font,
 };
+pub use vtk::snapshot_series;
 
 use crate::sim::SimResult;
 
@@ -91,7 +93,7 @@ pub fn electrode_marks(design: &crate::design::Design, result: &SimResult) -> Ve
         .map_while(|k| pattern_from_step(design, k).ok())
         .collect();
     let period: f64 = program.step.iter().map(|s| s.duration).sum();
-    if patterns.len() != program.step.len() || !(period > 0.0) {
+    if patterns.len() != program.step.len() || period.is_nan() || period <= 0.0 {
         return Vec::new();
     }
     // The step that produced the shape at time t: the one held just before t (the first at 0).
@@ -215,12 +217,7 @@ mod tests {
         let height = u32::from_be_bytes([a[20], a[21], a[22], a[23]]);
         result.snapshots.truncate(4);
         let one_row = plot_body_snapshots(&result, &marks, "test").expect("plot");
-        let height_one = u32::from_be_bytes([
-            one_row[20],
-            one_row[21],
-            one_row[22],
-            one_row[23],
-        ]);
+        let height_one = u32::from_be_bytes([one_row[20], one_row[21], one_row[22], one_row[23]]);
         assert!(height > height_one, "{height} vs {height_one}");
     }
 }
