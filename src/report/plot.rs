@@ -456,7 +456,7 @@ pub fn plot_body_snapshots(
         let legend = if electrodes.is_empty() {
             "height z [mm] (colour of every particle)".to_string()
         } else {
-            "height z [mm] (colour of every particle); electrodes above: red +, blue −".to_string()
+            "height z [mm] (colour of every particle); electrode plates: red +, blue −".to_string()
         };
         root.draw(&Text::new(
             legend,
