@@ -3,8 +3,12 @@
 //! Everything here returns bytes; `output::Artifacts` decides when they reach the disk.
 
 mod plot;
+mod vtk;
 
-pub use plot::{encode_png, plot_series, plot_snapshots, register_font};
+pub use plot::{
+    ElectrodeMark, encode_png, plot_body_snapshots, plot_series, plot_snapshots, register_font,
+};
+pub use vtk::snapshot_series;
 
 use crate::sim::SimResult;
 
@@ -66,4 +70,154 @@ pub fn snapshots_csv(result: &SimResult) -> Vec<u8> {
         }
     }
     out.into_bytes()
+}
+
+/// The electrodes above (or below) the body as the top views of [`plot_body_snapshots`] show
+/// them: every horizontal plate's outline and its potential at each snapshot of `result`.
+/// Empty when the layout has no horizontal plates, or when the program's timing is not fixed
+/// by its durations (`until` events or waveforms), so the polarity drawn is never a guess.
+pub fn electrode_marks(design: &crate::design::Design, result: &SimResult) -> Vec<ElectrodeMark> {
+    use crate::field::{Potential, layout_from_design, pattern_from_step};
+    let program = &design.program;
+    if program
+        .step
+        .iter()
+        .any(|s| s.until.is_some() || s.waveform.is_some())
+    {
+        return Vec::new();
+    }
+    let Ok(Some(layout)) = layout_from_design(design) else {
+        return Vec::new();
+    };
+    let patterns: Vec<Vec<Potential>> = (0..program.step.len())
+        .map_while(|k| pattern_from_step(design, k).ok())
+        .collect();
+    let period: f64 = program.step.iter().map(|s| s.duration).sum();
+    if patterns.len() != program.step.len() || period.is_nan() || period <= 0.0 {
+        return Vec::new();
+    }
+    // The step that produced the shape at time t: the one held just before t (the first at 0).
+    let step_at = |t: f64| {
+        let mut local = (t - 1e-9).max(0.0) % period;
+        for (k, s) in program.step.iter().enumerate() {
+            if local < s.duration {
+                return k;
+            }
+            local -= s.duration;
+        }
+        program.step.len() - 1
+    };
+    let steps: Vec<usize> = result.snapshots.iter().map(|s| step_at(s.time)).collect();
+    let mut marks = Vec::new();
+    for (e, electrode) in layout.electrodes.iter().enumerate() {
+        let plate = electrode.as_plate();
+        let normal = plate.half_u.cross(&plate.half_v);
+        if normal.norm() <= 0.0 || normal.z.abs() < 0.99 * normal.norm() {
+            continue;
+        }
+        let (du, dv) = (plate.half_u, plate.half_v);
+        let corners = [du + dv, du - dv, -du + dv, -du - dv];
+        let xs = corners.iter().map(|c| plate.center.x + c.x);
+        let ys = corners.iter().map(|c| plate.center.y + c.y);
+        let min = [
+            xs.clone().fold(f64::INFINITY, f64::min),
+            ys.clone().fold(f64::INFINITY, f64::min),
+        ];
+        let max = [
+            xs.fold(f64::NEG_INFINITY, f64::max),
+            ys.fold(f64::NEG_INFINITY, f64::max),
+        ];
+        let volts = steps
+            .iter()
+            .map(|&k| match patterns[k][e] {
+                Potential::Fixed(v) => Some(v),
+                Potential::Floating => None,
+            })
+            .collect();
+        marks.push(ElectrodeMark {
+            label: electrode.label.clone(),
+            min,
+            max,
+            volts,
+        });
+    }
+    marks
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::{Model, Snapshot};
+
+    fn starfish() -> crate::design::LoadedDesign {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("designs")
+            .join("starfish-turnover.toml");
+        crate::design::load_file(&path, &[]).expect("shipped design")
+    }
+
+    fn snapshot(time: f64, lift: f64) -> Snapshot {
+        Snapshot {
+            time,
+            points: (0..40)
+                .map(|i| {
+                    let (x, y) = ((i % 8) as f64 - 11.0, (i / 8) as f64 - 10.0);
+                    [x, y, 0.5 + lift * (1.0 - (x + 7.5).abs() / 4.0)]
+                })
+                .collect(),
+            values: Default::default(),
+        }
+    }
+
+    #[test]
+    fn electrode_marks_follow_the_starfish_program() {
+        // Reference: designs/starfish-turnover.toml — E21, E32, E43 at −10 V for the first
+        // 40 s, then E12, E23, E34 at −10 V for 20 s; every other plate +10 V. The 4 × 4
+        // matrix is 10 mm plates at a 15 mm pitch centred on the origin: E32 spans
+        // x ∈ [−12.5, −2.5], y ∈ [−12.5, −2.5] (row 3 from the north, column 2 from the west).
+        let loaded = starfish();
+        let mut result = SimResult::new(&loaded, Model::Lattice, "test".into(), 0.1);
+        for t in [0.0, 40.0, 50.0, 60.0] {
+            result.snapshots.push(snapshot(t, 1.0));
+        }
+        let marks = electrode_marks(&loaded.design, &result);
+        assert_eq!(marks.len(), 16);
+        let get = |label: &str| marks.iter().find(|m| m.label == label).expect(label);
+        let e32 = get("E32");
+        for (got, want) in e32.min.iter().zip([-12.5, -12.5]) {
+            assert!((got - want).abs() < 1e-9, "E32 min {:?}", e32.min);
+        }
+        for (got, want) in e32.max.iter().zip([-2.5, -2.5]) {
+            assert!((got - want).abs() < 1e-9, "E32 max {:?}", e32.max);
+        }
+        // The shape at 40 s was made by the first pattern; 50 and 60 s by the second.
+        assert_eq!(
+            e32.volts,
+            vec![Some(-10.0), Some(-10.0), Some(10.0), Some(10.0)]
+        );
+        assert_eq!(
+            get("E23").volts,
+            vec![Some(10.0), Some(10.0), Some(-10.0), Some(-10.0)]
+        );
+    }
+
+    #[test]
+    fn body_snapshots_plot_is_a_deterministic_png() {
+        let loaded = starfish();
+        let mut result = SimResult::new(&loaded, Model::Lattice, "test".into(), 0.1);
+        for (k, t) in [0.0, 20.0, 40.0, 60.0, 80.0].iter().enumerate() {
+            result.snapshots.push(snapshot(*t, k as f64));
+        }
+        let marks = electrode_marks(&loaded.design, &result);
+        let a = plot_body_snapshots(&result, &marks, "test").expect("plot");
+        let b = plot_body_snapshots(&result, &marks, "test").expect("plot");
+        assert_eq!(a, b, "same result, same bytes");
+        // PNG signature, and 4 columns → two rows for five snapshots: taller than one row.
+        assert_eq!(&a[..8], b"\x89PNG\r\n\x1a\n");
+        let height = u32::from_be_bytes([a[20], a[21], a[22], a[23]]);
+        result.snapshots.truncate(4);
+        let one_row = plot_body_snapshots(&result, &marks, "test").expect("plot");
+        let height_one = u32::from_be_bytes([one_row[20], one_row[21], one_row[22], one_row[23]]);
+        assert!(height > height_one, "{height} vs {height_one}");
+    }
 }
