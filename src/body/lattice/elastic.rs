@@ -374,7 +374,17 @@ impl Body {
         // the solution and the kept factor converges from it; from x⁰ the first iteration
         // overshot and cost a fresh factorisation most steps (starfish-turnover: 1.3k instead
         // of 2.4k factorisations, docs/PERFORMANCE.md).
-        let predicted = self.energy(&target, &x0, &target, h, world, &lagged);
+        // With self-contact the jump must be one the line search could take: a pair could
+        // otherwise tunnel through the barrier, or a node leave the broad phase's reach.
+        let admissible = self.self_contact.as_ref().is_none_or(|c| {
+            let moves: Vec<Vector3<f64>> = (0..n).map(|i| target[i] - x0[i]).collect();
+            c.max_step(&x0, &moves) >= 1.0
+        });
+        let predicted = if admissible {
+            self.energy(&target, &x0, &target, h, world, &lagged)
+        } else {
+            f64::INFINITY
+        };
         if predicted < energy {
             x.copy_from_slice(&target);
             trial.copy_from_slice(&target);
