@@ -3,9 +3,12 @@
 //! Each stage either runs for real or says it is missing; nothing is faked. The files of all
 //! stages are gathered in memory and written together by the caller.
 
+use std::rc::Rc;
+
 use serde::Serialize;
 
 use crate::design::LoadedDesign;
+use crate::field::DesignField;
 use crate::output::Artifacts;
 use crate::report;
 use crate::sim::{self, Progress, SimError, SimResult};
@@ -52,7 +55,16 @@ pub fn simulate(
     loaded: &LoadedDesign,
     progress: &dyn Progress,
 ) -> Result<(SimResult, Artifacts), SimError> {
-    let result = sim::simulate(loaded, progress)?;
+    simulate_with_field(loaded, progress, None)
+}
+
+/// [`simulate`] reusing an already solved field of the design.
+fn simulate_with_field(
+    loaded: &LoadedDesign,
+    progress: &dyn Progress,
+    field: Option<Rc<DesignField>>,
+) -> Result<(SimResult, Artifacts), SimError> {
+    let result = sim::simulate_with_field(loaded, progress, field)?;
     let mut files = Artifacts::new();
     files.add("result.json", report::result_json(&result));
     let outputs = &loaded.design.outputs;
@@ -117,8 +129,9 @@ pub fn run(loaded: &LoadedDesign, progress: &dyn Progress) -> RunOutput {
     }];
     let mut artifacts = Artifacts::new();
     let mut result = None;
-    stages.push(field_stage(loaded, &mut artifacts));
-    match simulate(loaded, progress) {
+    let (stage, field) = field_stage(loaded, &mut artifacts);
+    stages.push(stage);
+    match simulate_with_field(loaded, progress, field) {
         Ok((r, files)) => {
             stages.push(Stage {
                 name: "simulate",
@@ -200,16 +213,21 @@ const MAX_FIELD_FIGURES: usize = 8;
 
 /// Draws the field of each program step, as the book's figures do (`field-stepN.png` and the
 /// grid as CSV); an ideal uniform field needs no figure.
-fn field_stage(loaded: &LoadedDesign, artifacts: &mut Artifacts) -> Stage {
+/// Returns the solved field too, for the simulation to reuse.
+fn field_stage(
+    loaded: &LoadedDesign,
+    artifacts: &mut Artifacts,
+) -> (Stage, Option<Rc<DesignField>>) {
     use crate::field::{design as fd, plot};
     let design = &loaded.design;
     if crate::sim::is_uniform(design) {
-        return Stage {
+        let stage = Stage {
             name: "field",
             status: StageStatus::Skipped,
             detail: "ideal uniform field: the current density is the program's, nothing to solve"
                 .into(),
         };
+        return (stage, None);
     }
     let failed = |e: crate::field::FieldError| Stage {
         name: "field",
@@ -217,8 +235,8 @@ fn field_stage(loaded: &LoadedDesign, artifacts: &mut Artifacts) -> Stage {
         detail: e.to_string(),
     };
     let field = match fd::DesignField::from_design(design) {
-        Ok(f) => f,
-        Err(e) => return failed(e),
+        Ok(f) => Rc::new(f),
+        Err(e) => return (failed(e), None),
     };
     let plane = fd::default_plane(design);
     let steps = design.program.step.len().min(MAX_FIELD_FIGURES);
@@ -236,11 +254,11 @@ fn field_stage(loaded: &LoadedDesign, artifacts: &mut Artifacts) -> Stage {
                 artifacts.add(format!("field-step{}.png", index + 1), png);
                 artifacts.add(format!("field-step{}.csv", index + 1), csv.into_bytes());
             }
-            Err(e) => return failed(e),
+            Err(e) => return (failed(e), Some(field)),
         }
     }
     let more = design.program.step.len() - steps;
-    Stage {
+    let stage = Stage {
         name: "field",
         status: StageStatus::Done,
         detail: format!(
@@ -252,7 +270,8 @@ fn field_stage(loaded: &LoadedDesign, artifacts: &mut Artifacts) -> Stage {
                 String::new()
             }
         ),
-    }
+    };
+    (stage, Some(field))
 }
 
 /// `run.json`: what the run was made from and what each stage did.

@@ -30,6 +30,7 @@
 //!   so the link's rotation averages 1/h); for a uniform strip it is the thickness.
 
 use std::collections::BTreeMap;
+use std::rc::Rc;
 
 use nalgebra::{Point3, Vector3};
 
@@ -413,7 +414,7 @@ enum FieldKind {
     /// Ideal plates normal to `axis` (unit vector): i = −current_density · axis.
     Uniform { axis: [f64; 3] },
     /// Real electrodes, factorised once; each drive pattern is a superposition (SPEC 4.2).
-    Solved(Box<DesignField>),
+    Solved(Rc<DesignField>),
 }
 
 /// A design made ready for the kinematic model: the strip, its field and its settings.
@@ -433,6 +434,15 @@ impl KinematicScene {
     /// Reads the strip and field out of a design. Fails with [`SimError::Unsupported`] for
     /// scenes the model cannot run (free gels; fields the build has no solver for).
     pub fn from_design(loaded: &LoadedDesign) -> Result<KinematicScene, SimError> {
+        Self::with_field(loaded, None)
+    }
+
+    /// As [`from_design`](Self::from_design), reusing `field` when the caller has already
+    /// solved the design's electrodes (`gelcad run` draws the field before simulating).
+    pub fn with_field(
+        loaded: &LoadedDesign,
+        field: Option<Rc<DesignField>>,
+    ) -> Result<KinematicScene, SimError> {
         let design = &loaded.design;
         let Fixture::Clamp(clamp) = &design.gel.fixture else {
             return Err(SimError::Unsupported(
@@ -513,9 +523,12 @@ impl KinematicScene {
             Electrodes::Uniform(u) => FieldKind::Uniform {
                 axis: u.axis.unit(),
             },
-            _ => FieldKind::Solved(Box::new(
-                DesignField::from_design(design).map_err(|e| SimError::Field(e.to_string()))?,
-            )),
+            _ => FieldKind::Solved(match field {
+                Some(f) => f,
+                None => Rc::new(
+                    DesignField::from_design(design).map_err(|e| SimError::Field(e.to_string()))?,
+                ),
+            }),
         };
         let dt = design.simulate.dt.unwrap_or(Model::Kinematic.default_dt());
         Ok(KinematicScene {
@@ -730,7 +743,17 @@ pub fn simulate(
     reason: String,
     progress: &dyn Progress,
 ) -> Result<SimResult, SimError> {
-    let scene = KinematicScene::from_design(loaded)?;
+    simulate_with_field(loaded, reason, progress, None)
+}
+
+/// [`simulate`] with the design's field already solved (`None`: solve it here).
+pub fn simulate_with_field(
+    loaded: &LoadedDesign,
+    reason: String,
+    progress: &dyn Progress,
+    field: Option<Rc<DesignField>>,
+) -> Result<SimResult, SimError> {
+    let scene = KinematicScene::with_field(loaded, field)?;
     let runner =
         ProgramRunner::new(&loaded.design).map_err(|e| SimError::Unsupported(e.to_string()))?;
     scene.run(loaded, reason, runner, progress)

@@ -2,10 +2,12 @@
 //! collects observables into a [`SimResult`].
 
 use std::collections::BTreeMap;
+use std::rc::Rc;
 
 use serde::Serialize;
 
 use crate::design::{Design, Electrodes, Fixture, LoadedDesign, ModelChoice, Placement};
+use crate::field::DesignField;
 
 /// The mechanical models gelcad has (names fixed: they appear in design files and results).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -188,11 +190,25 @@ impl Progress for Silent {
 
 /// Runs the design with the model its scene requires.
 pub fn simulate(loaded: &LoadedDesign, progress: &dyn Progress) -> Result<SimResult, SimError> {
+    simulate_with_field(loaded, progress, None)
+}
+
+/// [`simulate`] reusing the design's field when the caller has solved it already (`gelcad run`
+/// draws it first; a 16-strip array's set-up is ~0.4 s, not worth paying twice).
+pub fn simulate_with_field(
+    loaded: &LoadedDesign,
+    progress: &dyn Progress,
+    field: Option<Rc<DesignField>>,
+) -> Result<SimResult, SimError> {
     let (model, reason) = choose_model(&loaded.design);
     let started = std::time::Instant::now();
     let mut result = match model {
-        Model::Kinematic => crate::body::kinematic::simulate(loaded, reason, progress)?,
-        Model::Lattice => crate::body::lattice::simulate(loaded, reason, progress)?,
+        Model::Kinematic => {
+            crate::body::kinematic::simulate_with_field(loaded, reason, progress, field)?
+        }
+        Model::Lattice => {
+            crate::body::lattice::simulate_with_field(loaded, reason, progress, field)?
+        }
     };
     result.wall_seconds = started.elapsed().as_secs_f64();
     Ok(result)

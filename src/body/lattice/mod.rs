@@ -20,6 +20,7 @@ pub mod elastic;
 pub mod envelope;
 
 use std::path::{Path, PathBuf};
+use std::rc::Rc;
 
 use nalgebra::{Point3, Vector3};
 
@@ -450,13 +451,26 @@ pub fn simulate(
     reason: String,
     progress: &dyn Progress,
 ) -> Result<SimResult, SimError> {
+    simulate_with_field(loaded, reason, progress, None)
+}
+
+/// [`simulate`] with the design's field already solved (`None`: solve it here).
+pub fn simulate_with_field(
+    loaded: &LoadedDesign,
+    reason: String,
+    progress: &dyn Progress,
+    field: Option<Rc<DesignField>>,
+) -> Result<SimResult, SimError> {
     let design = &loaded.design;
     let material = loaded.material;
     // Electrode layouts get the design's field solver, factorised once; each voltage pattern
     // is a superposition of its unit solutions (`crate::field`).
-    let field = match design.electrodes {
-        crate::design::Electrodes::Uniform(_) => None,
-        _ => Some(DesignField::from_design(design).map_err(|e| SimError::Field(e.to_string()))?),
+    let field = match (&design.electrodes, field) {
+        (crate::design::Electrodes::Uniform(_), _) => None,
+        (_, Some(f)) => Some(f),
+        (_, None) => Some(Rc::new(
+            DesignField::from_design(design).map_err(|e| SimError::Field(e.to_string()))?,
+        )),
     };
     let mut runner =
         ProgramRunner::new(design).map_err(|e| SimError::Unsupported(e.to_string()))?;
@@ -487,7 +501,7 @@ pub fn simulate(
             faces.refresh(&scene.mesh, &scene.body.x, &HeldCurrent(c));
         } else {
             if held.as_ref().is_none_or(|(d, _)| *d != drive) {
-                let solver = pattern_field(field.as_ref(), &drive)?;
+                let solver = pattern_field(field.as_deref(), &drive)?;
                 held = Some((drive, solver));
                 faces.invalidate();
             }
