@@ -655,7 +655,7 @@ fn gelcad_run_writes_the_molds_into_mold() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    // The default design (beam-uniform) is a flat strip: a spacer frame.
+    // The default design (starfish-turnover) is a flat star: a spacer frame.
     assert_eq!(
         names(&out.join("mold")),
         vec!["cavity.stl", "mold.json", "spacer.stl"]

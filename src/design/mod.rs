@@ -22,8 +22,8 @@ pub use schema::*;
 
 /// The design `gelcad run` uses when given none, compiled into the binary.
 pub const DEFAULT_DESIGN: (&str, &str) = (
-    "beam-uniform.toml",
-    include_str!("../../designs/beam-uniform.toml"),
+    "starfish-turnover.toml",
+    include_str!("../../designs/starfish-turnover.toml"),
 );
 
 /// A design read and checked, with what it was made from.
@@ -32,7 +32,7 @@ pub struct LoadedDesign {
     pub design: Design,
     /// The resolved material (preset with overrides applied).
     pub material: Material,
-    /// Where the design came from (a path, or `<embedded beam-uniform.toml>`).
+    /// Where the design came from (a path, or `<embedded starfish-turnover.toml>`).
     pub source: String,
     /// The `--set` arguments applied, as given.
     pub overrides: Vec<String>,
