@@ -75,7 +75,7 @@ fn simulate_with_field(
         }
         // A 3-D body's surface per snapshot, for ParaView (snapshots/body.vtk.series).
         if result.model == sim::Model::Lattice {
-            for (name, bytes) in report::snapshot_series(&result, &lattice_quads(loaded)?) {
+            for (name, bytes) in report::snapshot_series(&result, &lattice_faces(loaded)?) {
                 files.add(name, bytes);
             }
         }
@@ -105,9 +105,11 @@ fn simulate_with_field(
     Ok((result, files))
 }
 
-/// The surface quads of the design's lattice (the particle order of a lattice result's
+/// The surface faces of the design's lattice (the particle order of a lattice result's
 /// snapshots: the mesh is rebuilt from the design, deterministically).
-fn lattice_quads(loaded: &LoadedDesign) -> Result<Vec<[usize; 4]>, SimError> {
+fn lattice_faces(
+    loaded: &LoadedDesign,
+) -> Result<Vec<crate::geometry::mesh::SurfaceFace>, SimError> {
     let design = &loaded.design;
     let shape = crate::geometry::GelShape::from_gel(&design.gel)
         .map_err(|e| SimError::Unsupported(e.to_string()))?;
@@ -117,7 +119,7 @@ fn lattice_quads(loaded: &LoadedDesign) -> Result<Vec<[usize; 4]>, SimError> {
         design.simulate.layers,
     )
     .map_err(|e| SimError::Unsupported(e.to_string()))?;
-    Ok(mesh.faces.iter().map(|f| f.nodes).collect())
+    Ok(mesh.faces)
 }
 
 /// Runs every stage for `loaded`.

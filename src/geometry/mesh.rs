@@ -486,6 +486,20 @@ pub fn write_vtk_surface(
     face_scalars: &[(&str, &[f64])],
     point_scalars: &[(&str, &[f64])],
 ) -> std::io::Result<()> {
+    write_atomic(
+        path,
+        vtk_surface(title, x, faces, face_scalars, point_scalars).as_bytes(),
+    )
+}
+
+/// The text of [`write_vtk_surface`]'s file (also one frame of a run's snapshot series).
+pub fn vtk_surface(
+    title: &str,
+    x: &[Point3<f64>],
+    faces: &[SurfaceFace],
+    face_scalars: &[(&str, &[f64])],
+    point_scalars: &[(&str, &[f64])],
+) -> String {
     let mut s = String::new();
     s.push_str("# vtk DataFile Version 3.0\n");
     s.push_str(&format!(
@@ -512,7 +526,7 @@ pub fn write_vtk_surface(
         scalar_block(&mut s, name, values);
     }
     vtk_point_data(&mut s, x.len(), point_scalars);
-    write_atomic(path, s.as_bytes())
+    s
 }
 
 fn vtk_header(s: &mut String, title: &str, x: &[Point3<f64>]) {

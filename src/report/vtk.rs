@@ -6,52 +6,34 @@
 //! opening the series shows the deformation on the time slider in seconds. ASCII with fixed
 //! formatting and values in a `BTreeMap`'s order: same result, same bytes.
 
+use nalgebra::Point3;
+
+use crate::geometry::mesh::{SurfaceFace, vtk_surface};
 use crate::sim::SimResult;
 
 /// `(file name, bytes)` of every snapshot's surface and the series file, for a body whose
-/// surface is `quads` (particle indices into each snapshot's points). Snapshots whose point
-/// count does not match the quads are skipped (none in a lattice result).
-pub fn snapshot_series(result: &SimResult, quads: &[[usize; 4]]) -> Vec<(String, Vec<u8>)> {
+/// surface is `faces` (particle indices into each snapshot's points). Snapshots whose point
+/// count does not match the faces are skipped (none in a lattice result).
+pub fn snapshot_series(result: &SimResult, faces: &[SurfaceFace]) -> Vec<(String, Vec<u8>)> {
     let mut files = Vec::new();
     let mut entries = Vec::new();
     for (k, s) in result.snapshots.iter().enumerate() {
         let n = s.points.len();
-        if quads.iter().flatten().any(|&i| i >= n) {
+        if faces.iter().flat_map(|f| f.nodes).any(|i| i >= n) {
             continue;
         }
         let name = format!("body-{k:03}.vtk");
         // Times to the microsecond: a sum of 0.1 s steps is 9.99999999999998, not 10.
         let time = (s.time * 1e6).round() / 1e6;
-        let mut out = String::new();
-        out.push_str("# vtk DataFile Version 3.0\n");
-        out.push_str(&format!(
-            "gelcad {} surface at t = {} s\nASCII\nDATASET POLYDATA\n",
-            result.design.replace('\n', " "),
-            time
-        ));
-        out.push_str(&format!("POINTS {n} double\n"));
-        for p in &s.points {
-            out.push_str(&format!("{:.6} {:.6} {:.6}\n", p[0], p[1], p[2]));
-        }
-        out.push_str(&format!("POLYGONS {} {}\n", quads.len(), quads.len() * 5));
-        for q in quads {
-            out.push_str(&format!("4 {} {} {} {}\n", q[0], q[1], q[2], q[3]));
-        }
-        let fields: Vec<(&String, &Vec<f64>)> =
-            s.values.iter().filter(|(_, v)| v.len() == n).collect();
-        if !fields.is_empty() {
-            out.push_str(&format!("POINT_DATA {n}\n"));
-            for (name, values) in fields {
-                let name: String = name
-                    .chars()
-                    .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-                    .collect();
-                out.push_str(&format!("SCALARS {name} double 1\nLOOKUP_TABLE default\n"));
-                for v in values {
-                    out.push_str(&format!("{:.6e}\n", if v.is_finite() { *v } else { 0.0 }));
-                }
-            }
-        }
+        let title = format!("gelcad {} surface at t = {} s", result.design, time);
+        let points: Vec<Point3<f64>> = s.points.iter().map(|p| Point3::from(*p)).collect();
+        let values: Vec<(&str, &[f64])> = s
+            .values
+            .iter()
+            .filter(|(_, v)| v.len() == n)
+            .map(|(k, v)| (k.as_str(), v.as_slice()))
+            .collect();
+        let out = vtk_surface(&title, &points, faces, &[], &values);
         entries.push(format!("    {{ \"name\": \"{name}\", \"time\": {time} }}"));
         files.push((format!("snapshots/{name}"), out.into_bytes()));
     }
