@@ -115,7 +115,8 @@ fn boundary_condition_2d_within_1_percent() {
 /// Reference: φ = V on the plate. The 3-D patches are collocated at their centres; between
 /// them, on the plate's face, the error is largest next to the rim, where the surface charge is
 /// singular and constant patches cannot follow it. The 3-D default is tuned for the field at
-/// the gel, not on the plate (VALIDATION.md: ~13 % of |V| between patches at the default).
+/// the gel, not on the plate (VALIDATION.md: 13 % of |V| inside the faces, 32 % at the plate
+/// corners at the default; the issue's 1 % is not met in 3-D).
 /// Here: at patch corners and mid-edges away from the rim of the 4 × 4 checkerboard the error
 /// shrinks under refinement and is within 2.5 % of |V| at 2.5 mm patches with two edge levels.
 #[test]
@@ -150,6 +151,39 @@ fn boundary_condition_3d_interior_converges() {
     assert!(
         fine <= 0.025 * 10.0,
         "3-D interior boundary error {fine} V > 2.5 % of 10 V"
+    );
+}
+
+/// Reference: φ = V on the plate (the book's boundary condition, SPEC 4.2). The issue asks for
+/// point charges set back from the patch centres; a 0.2 mm plate cannot hold the set-back they
+/// need (the ripple between points of spacing h at depth s is ~exp(−2πs/h), and s < t/2). At the
+/// default's 256 unknowns, set-back 1.2 × the patch side capped at 0.45 t, the largest error at
+/// patch corners and mid-edges of the upper faces is compared with the uniform patches':
+/// the points must be worse than the patches by at least 2× (VALIDATION.md measures 95 % vs
+/// 32 %), which is why the patches are the default.
+#[test]
+fn set_back_point_charges_fail_on_thin_plates() {
+    let patches = Csm3d::plates(
+        matrix_4x4(15.0),
+        &Discretisation::default(),
+        ImagePlanes::none(),
+    )
+    .unwrap();
+    let points = Csm3d::plates(
+        matrix_4x4(15.0),
+        &Discretisation {
+            point_charges: true,
+            ..Discretisation::default()
+        },
+        ImagePlanes::none(),
+    )
+    .unwrap();
+    assert_eq!(points.unknowns(), patches.unknowns());
+    let on_patches = boundary_error(&patches, &checkerboard());
+    let on_points = boundary_error(&points, &checkerboard());
+    assert!(
+        on_points > 2.0 * on_patches && on_points > 0.5 * 10.0,
+        "set-back points {on_points} V, patches {on_patches} V"
     );
 }
 

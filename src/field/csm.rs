@@ -44,6 +44,30 @@ pub trait Kernel: std::fmt::Debug {
     /// The cheap form (potential and E of a unit source) at offset `d` from the anchor; it
     /// carries most evaluations, so it is kept branch-free and inlinable.
     fn far(&self, d: &Vector3<f64>) -> (f64, Vector3<f64>);
+
+    /// For 1/r kernels: the squared distance from the anchor beyond which the source is its
+    /// point charge plus the traceless second moment Q (xx, xy, xz, yy, yz, zz; φ = 1/r +
+    /// dᵀQd/2r⁵), and Q. The evaluation loop then skips the exact form in that zone.
+    fn quadrupole_zone(&self, _s: &Self::Source) -> Option<(f64, [f64; 6])> {
+        None
+    }
+}
+
+/// φ and E of a unit point charge with traceless second moment `q` at offset `d` (1/r kernel).
+#[inline]
+fn point_quadrupole(q: &[f64; 6], d: &Vector3<f64>, d2: f64) -> (f64, Vector3<f64>) {
+    let qd = Vector3::new(
+        q[0] * d.x + q[1] * d.y + q[2] * d.z,
+        q[1] * d.x + q[3] * d.y + q[4] * d.z,
+        q[2] * d.x + q[4] * d.y + q[5] * d.z,
+    );
+    let quad = d.dot(&qd);
+    let inv = 1.0 / d2.sqrt();
+    let inv2 = inv * inv;
+    let inv5 = inv2 * inv2 * inv;
+    let phi = inv + 0.5 * quad * inv5;
+    let e = d * (inv2 * inv + 2.5 * quad * inv5 * inv2) - qd * inv5;
+    (phi, e)
 }
 
 /// A source's anchor and far radius, flat for the evaluation loop.
@@ -51,6 +75,9 @@ pub trait Kernel: std::fmt::Debug {
 struct Anchor {
     at: [f64; 3],
     far2: f64,
+    /// Beyond this (and within `far2`) the point + quadrupole form with `quad`.
+    mid2: f64,
+    quad: [f64; 6],
 }
 
 /// A kernel's discretisation of a layout: one source and one collocation point per unknown.
@@ -170,9 +197,13 @@ impl<K: Kernel> ChargeSystem<K> {
             .iter()
             .map(|(_, s)| {
                 let a = kernel.anchor(s);
+                let far2 = kernel.far_radius2(s);
+                let (mid2, quad) = kernel.quadrupole_zone(s).unwrap_or((far2, [0.0; 6]));
                 Anchor {
                     at: [a.x, a.y, a.z],
-                    far2: kernel.far_radius2(s),
+                    far2,
+                    mid2,
+                    quad,
                 }
             })
             .collect();
@@ -334,8 +365,11 @@ impl<K: Kernel> FieldSolver for PatternField<'_, K> {
             .zip(&self.copy_q)
         {
             let d = Vector3::new(p.x - a.at[0], p.y - a.at[1], p.z - a.at[2]);
-            let (ph, f) = if d.norm_squared() > a.far2 {
+            let d2 = d.norm_squared();
+            let (ph, f) = if d2 > a.far2 {
                 kernel.far(&d)
+            } else if d2 > a.mid2 {
+                point_quadrupole(&a.quad, &d, d2)
             } else {
                 kernel.potential_and_field(s, p)
             };

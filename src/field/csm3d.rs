@@ -8,6 +8,8 @@
 //! 0.2 mm side faces, two layers). A uniformly charged rectangle has a closed-form potential and
 //! field, so nothing is singular on the plate; further away a point charge with the patch's quadrupole,
 //! and beyond `far_ratio` diagonals a single point charge at its centre (the 1/r kernel).
+//! `Discretisation::point_charges` switches to the set-back point charges, kept so the
+//! comparison can be re-run (VALIDATION.md: same unknowns, boundary error, condition number).
 //! Modelling the plate as its mid-surface alone is cheaper but misses the charge on the rims,
 //! which moves the field near a 2 mm gap by 4–7 % (VALIDATION.md); `box_faces = false` keeps
 //! that option.
@@ -80,16 +82,14 @@ impl PatchKernel {
         (d.dot(&s.e1), d.dot(&s.e2), d.dot(&n))
     }
 
-    /// Squared distance beyond which the patch is a plain point charge. A square patch has no
-    /// quadrupole, so its monopole is good to (size/distance)⁴ from `MIDDLE_RATIO` diagonals;
-    /// an elongated one (a rim) needs `far_ratio` diagonals, scaled by its anisotropy.
+    /// Squared distance beyond which the patch is a plain point charge. Every flat patch has a
+    /// quadrupole (a square sheet's Q_nn = −2a²/3), so the monopole's field is off by about
+    /// (size/distance)²: ~0.8 % at `far_ratio` = 4 diagonals. Up to there the point + quadrupole
+    /// form, good to (size/distance)⁴ since the octupole vanishes by symmetry.
     #[inline]
     fn far2(&self, s: &Patch) -> f64 {
-        let (a2, b2) = (s.a * s.a, s.b * s.b);
-        let diag2 = 4.0 * (a2 + b2);
-        let anisotropy = (a2 - b2).abs() / (a2 + b2);
-        (MIDDLE_RATIO * MIDDLE_RATIO * diag2)
-            .max(self.far_ratio * self.far_ratio * diag2 * anisotropy)
+        let diag2 = 4.0 * (s.a * s.a + s.b * s.b);
+        self.far_ratio * self.far_ratio * diag2
     }
 
     /// 0 = near (closed form), 1 = middle (point + quadrupole), 2 = far (one point).
@@ -184,6 +184,22 @@ impl Kernel for PatchKernel {
         self.far2(s)
     }
 
+    fn quadrupole_zone(&self, s: &Patch) -> Option<(f64, [f64; 6])> {
+        let (a2, b2) = (s.a * s.a, s.b * s.b);
+        let (q1, q2, q3) = (
+            (2.0 * a2 - b2) / 3.0,
+            (2.0 * b2 - a2) / 3.0,
+            -(a2 + b2) / 3.0,
+        );
+        let n = s.e1.cross(&s.e2);
+        let m =
+            |i: usize, j: usize| q1 * s.e1[i] * s.e1[j] + q2 * s.e2[i] * s.e2[j] + q3 * n[i] * n[j];
+        Some((
+            MIDDLE_RATIO * MIDDLE_RATIO * 4.0 * (a2 + b2),
+            [m(0, 0), m(0, 1), m(0, 2), m(1, 1), m(1, 2), m(2, 2)],
+        ))
+    }
+
     #[inline]
     fn far(&self, d: &Vector3<f64>) -> (f64, Vector3<f64>) {
         let inv = 1.0 / d.norm_squared().sqrt();
@@ -268,20 +284,43 @@ fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
         let (eu, ev) = (cuts(lu), cuts(lv));
         let half_t = p.thickness / 2.0;
         let n = p.normal();
+        // The point charges sit `setback_ratio` × the patch's shorter side behind its
+        // centre, but inside the metal: at most 0.45 t, so the two faces' charges stay apart.
+        let setback =
+            |a: f64, b: f64| (disc.setback_ratio * 2.0 * a.min(b)).min(0.45 * p.thickness);
+        let point = |center: Point3<f64>| Patch {
+            center,
+            e1,
+            e2,
+            a: 0.0,
+            b: 0.0,
+        };
         let sheets: &[f64] = if disc.box_faces { &[-1.0, 1.0] } else { &[0.0] };
         for &sheet in sheets {
             for wu in eu.windows(2) {
                 for wv in ev.windows(2) {
                     let (cu, cv) = (0.5 * (wu[0] + wu[1]) * lu, 0.5 * (wv[0] + wv[1]) * lv);
                     let center = p.center + e1 * cu + e2 * cv + n * (sheet * half_t);
-                    out.sources.push(Patch {
-                        center,
-                        e1,
-                        e2,
-                        a: 0.5 * (wu[1] - wu[0]) * lu,
-                        b: 0.5 * (wv[1] - wv[0]) * lv,
-                    });
-                    out.collocation.push(center);
+                    let (a, b) = (0.5 * (wu[1] - wu[0]) * lu, 0.5 * (wv[1] - wv[0]) * lv);
+                    if disc.point_charges {
+                        // Mid-surface model: the charge on the mid-plane, collocated on the face.
+                        let (src, col) = if sheet == 0.0 {
+                            (center, center + n * half_t)
+                        } else {
+                            (center - n * (sheet * setback(a, b)), center)
+                        };
+                        out.sources.push(point(src));
+                        out.collocation.push(col);
+                    } else {
+                        out.sources.push(Patch {
+                            center,
+                            e1,
+                            e2,
+                            a,
+                            b,
+                        });
+                        out.collocation.push(center);
+                    }
                     out.owner.push(e);
                 }
             }
@@ -304,12 +343,17 @@ fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
                                 + across * (side * len_across)
                                 + along * (0.5 * (w[0] + w[1]) * len_along)
                                 + n * (layer * half_t);
-                            out.sources.push(Patch {
-                                center,
-                                e1: along,
-                                e2: n,
-                                a: 0.5 * (w[1] - w[0]) * len_along,
-                                b: rim_b,
+                            let a = 0.5 * (w[1] - w[0]) * len_along;
+                            out.sources.push(if disc.point_charges {
+                                point(center - across * (side * setback(a, rim_b)))
+                            } else {
+                                Patch {
+                                    center,
+                                    e1: along,
+                                    e2: n,
+                                    a,
+                                    b: rim_b,
+                                }
                             });
                             out.collocation.push(center);
                             out.owner.push(e);

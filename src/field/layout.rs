@@ -224,15 +224,17 @@ pub enum Potential {
 /// halvings of the spacing toward every corner; with them the potential between contour points
 /// stays within 1 % of the largest applied voltage (VALIDATION.md).
 ///
-/// 3-D defaults are chosen for the speed budget (the 4 × 4 matrix factorised in under 50 ms):
-/// 5 mm patches on both faces and the rims, 384 unknowns for the matrix; the current density
-/// 15 mm below is then within ~3 % of a converged run, and `patch_size = 5, edge_levels = 1`
-/// brings it to ~1 % at five times the cost (VALIDATION.md tabulates the trade).
+/// 3-D defaults are chosen for the speed budget (the 4 × 4 matrix factorised in under 50 ms,
+/// 1,000 points in under 2 ms): 5 mm patches on both faces and one layer of rim patches, 256
+/// unknowns for the matrix. The current density 15 mm below is then within 3–4 % of a converged
+/// run; `edge_levels = 1` brings it to ~1 % at three times the unknowns and evaluation cost.
+/// On the plates themselves the boundary error stays far above 1 % (VALIDATION.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Discretisation {
     /// 2-D: contour point spacing along every edge of a strip's cross-section, mm.
     pub spacing: f64,
-    /// 2-D: set-back of each line charge behind its contour point, as a ratio of `spacing`.
+    /// Set-back of each fictitious charge behind its contour point, as a ratio of the local
+    /// spacing: 2-D line charges, and 3-D point charges when `point_charges` is on.
     pub setback_ratio: f64,
     /// 2-D: the spacing halves this many times toward every corner of a cross-section.
     pub corner_levels: u32,
@@ -246,6 +248,10 @@ pub struct Discretisation {
     pub box_faces: bool,
     /// 3-D: beyond this many patch diagonals a patch acts as a point charge at its centre.
     pub far_ratio: f64,
+    /// 3-D: the point charges set back from the patch centres (by `setback_ratio` ×
+    /// the patch's shorter side, capped inside the 0.2 mm plate) instead of uniform patches.
+    /// Kept for comparison: on thin plates it fails the boundary condition (VALIDATION.md).
+    pub point_charges: bool,
 }
 
 impl Default for Discretisation {
@@ -259,6 +265,7 @@ impl Default for Discretisation {
             rim_layers: 1,
             box_faces: true,
             far_ratio: 4.0,
+            point_charges: false,
         }
     }
 }
