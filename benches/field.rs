@@ -1,10 +1,11 @@
 //! Field solver speed (issue "[field]", item 2): factorising the 4 × 4 matrix at the default
-//! discretisation, and the current density at 1,000 points for a new voltage pattern.
+//! discretisation, and the current density at 1,000 points for a new voltage pattern (also
+//! reported as points/s for the 16-electrode matrix).
 //! `cargo bench --bench field`; numbers in docs/PERFORMANCE.md.
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use gelcad::field::*;
 use nalgebra::Point3;
 
@@ -38,7 +39,10 @@ fn bench(c: &mut Criterion) {
         })
         .collect();
     let mut k = 0u32;
-    c.bench_function("field/pattern_1000_points", |b| {
+    // Throughput in points/s: the figure the lattice model pays per surface face evaluation.
+    let mut group = c.benchmark_group("field");
+    group.throughput(Throughput::Elements(points.len() as u64));
+    group.bench_function("pattern_1000_points", |b| {
         b.iter(|| {
             // A different pattern every iteration: the north operator shifted by k.
             k = k.wrapping_add(1);
@@ -55,6 +59,7 @@ fn bench(c: &mut Criterion) {
             black_box(f.try_sample_many(&points).unwrap())
         })
     });
+    group.finish();
 }
 
 criterion_group!(benches, bench);

@@ -1,0 +1,120 @@
+//! 3-D boundary error on the plates, by surface kind, and the collocation matrix's condition
+//! number, for a discretisation given on the command line (docs/VALIDATION.md, 3-D table):
+//! `cargo run --release --example field_probe3d -- PATCH_MM EDGE_LEVELS RIM_LAYERS [points SETBACK]`.
+
+use std::time::Instant;
+
+use gelcad::field::*;
+use nalgebra::{DMatrix, Point3};
+
+fn matrix_4x4(height: f64) -> Layout {
+    let mut els = Vec::new();
+    for r in 0..4 {
+        for c in 0..4 {
+            let (x, y) = (-22.5 + 15.0 * c as f64, 22.5 - 15.0 * r as f64);
+            els.push(Electrode::plate(
+                format!("E{}{}", r + 1, c + 1),
+                Plate::axis_aligned(Point3::new(x, y, height), [10.0, 10.0], 2),
+            ));
+        }
+    }
+    Layout::new(els)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let num = |i: usize| args[i].parse::<f64>().expect("numeric argument");
+    let points = args.get(3).map(|s| s == "points").unwrap_or(false);
+    let mut d = Discretisation {
+        patch_size: num(0),
+        edge_levels: num(1) as u32,
+        rim_layers: num(2) as u32,
+        point_charges: points,
+        ..Discretisation::default()
+    };
+    if points {
+        d.setback_ratio = num(4);
+    }
+    let layout = matrix_4x4(15.0);
+    let t = Instant::now();
+    let sys = Csm3d::plates(layout.clone(), &d, ImagePlanes::none()).unwrap();
+    let setup = t.elapsed().as_secs_f64() * 1e3;
+    // Test points: corners and mid-edges of every patch of the patch model (faces and rims).
+    let cells = Csm3d::plates(
+        layout,
+        &Discretisation {
+            point_charges: false,
+            ..d
+        },
+        ImagePlanes::none(),
+    )
+    .unwrap();
+    let pattern: Vec<Potential> = (0..16)
+        .map(|i| {
+            Potential::Fixed(if (i / 4 + i % 4) % 2 == 0 {
+                10.0
+            } else {
+                -10.0
+            })
+        })
+        .collect();
+    let f = sys.with_pattern(&pattern).unwrap();
+    let v = f.electrode_potentials().to_vec();
+    let disc = cells.discretised();
+    let (mut face_int, mut face_edge, mut corner, mut rim) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for (j, s) in disc.sources.iter().enumerate() {
+        let e = disc.owner[j];
+        let plate = cells.layout().electrodes[e].as_plate();
+        for su in [-1.0, 0.0, 1.0] {
+            for sv in [-1.0, 0.0, 1.0] {
+                if su == 0.0 && sv == 0.0 {
+                    continue; // the collocation point
+                }
+                let p = s.center + s.e1 * (su * s.a) + s.e2 * (sv * s.b);
+                let err = (f.try_potential(&p).unwrap() - v[e]).abs() / 10.0;
+                let dd = p - plate.center;
+                let ex = (dd.x.abs() - 5.0).abs() < 1e-9;
+                let ey = (dd.y.abs() - 5.0).abs() < 1e-9;
+                if ex && ey {
+                    corner = corner.max(err);
+                } else if s.e2.z.abs() > 0.5 {
+                    rim = rim.max(err);
+                } else if ex || ey {
+                    face_edge = face_edge.max(err);
+                } else {
+                    face_int = face_int.max(err);
+                }
+            }
+        }
+    }
+    // 2-norm condition number of the free-space collocation matrix P (without the border).
+    let sd = sys.discretised();
+    let n = sd.sources.len();
+    let k = sys.kernel();
+    let p = DMatrix::from_fn(n, n, |i, j| k.potential(&sd.sources[j], &sd.collocation[i]));
+    let sv = p.singular_values();
+    let cond = sv.max() / sv.min();
+    println!(
+        "| {} | {} | {} | {} | {} | {} | {:.0} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2e} |",
+        if points {
+            "set-back points"
+        } else {
+            "uniform patches"
+        },
+        d.patch_size,
+        d.edge_levels,
+        d.rim_layers,
+        if points {
+            format!("{}", d.setback_ratio)
+        } else {
+            "–".into()
+        },
+        n,
+        setup,
+        100.0 * face_int,
+        100.0 * face_edge,
+        100.0 * rim,
+        100.0 * corner,
+        cond
+    );
+}
