@@ -55,7 +55,7 @@ pub trait Kernel: std::fmt::Debug {
 
 /// φ and E of a unit point charge with traceless second moment `q` at offset `d` (1/r kernel).
 #[inline]
-fn point_quadrupole(q: &[f64; 6], d: &Vector3<f64>, d2: f64) -> (f64, Vector3<f64>) {
+pub(crate) fn point_quadrupole(q: &[f64; 6], d: &Vector3<f64>, d2: f64) -> (f64, Vector3<f64>) {
     let qd = Vector3::new(
         q[0] * d.x + q[1] * d.y + q[2] * d.z,
         q[1] * d.x + q[3] * d.y + q[4] * d.z,

@@ -456,4 +456,50 @@ mod tests {
             );
         }
     }
+
+    /// The evaluation loop's global-frame moments (`quadrupole_zone` + `point_quadrupole`)
+    /// against the closed form at 1.5 diagonals, the zone's inner edge: within 1.5 % of the
+    /// field and 0.5 % of the potential, for a face patch and a rim patch standing on its side.
+    #[test]
+    fn global_frame_quadrupole_matches_closed_form() {
+        let k = PatchKernel { far_ratio: 4.0 };
+        let patches = [
+            Patch {
+                center: Point3::new(1.0, -2.0, 15.0),
+                e1: Vector3::x(),
+                e2: Vector3::y(),
+                a: 2.5,
+                b: 2.5,
+            },
+            Patch {
+                center: Point3::new(5.0, 0.0, 15.0),
+                e1: Vector3::y(),
+                e2: Vector3::z(),
+                a: 2.5,
+                b: 0.1,
+            },
+        ];
+        for s in patches {
+            let (mid2, q) = k.quadrupole_zone(&s).unwrap();
+            for dir in [
+                Vector3::new(0.0, 0.0, -1.0),
+                Vector3::new(1.0, 0.3, -0.4),
+                Vector3::new(-0.2, 1.0, 0.5),
+            ] {
+                let d = dir.normalize() * (mid2.sqrt() * 1.0001);
+                let (phi, e) = super::super::csm::point_quadrupole(&q, &d, d.norm_squared());
+                let (x, y, z) = PatchKernel::local(&s, &(s.center + d));
+                let exact_phi = PatchKernel::near_potential(&s, x, y, z);
+                let exact_e = PatchKernel::near_field(&s, x, y, z);
+                assert!(
+                    (phi - exact_phi).abs() < 5e-3 * exact_phi,
+                    "{phi} vs {exact_phi}"
+                );
+                assert!(
+                    (e - exact_e).norm() < 1.5e-2 * exact_e.norm(),
+                    "{dir:?}: {e:?} vs {exact_e:?}"
+                );
+            }
+        }
+    }
 }
