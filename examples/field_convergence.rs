@@ -129,22 +129,43 @@ fn main() {
     println!(
         "Reference: patch 2.5 mm, edge levels 2, both faces, two-layer rims, far ratio 8: {nr} unknowns, set-up {tr:.0} ms.\n"
     );
+    // A second reference with the edge-profile basis: the two references' difference bounds
+    // the reference's own error.
+    let reference_p = Discretisation {
+        patch_size: 2.5,
+        edge_levels: 2,
+        rim_layers: 1,
+        far_ratio: 8.0,
+        edge_profile: true,
+        ..Default::default()
+    };
+    let (np, tp, pa, pb) = run(&reference_p);
     println!(
-        "| faces | rim layers | patch mm | edge levels | far ratio | unknowns | set-up ms (wall) | max Δi / max i at z = 0 | at z = 10 mm (5 mm below) |"
+        "Edge-profile reference: patch 2.5 mm, edge levels 2, one-layer rims, far ratio 8: {np} unknowns, set-up {tp:.0} ms; differs from the reference by {:.4} (z = 0) and {:.4} (z = 10 mm).\n",
+        max_rel(&pa, &ra),
+        max_rel(&pb, &rb)
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
-    for (bx, rim, ps, lv, far) in [
-        (false, 0, 5.0, 1, 4.0),
-        (false, 0, 2.0, 1, 4.0),
-        (false, 1, 5.0, 1, 4.0),
-        (false, 1, 2.0, 1, 4.0),
-        (true, 1, 5.0, 0, 4.0),
-        (true, 1, 5.0, 0, 8.0),
-        (true, 2, 5.0, 0, 4.0),
-        (true, 1, 5.0, 1, 4.0),
-        (true, 2, 5.0, 1, 4.0),
-        (true, 1, 3.4, 1, 4.0),
-        (true, 2, 5.0, 2, 4.0),
+    println!(
+        "| faces | rim layers | patch mm | edge levels | far ratio | edge profile | unknowns | set-up ms (wall) | max Δi / max i at z = 0 | at z = 10 mm (5 mm below) | vs edge-profile reference, z = 0 | z = 10 mm |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for (bx, rim, ps, lv, far, prof) in [
+        (false, 0, 5.0, 1, 4.0, false),
+        (false, 0, 2.0, 1, 4.0, false),
+        (false, 1, 5.0, 1, 4.0, false),
+        (false, 1, 2.0, 1, 4.0, false),
+        (true, 1, 5.0, 0, 4.0, false),
+        (true, 1, 5.0, 0, 4.0, true),
+        (true, 1, 5.0, 0, 8.0, false),
+        (true, 2, 5.0, 0, 4.0, false),
+        (true, 1, 3.4, 0, 4.0, false),
+        (true, 1, 3.4, 0, 4.0, true),
+        (true, 1, 5.0, 1, 4.0, false),
+        (true, 1, 5.0, 1, 4.0, true),
+        (true, 2, 5.0, 1, 4.0, false),
+        (true, 1, 3.4, 1, 4.0, false),
+        (true, 1, 3.4, 1, 4.0, true),
+        (true, 2, 5.0, 2, 4.0, false),
     ] {
         let d = Discretisation {
             patch_size: ps,
@@ -152,19 +173,35 @@ fn main() {
             rim_layers: rim,
             box_faces: bx,
             far_ratio: far,
+            edge_profile: prof,
             ..Default::default()
         };
         let (n, el, a, b) = run(&d);
         println!(
-            "| {} | {} | {ps} | {lv} | {far} | {n} | {el:.0} | {:.4} | {:.4} |",
+            "| {} | {} | {ps} | {lv} | {far} | {} | {n} | {el:.0} | {:.4} | {:.4} | {:.4} | {:.4} |",
             if bx { "both" } else { "mid" },
             rim,
+            if prof { "yes" } else { "no" },
             max_rel(&a, &ra),
-            max_rel(&b, &rb)
+            max_rel(&b, &rb),
+            max_rel(&a, &pa),
+            max_rel(&b, &pb)
         );
     }
 
-    speed(&layout);
+    speed(
+        &layout,
+        &Discretisation::default(),
+        "the default discretisation",
+    );
+    speed(
+        &layout,
+        &Discretisation {
+            edge_profile: true,
+            ..Default::default()
+        },
+        "the default with edge_profile",
+    );
 }
 
 /// On-CPU time of this thread, ns, from /proc/thread-self/schedstat (first field): unlike wall
@@ -174,8 +211,8 @@ fn cpu_ns() -> Option<u64> {
     s.split_whitespace().next()?.parse().ok()
 }
 
-fn speed(layout: &Layout) {
-    let disc = Discretisation::default();
+fn speed(layout: &Layout, disc: &Discretisation, what: &str) {
+    let disc = *disc;
     let reps = 40;
     let (w0, c0) = (Instant::now(), cpu_ns());
     for _ in 0..reps {
@@ -201,10 +238,7 @@ fn speed(layout: &Layout) {
         (Some(a), Some(b)) => format!("{:.2}", (b - a) as f64 / 1e6 / reps as f64),
         _ => "n/a".into(),
     };
-    println!(
-        "\n### Speed at the default discretisation ({} unknowns)\n",
-        sys.unknowns()
-    );
+    println!("\n### Speed at {what} ({} unknowns)\n", sys.unknowns());
     println!("| operation | wall ms | on-CPU ms |");
     println!("|---|---|---|");
     println!("| factorise the 4 × 4 matrix | {w1:.2} | {} |", ms(c0, c1));

@@ -1,6 +1,6 @@
 //! 3-D boundary error on the plates, by surface kind, and the collocation matrix's condition
 //! number, for a discretisation given on the command line (docs/VALIDATION.md, 3-D table):
-//! `cargo run --release --example field_probe3d -- PATCH_MM EDGE_LEVELS RIM_LAYERS [points SETBACK]`.
+//! `cargo run --release --example field_probe3d -- PATCH_MM EDGE_LEVELS RIM_LAYERS [points SETBACK | profile]`.
 
 use std::time::Instant;
 
@@ -25,11 +25,13 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let num = |i: usize| args[i].parse::<f64>().expect("numeric argument");
     let points = args.get(3).map(|s| s == "points").unwrap_or(false);
+    let profile = args.get(3).map(|s| s == "profile").unwrap_or(false);
     let mut d = Discretisation {
         patch_size: num(0),
         edge_levels: num(1) as u32,
         rim_layers: num(2) as u32,
         point_charges: points,
+        edge_profile: profile,
         ..Discretisation::default()
     };
     if points {
@@ -98,6 +100,8 @@ fn main() {
         "| {} | {} | {} | {} | {} | {} | {:.0} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2e} |",
         if points {
             "set-back points"
+        } else if profile {
+            "edge-profile patches"
         } else {
             "uniform patches"
         },

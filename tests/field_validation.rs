@@ -154,6 +154,49 @@ fn boundary_condition_3d_interior_converges() {
     );
 }
 
+/// Reference: φ = V on the plate, test points at every patch corner and mid-edge of the upper
+/// faces (between the collocation points at the patch centres, including the points on the
+/// plate edges and the plate corners, where the charge is singular). At the default's 256
+/// unknowns the edge-profile basis (face patches ∝ (d + 5t)^(-1/2) toward the plate edge, rims
+/// ∝ (h − |x| + δ)^(-1/3) across the thickness) must halve the worst error of uniform patches
+/// and bring the face interior within 3 % of |V| (VALIDATION.md measures 31.6 % → 10.3 % worst,
+/// 12.9 % → 2.6 % interior). The issue's 1 % is still not met; it is not the default.
+#[test]
+fn edge_profile_lowers_3d_boundary_error() {
+    let errors = |d: Discretisation| {
+        let sys = Csm3d::plates(matrix_4x4(15.0), &d, ImagePlanes::none()).unwrap();
+        let f = sys.with_pattern(&checkerboard()).unwrap();
+        let v = f.electrode_potentials().to_vec();
+        let layout = sys.layout();
+        let (mut worst, mut interior): (f64, f64) = (0.0, 0.0);
+        for (e, p) in &sys.discretised().test_points {
+            let plate = layout.electrodes[*e].as_plate();
+            let d = p - plate.center;
+            let err = (f.try_potential(p).unwrap() - v[*e]).abs();
+            worst = worst.max(err);
+            let on_rim = (d.x.abs() - plate.half_u.norm()).abs() < 1e-9
+                || (d.y.abs() - plate.half_v.norm()).abs() < 1e-9;
+            if !on_rim {
+                interior = interior.max(err);
+            }
+        }
+        (worst, interior)
+    };
+    let (uniform, _) = errors(Discretisation::default());
+    let (worst, interior) = errors(Discretisation {
+        edge_profile: true,
+        ..Discretisation::default()
+    });
+    assert!(
+        worst < 0.5 * uniform,
+        "edge profile {worst} V vs uniform {uniform} V"
+    );
+    assert!(
+        interior <= 0.03 * 10.0,
+        "interior error {interior} V > 3 % of 10 V"
+    );
+}
+
 /// Reference: φ = V on the plate (the book's boundary condition, SPEC 4.2). The issue asks for
 /// point charges set back from the patch centres; a 0.2 mm plate cannot hold the set-back they
 /// need (the ripple between points of spacing h at depth s is ~exp(−2πs/h), and s < t/2). At the

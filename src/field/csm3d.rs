@@ -8,6 +8,9 @@
 //! 0.2 mm side faces, two layers). A uniformly charged rectangle has a closed-form potential and
 //! field, so nothing is singular on the plate; further away a point charge with the patch's quadrupole,
 //! and beyond `far_ratio` diagonals a single point charge at its centre (the 1/r kernel).
+//! `Discretisation::edge_profile` gives the patches touching a plate edge a density that follows
+//! the edge singularity (integrated exactly per sub-strip, evaluated by summation by parts over
+//! the sub-strip grid), with the point + quadrupole forms anchored at the charge centroid.
 //! `Discretisation::point_charges` switches to the set-back point charges, kept so the
 //! comparison can be re-run (VALIDATION.md: same unknowns, boundary error, condition number).
 //! Modelling the plate as its mid-surface alone is cheaper but misses the charge on the rims,
@@ -24,7 +27,8 @@ use super::layout::{Discretisation, Layout};
 /// Below this many patch diagonals the closed form is used.
 const MIDDLE_RATIO: f64 = 1.5;
 
-/// A rectangle `center ± a·e1 ± b·e2` with unit total charge spread uniformly.
+/// A rectangle `center ± a·e1 ± b·e2` with unit total charge, spread uniformly or, along an
+/// axis whose `sing` is ±1, following the thin-plate edge profile toward the edge at ±a (±b).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Patch {
     pub center: Point3<f64>,
@@ -33,6 +37,149 @@ pub struct Patch {
     /// Half sides along e1 and e2, mm.
     pub a: f64,
     pub b: f64,
+    /// Per axis (e1, e2): 0 = uniform; ±1 = density ∝ (d + delta)^(-1/2), d the distance from
+    /// the patch's side at ±a (±b), the plate edge; 2 = ∝ (half − |x| + delta)^(-1/3) toward both
+    /// sides (a rim across the plate's thickness, between two 90° box edges).
+    pub sing: [i8; 2],
+    /// Per axis, the profile's regularisation δ, mm.
+    pub delta: [f64; 2],
+}
+
+/// Sub-strips per profiled axis; the profile is integrated exactly over each.
+const SUB: usize = 6;
+
+/// Regularisation of the face (and along-rim) edge profile (d + δ)^(-1/2), in plate
+/// thicknesses. Chosen by the boundary error of the 4 × 4 matrix (VALIDATION.md): 0.5 t to
+/// 50 t were tried; a sharper profile overloads the middle of each side, a gentler one
+/// underloads the plate corners.
+const EDGE_DELTA: f64 = 5.0;
+
+/// Regularisation of the rim's profile across the thickness, (h − |x| + δ)^(-1/3) toward both
+/// 90° box edges, in plate thicknesses.
+const RIM_DELTA: f64 = 0.005;
+
+/// One axis of a patch as sub-strips: (centre, half width, charge fraction) and their count.
+/// A profiled axis is cut at d_k = 2·half·(k/SUB)² from the edge (equal charge per strip for
+/// δ = 0); each strip carries the exact integral of (d + δ)^(-1/2) over it, spread uniformly.
+#[inline]
+fn strips(half: f64, sing: i8, delta: f64) -> ([[f64; 3]; SUB], usize) {
+    let mut out = [[0.0; 3]; SUB];
+    if sing == 0 {
+        out[0] = [0.0, half, 1.0];
+        return (out, 1);
+    }
+    if sing == 2 {
+        // Symmetric, toward both sides: ∝ (half − |x| + δ)^(-1/3), the 90° box edges'
+        // singularity, on Chebyshev cuts.
+        let p = 1.0 / 3.0;
+        let g = |x: f64| -> f64 {
+            let f = |y: f64| (half + delta).powf(1.0 - p) - (half - y + delta).powf(1.0 - p);
+            if x >= 0.0 { f(x) } else { -f(-x) }
+        };
+        let x = |k: usize| -half * (std::f64::consts::PI * k as f64 / SUB as f64).cos();
+        let mut total = 0.0;
+        for (k, o) in out.iter_mut().enumerate() {
+            let (x0, x1) = (x(k), x(k + 1));
+            let w = g(x1) - g(x0);
+            total += w;
+            *o = [0.5 * (x0 + x1), 0.5 * (x1 - x0), w];
+        }
+        for o in out.iter_mut() {
+            o[2] /= total;
+        }
+        return (out, SUB);
+    }
+    let sg = f64::from(sing.signum());
+    let d = |k: usize| 2.0 * half * (k as f64 / SUB as f64).powi(2);
+    let mut total = 0.0;
+    for (k, o) in out.iter_mut().enumerate() {
+        let (d0, d1) = (d(k), d(k + 1));
+        let w = (d1 + delta).sqrt() - (d0 + delta).sqrt();
+        total += w;
+        *o = [sg * (half - 0.5 * (d0 + d1)), 0.5 * (d1 - d0), w];
+    }
+    for o in out.iter_mut() {
+        o[2] /= total;
+    }
+    (out, SUB)
+}
+
+/// Mean and second central moment of one axis' charge.
+fn axis_moments(half: f64, sing: i8, delta: f64) -> (f64, f64) {
+    let (st, n) = strips(half, sing, delta);
+    let mean: f64 = st[..n].iter().map(|s| s[2] * s[0]).sum();
+    let m2: f64 = st[..n]
+        .iter()
+        .map(|s| s[2] * (s[0] * s[0] + s[1] * s[1] / 3.0))
+        .sum();
+    (mean, m2 - mean * mean)
+}
+
+/// One axis' sub-strip grid for summation by parts: vertex positions in ascending order and
+/// the density jump across each (ρ_left − ρ_right, ρ = charge / width, zero outside).
+#[inline]
+fn vertices(half: f64, sing: i8, delta: f64) -> ([[f64; 2]; SUB + 1], usize) {
+    let (mut st, n) = strips(half, sing, delta);
+    st[..n].sort_by(|a, b| a[0].total_cmp(&b[0]));
+    let mut out = [[0.0; 2]; SUB + 1];
+    let mut left = 0.0;
+    for k in 0..n {
+        let rho = st[k][2] / (2.0 * st[k][1]);
+        out[k] = [st[k][0] - st[k][1], left - rho];
+        left = rho;
+    }
+    out[n] = [st[n - 1][0] + st[n - 1][1], left];
+    (out, n + 1)
+}
+
+impl Patch {
+    /// A uniformly charged patch.
+    pub fn uniform(
+        center: Point3<f64>,
+        e1: Vector3<f64>,
+        e2: Vector3<f64>,
+        a: f64,
+        b: f64,
+    ) -> Self {
+        Patch {
+            center,
+            e1,
+            e2,
+            a,
+            b,
+            sing: [0, 0],
+            delta: [0.0; 2],
+        }
+    }
+
+    /// Charge centroid offsets along e1, e2 and the central second moments along them.
+    #[inline]
+    fn moments(&self) -> (f64, f64, f64, f64) {
+        if self.sing == [0, 0] {
+            return (0.0, 0.0, self.a * self.a / 3.0, self.b * self.b / 3.0);
+        }
+        let (mu, muu) = axis_moments(self.a, self.sing[0], self.delta[0]);
+        let (mv, mvv) = axis_moments(self.b, self.sing[1], self.delta[1]);
+        (mu, mv, muu, mvv)
+    }
+
+    /// The charge centroid: where the point and point + quadrupole forms are anchored.
+    #[inline]
+    pub fn centroid(&self) -> Point3<f64> {
+        if self.sing == [0, 0] {
+            return self.center;
+        }
+        let (mu, mv, _, _) = self.moments();
+        self.center + self.e1 * mu + self.e2 * mv
+    }
+
+    /// Traceless quadrupole about the centroid in the patch frame (11, 22, 33; off-diagonal
+    /// terms vanish: the density is a product of one profile per axis).
+    #[inline]
+    fn local_quadrupole(&self) -> (f64, f64, f64) {
+        let (_, _, muu, mvv) = self.moments();
+        (2.0 * muu - mvv, 2.0 * mvv - muu, -(muu + mvv))
+    }
 }
 
 impl Mirror for Patch {
@@ -50,6 +197,8 @@ impl Mirror for Patch {
             e2: flip(self.e2),
             a: self.a,
             b: self.b,
+            sing: self.sing,
+            delta: self.delta,
         }
     }
 }
@@ -112,13 +261,9 @@ impl PatchKernel {
     fn quadrupole(s: &Patch, d: &Vector3<f64>, with_field: bool) -> (f64, Vector3<f64>) {
         let n = s.e1.cross(&s.e2);
         let (u, v, w) = (d.dot(&s.e1), d.dot(&s.e2), d.dot(&n));
-        let (a2, b2) = (s.a * s.a, s.b * s.b);
-        // Traceless second moments of a uniform rectangle of unit charge.
-        let (q11, q22, q33) = (
-            (2.0 * a2 - b2) / 3.0,
-            (2.0 * b2 - a2) / 3.0,
-            -(a2 + b2) / 3.0,
-        );
+        // Traceless second moments of the patch's unit charge about its centroid
+        // (a uniform rectangle: (2a² − b²)/3, (2b² − a²)/3, −(a² + b²)/3).
+        let (q11, q22, q33) = s.local_quadrupole();
         let r2 = d.norm_squared();
         let inv = 1.0 / r2.sqrt();
         let inv2 = inv * inv;
@@ -133,7 +278,56 @@ impl PatchKernel {
         (phi, e)
     }
 
+    /// Closed form of the whole patch: one rectangle, or the sum over its sub-strips.
     fn near_potential(s: &Patch, x: f64, y: f64, z: f64) -> f64 {
+        if s.sing == [0, 0] {
+            return Self::rect_potential(s.a, s.b, x, y, z);
+        }
+        // Summation by parts over the sub-strip grid: each grid vertex's antiderivative once,
+        // weighted by the jump of the density there (49 instead of 144 for 6 × 6 sub-strips).
+        let (vu, nu) = vertices(s.a, s.sing[0], s.delta[0]);
+        let (vv, nv) = vertices(s.b, s.sing[1], s.delta[1]);
+        let eps2 = 1e-18 * (s.a * s.a + s.b * s.b);
+        let mut sum = 0.0;
+        for pu in &vu[..nu] {
+            for pv in &vv[..nv] {
+                sum += pu[1] * pv[1] * corner_g(pu[0] - x, pv[0] - y, z, eps2);
+            }
+        }
+        sum
+    }
+
+    fn near_field(s: &Patch, x: f64, y: f64, z: f64) -> Vector3<f64> {
+        let n = s.e1.cross(&s.e2);
+        let (ex, ey, ez) = if s.sing == [0, 0] {
+            Self::rect_field(s.a, s.b, x, y, z)
+        } else {
+            let (vu, nu) = vertices(s.a, s.sing[0], s.delta[0]);
+            let (vv, nv) = vertices(s.b, s.sing[1], s.delta[1]);
+            let eps2 = 1e-18 * (s.a * s.a + s.b * s.b);
+            let az = z.abs();
+            let (mut ex, mut ey, mut ez) = (0.0, 0.0, 0.0);
+            for pu in &vu[..nu] {
+                let u = pu[0] - x;
+                for pv in &vv[..nv] {
+                    let v = pv[0] - y;
+                    let c = pu[1] * pv[1];
+                    ex += c * (v / (u * u + z * z + eps2).sqrt()).asinh();
+                    ey += c * (u / (v * v + z * z + eps2).sqrt()).asinh();
+                    if az > 0.0 {
+                        let r = (u * u + v * v + z * z).sqrt();
+                        ez += c * (u * v).atan2(az * r);
+                    }
+                }
+            }
+            (ex, ey, ez * z.signum() * if az > 0.0 { 1.0 } else { 0.0 })
+        };
+        s.e1 * ex + s.e2 * ey + n * ez
+    }
+
+    /// Potential of a uniform unit-charge rectangle ±a × ±b at local (x, y, z).
+    fn rect_potential(a: f64, b: f64, x: f64, y: f64, z: f64) -> f64 {
+        let s = Patch::uniform(Point3::origin(), Vector3::x(), Vector3::y(), a, b);
         let eps2 = 1e-18 * (s.a * s.a + s.b * s.b);
         let us = [-s.a - x, s.a - x];
         let vs = [-s.b - y, s.b - y];
@@ -147,7 +341,9 @@ impl PatchKernel {
         sum / (4.0 * s.a * s.b)
     }
 
-    fn near_field(s: &Patch, x: f64, y: f64, z: f64) -> Vector3<f64> {
+    /// E of a uniform unit-charge rectangle ±a × ±b at local (x, y, z), local components.
+    fn rect_field(a: f64, b: f64, x: f64, y: f64, z: f64) -> (f64, f64, f64) {
+        let s = Patch::uniform(Point3::origin(), Vector3::x(), Vector3::y(), a, b);
         let eps2 = 1e-18 * (s.a * s.a + s.b * s.b);
         let us = [-s.a - x, s.a - x];
         let vs = [-s.b - y, s.b - y];
@@ -167,9 +363,8 @@ impl PatchKernel {
         // On the sheet itself E_z jumps by 4πσ; z = 0 returns the mean of both sides, 0.
         let ez = ez * z.signum() * if az > 0.0 { 1.0 } else { 0.0 };
         let k = 1.0 / (4.0 * s.a * s.b);
-        let n = s.e1.cross(&s.e2);
         // The local u axis runs from the point to the patch, so ∂/∂x = −∂/∂u: E_x = +∂G/∂u.
-        (s.e1 * ex + s.e2 * ey + n * ez) * k
+        (ex * k, ey * k, ez * k)
     }
 }
 
@@ -177,7 +372,7 @@ impl Kernel for PatchKernel {
     type Source = Patch;
 
     fn anchor(&self, s: &Patch) -> Point3<f64> {
-        s.center
+        s.centroid()
     }
 
     fn far_radius2(&self, s: &Patch) -> f64 {
@@ -186,11 +381,7 @@ impl Kernel for PatchKernel {
 
     fn quadrupole_zone(&self, s: &Patch) -> Option<(f64, [f64; 6])> {
         let (a2, b2) = (s.a * s.a, s.b * s.b);
-        let (q1, q2, q3) = (
-            (2.0 * a2 - b2) / 3.0,
-            (2.0 * b2 - a2) / 3.0,
-            -(a2 + b2) / 3.0,
-        );
+        let (q1, q2, q3) = s.local_quadrupole();
         let n = s.e1.cross(&s.e2);
         let m =
             |i: usize, j: usize| q1 * s.e1[i] * s.e1[j] + q2 * s.e2[i] * s.e2[j] + q3 * n[i] * n[j];
@@ -208,7 +399,7 @@ impl Kernel for PatchKernel {
 
     #[inline]
     fn potential(&self, s: &Patch, p: &Point3<f64>) -> f64 {
-        let d = p - s.center;
+        let d = p - s.centroid();
         let d2 = d.norm_squared();
         match self.zone(s, d2) {
             2 => 1.0 / d2.sqrt(),
@@ -222,7 +413,7 @@ impl Kernel for PatchKernel {
 
     #[inline]
     fn potential_and_field(&self, s: &Patch, p: &Point3<f64>) -> (f64, Vector3<f64>) {
-        let d = p - s.center;
+        let d = p - s.centroid();
         let d2 = d.norm_squared();
         let point = |d: Vector3<f64>| {
             let inv = 1.0 / d.norm();
@@ -288,12 +479,18 @@ fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
         // centre, but inside the metal: at most 0.45 t, so the two faces' charges stay apart.
         let setback =
             |a: f64, b: f64| (disc.setback_ratio * 2.0 * a.min(b)).min(0.45 * p.thickness);
-        let point = |center: Point3<f64>| Patch {
-            center,
-            e1,
-            e2,
-            a: 0.0,
-            b: 0.0,
+        let point = |center: Point3<f64>| Patch::uniform(center, e1, e2, 0.0, 0.0);
+        // Edge profile toward a cell's side that lies on the plate edge (cuts run over [−1, 1]);
+        // a cell spanning the whole side stays uniform.
+        let edge_sing = |w: &[f64]| -> i8 {
+            if !disc.edge_profile {
+                return 0;
+            }
+            match (w[0] <= -1.0 + 1e-12, w[1] >= 1.0 - 1e-12) {
+                (true, false) => -1,
+                (false, true) => 1,
+                _ => 0,
+            }
         };
         let sheets: &[f64] = if disc.box_faces { &[-1.0, 1.0] } else { &[0.0] };
         for &sheet in sheets {
@@ -313,11 +510,9 @@ fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
                         out.collocation.push(col);
                     } else {
                         out.sources.push(Patch {
-                            center,
-                            e1,
-                            e2,
-                            a,
-                            b,
+                            sing: [edge_sing(wu), edge_sing(wv)],
+                            delta: [EDGE_DELTA * p.thickness; 2],
+                            ..Patch::uniform(center, e1, e2, a, b)
                         });
                         out.collocation.push(center);
                     }
@@ -348,11 +543,9 @@ fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
                                 point(center - across * (side * setback(a, rim_b)))
                             } else {
                                 Patch {
-                                    center,
-                                    e1: along,
-                                    e2: n,
-                                    a,
-                                    b: rim_b,
+                                    sing: [edge_sing(w), if disc.edge_profile { 2 } else { 0 }],
+                                    delta: [EDGE_DELTA * p.thickness, RIM_DELTA * p.thickness],
+                                    ..Patch::uniform(center, along, n, a, rim_b)
                                 }
                             });
                             out.collocation.push(center);
@@ -396,13 +589,7 @@ mod tests {
     /// the closed form agrees to 1e-3 (the quadrature's own error) near and on the patch plane.
     #[test]
     fn closed_form_matches_quadrature() {
-        let s = Patch {
-            center: Point3::origin(),
-            e1: Vector3::x(),
-            e2: Vector3::y(),
-            a: 1.0,
-            b: 0.5,
-        };
+        let s = Patch::uniform(Point3::origin(), Vector3::x(), Vector3::y(), 1.0, 0.5);
         for p in [
             Point3::new(0.3, 0.2, 0.4),
             Point3::new(1.5, 0.2, 0.0),
@@ -432,13 +619,7 @@ mod tests {
     /// for a long thin rim patch (the worst case, along its length: (a/d)⁴ ≈ 1 %).
     #[test]
     fn quadrupole_zone_is_accurate() {
-        let s = Patch {
-            center: Point3::origin(),
-            e1: Vector3::x(),
-            e2: Vector3::z(),
-            a: 2.5,
-            b: 0.05,
-        };
+        let s = Patch::uniform(Point3::origin(), Vector3::x(), Vector3::z(), 2.5, 0.05);
         let diag = 2.0 * (s.a * s.a + s.b * s.b).sqrt();
         for dir in [
             Vector3::new(1.0, 0.2, 0.1),
@@ -464,20 +645,20 @@ mod tests {
     fn global_frame_quadrupole_matches_closed_form() {
         let k = PatchKernel { far_ratio: 4.0 };
         let patches = [
-            Patch {
-                center: Point3::new(1.0, -2.0, 15.0),
-                e1: Vector3::x(),
-                e2: Vector3::y(),
-                a: 2.5,
-                b: 2.5,
-            },
-            Patch {
-                center: Point3::new(5.0, 0.0, 15.0),
-                e1: Vector3::y(),
-                e2: Vector3::z(),
-                a: 2.5,
-                b: 0.1,
-            },
+            Patch::uniform(
+                Point3::new(1.0, -2.0, 15.0),
+                Vector3::x(),
+                Vector3::y(),
+                2.5,
+                2.5,
+            ),
+            Patch::uniform(
+                Point3::new(5.0, 0.0, 15.0),
+                Vector3::y(),
+                Vector3::z(),
+                2.5,
+                0.1,
+            ),
         ];
         for s in patches {
             let (mid2, q) = k.quadrupole_zone(&s).unwrap();
@@ -494,6 +675,87 @@ mod tests {
                 assert!(
                     (phi - exact_phi).abs() < 5e-3 * exact_phi,
                     "{phi} vs {exact_phi}"
+                );
+                assert!(
+                    (e - exact_e).norm() < 1.5e-2 * exact_e.norm(),
+                    "{dir:?}: {e:?} vs {exact_e:?}"
+                );
+            }
+        }
+    }
+
+    /// The edge-profiled patch: sub-strip charges sum to 1, its centroid sits toward the
+    /// edge, and at the zones' inner edge (1.5 diagonals from the centroid) the point +
+    /// quadrupole form about the centroid agrees with the sub-strip closed form within 1.5 % of
+    /// the field and 0.5 % of the potential, the bounds used for uniform patches (the
+    /// one-sided density has an octupole, but it stays below those bounds here).
+    #[test]
+    fn profiled_patch_moments_match_closed_form() {
+        for sing in [-1i8, 1, 2] {
+            let (st, n) = strips(2.5, sing, 1.0);
+            let total: f64 = st[..n].iter().map(|s| s[2]).sum();
+            assert!((total - 1.0).abs() < 1e-12, "{sing}: {total}");
+            let width: f64 = st[..n].iter().map(|s| 2.0 * s[1]).sum();
+            assert!((width - 5.0).abs() < 1e-12, "{sing}: {width}");
+        }
+        let k = PatchKernel { far_ratio: 4.0 };
+        let patches = [
+            Patch {
+                sing: [1, -1],
+                delta: [1.0, 1.0],
+                ..Patch::uniform(
+                    Point3::new(2.5, -2.5, 15.1),
+                    Vector3::x(),
+                    Vector3::y(),
+                    2.5,
+                    2.5,
+                )
+            },
+            Patch {
+                sing: [1, 2],
+                delta: [1.0, 0.001],
+                ..Patch::uniform(
+                    Point3::new(5.0, 2.5, 15.0),
+                    Vector3::y(),
+                    Vector3::z(),
+                    2.5,
+                    0.1,
+                )
+            },
+        ];
+        for s in patches {
+            // The summation by parts equals the plain sum over the sub-strip rectangles.
+            let (su, nu) = strips(s.a, s.sing[0], s.delta[0]);
+            let (sv, nv) = strips(s.b, s.sing[1], s.delta[1]);
+            for (x, y, z) in [(0.3, -0.2, 0.1), (2.4, 0.0, 0.0), (-4.0, 1.0, 0.5)] {
+                let mut sum = 0.0;
+                for pu in &su[..nu] {
+                    for pv in &sv[..nv] {
+                        sum += pu[2]
+                            * pv[2]
+                            * PatchKernel::rect_potential(pu[1], pv[1], x - pu[0], y - pv[0], z);
+                    }
+                }
+                let vf = PatchKernel::near_potential(&s, x, y, z);
+                assert!((vf - sum).abs() < 1e-12 * sum, "{vf} vs {sum}");
+            }
+            let c = s.centroid();
+            assert!((c - s.center).dot(&s.e1) > 0.0, "centroid toward the edge");
+            let (mid2, q) = k.quadrupole_zone(&s).unwrap();
+            for dir in [
+                Vector3::new(0.0, 0.0, -1.0),
+                Vector3::new(1.0, 0.3, -0.4),
+                Vector3::new(-0.2, 1.0, 0.5),
+                Vector3::new(-1.0, -0.2, -0.5),
+            ] {
+                let d = dir.normalize() * (mid2.sqrt() * 1.0001);
+                let (phi, e) = super::super::csm::point_quadrupole(&q, &d, d.norm_squared());
+                let (x, y, z) = PatchKernel::local(&s, &(c + d));
+                let exact_phi = PatchKernel::near_potential(&s, x, y, z);
+                let exact_e = PatchKernel::near_field(&s, x, y, z);
+                assert!(
+                    (phi - exact_phi).abs() < 5e-3 * exact_phi,
+                    "{dir:?}: {phi} vs {exact_phi}"
                 );
                 assert!(
                     (e - exact_e).norm() < 1.5e-2 * exact_e.norm(),

@@ -252,6 +252,11 @@ pub struct Discretisation {
     /// the patch's shorter side, capped inside the 0.2 mm plate) instead of uniform patches.
     /// Kept for comparison: on thin plates it fails the boundary condition (VALIDATION.md).
     pub point_charges: bool,
+    /// 3-D: patches touching a plate edge carry a density that follows the thin-plate edge
+    /// profile, ∝ (d + 5t)^(-1/2) at distance d from the edge, and rims one ∝ (h − |x| +
+    /// 0.005t)^(-1/3) across the thickness, instead of uniform ones. Same unknowns, ~3× the
+    /// boundary accuracy and ~2× the field accuracy at the gel, ~10× the set-up (VALIDATION.md).
+    pub edge_profile: bool,
 }
 
 impl Default for Discretisation {
@@ -266,6 +271,7 @@ impl Default for Discretisation {
             box_faces: true,
             far_ratio: 4.0,
             point_charges: false,
+            edge_profile: false,
         }
     }
 }
