@@ -1,6 +1,6 @@
 //! Field solver speed (issue "[field]", item 2): factorising the 4 × 4 matrix at the default
 //! discretisation, and the current density at 1,000 points for a new voltage pattern (also
-//! reported as points/s for the 16-electrode matrix).
+//! reported as points/s for the 16-electrode matrix); the same with `edge_profile`.
 //! `cargo bench --bench field`; numbers in docs/PERFORMANCE.md.
 
 use std::hint::black_box;
@@ -56,6 +56,35 @@ fn bench(c: &mut Criterion) {
                 })
                 .collect();
             let f = sys.with_pattern(&pattern).unwrap();
+            black_box(f.try_sample_many(&points).unwrap())
+        })
+    });
+    group.finish();
+
+    // The same two operations with the edge-profile basis (same 256 unknowns, VALIDATION.md).
+    let prof = Discretisation {
+        edge_profile: true,
+        ..Discretisation::default()
+    };
+    c.bench_function("field/setup_4x4_matrix_edge_profile", |b| {
+        b.iter(|| Csm3d::plates(black_box(layout.clone()), &prof, ImagePlanes::none()).unwrap())
+    });
+    let sys_p = Csm3d::plates(layout.clone(), &prof, ImagePlanes::none()).unwrap();
+    let mut group = c.benchmark_group("field");
+    group.throughput(Throughput::Elements(points.len() as u64));
+    group.bench_function("pattern_1000_points_edge_profile", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            let pattern: Vec<Potential> = (0..16)
+                .map(|e| {
+                    Potential::Fixed(if (e / 4 + k as usize) % 2 == 0 {
+                        10.0
+                    } else {
+                        -10.0
+                    })
+                })
+                .collect();
+            let f = sys_p.with_pattern(&pattern).unwrap();
             black_box(f.try_sample_many(&points).unwrap())
         })
     });

@@ -48,11 +48,13 @@ pub struct Patch {
 /// Sub-strips per profiled axis; the profile is integrated exactly over each.
 const SUB: usize = 6;
 
-/// Regularisation of the face (and along-rim) edge profile (d + δ)^(-1/2), in plate
-/// thicknesses. Chosen by the boundary error of the 4 × 4 matrix (VALIDATION.md): 0.5 t to
-/// 50 t were tried; a sharper profile overloads the middle of each side, a gentler one
-/// underloads the plate corners.
-const EDGE_DELTA: f64 = 5.0;
+/// Regularisation of the face (and along-rim) edge profile (d + δ)^(-1/2), as a fraction of
+/// the cell's width along that axis (1 mm = 5 t for the default 5 mm cells). Chosen by the
+/// boundary error of the 4 × 4 matrix (VALIDATION.md): 0.05 t to 50 t were tried at 5 mm
+/// cells; a sharper profile overloads the middle of each side, a gentler one underloads the
+/// plate corners. A fixed δ instead of a cell-relative one let the corner error grow under
+/// refinement (11.9 % at 3.34 mm cells, 14.2 % with one edge level, against 8.3 % and 8.6 %).
+const EDGE_DELTA: f64 = 0.2;
 
 /// Regularisation of the rim's profile across the thickness, (h − |x| + δ)^(-1/3) toward both
 /// 90° box edges, in plate thicknesses.
@@ -511,7 +513,7 @@ fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
                     } else {
                         out.sources.push(Patch {
                             sing: [edge_sing(wu), edge_sing(wv)],
-                            delta: [EDGE_DELTA * p.thickness; 2],
+                            delta: [EDGE_DELTA * 2.0 * a, EDGE_DELTA * 2.0 * b],
                             ..Patch::uniform(center, e1, e2, a, b)
                         });
                         out.collocation.push(center);
@@ -544,7 +546,7 @@ fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
                             } else {
                                 Patch {
                                     sing: [edge_sing(w), if disc.edge_profile { 2 } else { 0 }],
-                                    delta: [EDGE_DELTA * p.thickness, RIM_DELTA * p.thickness],
+                                    delta: [EDGE_DELTA * 2.0 * a, RIM_DELTA * p.thickness],
                                     ..Patch::uniform(center, along, n, a, rim_b)
                                 }
                             });

@@ -253,7 +253,7 @@ pub struct Discretisation {
     /// Kept for comparison: on thin plates it fails the boundary condition (VALIDATION.md).
     pub point_charges: bool,
     /// 3-D: patches touching a plate edge carry a density that follows the thin-plate edge
-    /// profile, ∝ (d + 5t)^(-1/2) at distance d from the edge, and rims one ∝ (h − |x| +
+    /// profile, ∝ (d + δ)^(-1/2) at distance d from the edge (δ = 0.2 × the cell width), and rims one ∝ (h − |x| +
     /// 0.005t)^(-1/3) across the thickness, instead of uniform ones. Same unknowns, ~3× the
     /// boundary accuracy and ~2× the field accuracy at the gel, ~10× the set-up (VALIDATION.md).
     pub edge_profile: bool,
