@@ -115,7 +115,8 @@ fn boundary_condition_2d_within_1_percent() {
 /// Reference: φ = V on the plate. The 3-D patches are collocated at their centres; between
 /// them, on the plate's face, the error is largest next to the rim, where the surface charge is
 /// singular and constant patches cannot follow it. The 3-D default is tuned for the field at
-/// the gel, not on the plate (VALIDATION.md: ~13 % of |V| between patches at the default).
+/// the gel, not on the plate (VALIDATION.md: 13 % of |V| inside the faces, 32 % at the plate
+/// corners at the default; the issue's 1 % is not met in 3-D).
 /// Here: at patch corners and mid-edges away from the rim of the 4 × 4 checkerboard the error
 /// shrinks under refinement and is within 2.5 % of |V| at 2.5 mm patches with two edge levels.
 #[test]
@@ -150,6 +151,82 @@ fn boundary_condition_3d_interior_converges() {
     assert!(
         fine <= 0.025 * 10.0,
         "3-D interior boundary error {fine} V > 2.5 % of 10 V"
+    );
+}
+
+/// Reference: φ = V on the plate, test points at every patch corner and mid-edge of the upper
+/// faces (between the collocation points at the patch centres, including the points on the
+/// plate edges and the plate corners, where the charge is singular). At the default's 256
+/// unknowns the edge-profile basis (face patches ∝ (d + 1 mm)^(-1/2) toward the plate edge, rims
+/// ∝ (h − |x| + δ)^(-1/3) across the thickness) must halve the worst error of uniform patches
+/// and bring the face interior within 3 % of |V| (VALIDATION.md measures 31.6 % → 10.3 % worst,
+/// 12.9 % → 2.6 % interior). The issue's 1 % is still not met; it is not the default.
+#[test]
+fn edge_profile_lowers_3d_boundary_error() {
+    let errors = |d: Discretisation| {
+        let sys = Csm3d::plates(matrix_4x4(15.0), &d, ImagePlanes::none()).unwrap();
+        let f = sys.with_pattern(&checkerboard()).unwrap();
+        let v = f.electrode_potentials().to_vec();
+        let layout = sys.layout();
+        let (mut worst, mut interior): (f64, f64) = (0.0, 0.0);
+        for (e, p) in &sys.discretised().test_points {
+            let plate = layout.electrodes[*e].as_plate();
+            let d = p - plate.center;
+            let err = (f.try_potential(p).unwrap() - v[*e]).abs();
+            worst = worst.max(err);
+            let on_rim = (d.x.abs() - plate.half_u.norm()).abs() < 1e-9
+                || (d.y.abs() - plate.half_v.norm()).abs() < 1e-9;
+            if !on_rim {
+                interior = interior.max(err);
+            }
+        }
+        (worst, interior)
+    };
+    let (uniform, _) = errors(Discretisation::default());
+    let (worst, interior) = errors(Discretisation {
+        edge_profile: true,
+        ..Discretisation::default()
+    });
+    assert!(
+        worst < 0.5 * uniform,
+        "edge profile {worst} V vs uniform {uniform} V"
+    );
+    assert!(
+        interior <= 0.03 * 10.0,
+        "interior error {interior} V > 3 % of 10 V"
+    );
+}
+
+/// Reference: φ = V on the plate (the book's boundary condition, SPEC 4.2). The issue asks for
+/// point charges set back from the patch centres; a 0.2 mm plate cannot hold the set-back they
+/// need (the ripple between points of spacing h at depth s is ~exp(−2πs/h), and s < t/2). At the
+/// default's 256 unknowns, set-back 1.2 × the patch side capped at 0.45 t, the largest error at
+/// patch corners and mid-edges of the upper faces is compared with the uniform patches':
+/// the points must be worse than the patches by at least 2× (VALIDATION.md measures 95 % vs
+/// 32 %), which is why the patches are the default.
+#[test]
+fn set_back_point_charges_fail_on_thin_plates() {
+    let patches = Csm3d::plates(
+        matrix_4x4(15.0),
+        &Discretisation::default(),
+        ImagePlanes::none(),
+    )
+    .unwrap();
+    let points = Csm3d::plates(
+        matrix_4x4(15.0),
+        &Discretisation {
+            point_charges: true,
+            ..Discretisation::default()
+        },
+        ImagePlanes::none(),
+    )
+    .unwrap();
+    assert_eq!(points.unknowns(), patches.unknowns());
+    let on_patches = boundary_error(&patches, &checkerboard());
+    let on_points = boundary_error(&points, &checkerboard());
+    assert!(
+        on_points > 2.0 * on_patches && on_points > 0.5 * 10.0,
+        "set-back points {on_points} V, patches {on_patches} V"
     );
 }
 
