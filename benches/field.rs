@@ -1,6 +1,7 @@
 //! Field solver speed (issue "[field]", item 2): factorising the 4 × 4 matrix at the default
 //! discretisation, and the current density at 1,000 points for a new voltage pattern (also
-//! reported as points/s for the 16-electrode matrix); the same with `edge_profile`.
+//! reported as points/s for the 16-electrode matrix); the same with the uniform patches the
+//! default's edge-profile basis replaced.
 //! `cargo bench --bench field`; numbers in docs/PERFORMANCE.md.
 
 use std::hint::black_box;
@@ -25,13 +26,24 @@ fn matrix_4x4() -> Layout {
 }
 
 fn bench(c: &mut Criterion) {
+    // The default (edge-profile patches) and the uniform patches it replaced, same 256 unknowns
+    // (VALIDATION.md has the accuracy of each).
+    bench_discretisation(c, "", &Discretisation::default());
+    let uniform = Discretisation {
+        edge_profile: false,
+        ..Discretisation::default()
+    };
+    bench_discretisation(c, "_uniform_patches", &uniform);
+}
+
+/// Set-up of the matrix, then a new pattern and the current density at 1,000 points.
+fn bench_discretisation(c: &mut Criterion, suffix: &str, disc: &Discretisation) {
     let layout = matrix_4x4();
-    let disc = Discretisation::default();
-    c.bench_function("field/setup_4x4_matrix", |b| {
-        b.iter(|| Csm3d::plates(black_box(layout.clone()), &disc, ImagePlanes::none()).unwrap())
+    c.bench_function(&format!("field/setup_4x4_matrix{suffix}"), |b| {
+        b.iter(|| Csm3d::plates(black_box(layout.clone()), disc, ImagePlanes::none()).unwrap())
     });
 
-    let sys = Csm3d::plates(layout.clone(), &disc, ImagePlanes::none()).unwrap();
+    let sys = Csm3d::plates(layout.clone(), disc, ImagePlanes::none()).unwrap();
     // A 40 × 25 grid on the gel plane 1 mm above the floor, 14 mm below the electrodes.
     let points: Vec<Point3<f64>> = (0..40)
         .flat_map(|i| {
@@ -42,7 +54,7 @@ fn bench(c: &mut Criterion) {
     // Throughput in points/s: the figure the lattice model pays per surface face evaluation.
     let mut group = c.benchmark_group("field");
     group.throughput(Throughput::Elements(points.len() as u64));
-    group.bench_function("pattern_1000_points", |b| {
+    group.bench_function(format!("pattern_1000_points{suffix}"), |b| {
         b.iter(|| {
             // A different pattern every iteration: the north operator shifted by k.
             k = k.wrapping_add(1);
@@ -56,35 +68,6 @@ fn bench(c: &mut Criterion) {
                 })
                 .collect();
             let f = sys.with_pattern(&pattern).unwrap();
-            black_box(f.try_sample_many(&points).unwrap())
-        })
-    });
-    group.finish();
-
-    // The same two operations with the edge-profile basis (same 256 unknowns, VALIDATION.md).
-    let prof = Discretisation {
-        edge_profile: true,
-        ..Discretisation::default()
-    };
-    c.bench_function("field/setup_4x4_matrix_edge_profile", |b| {
-        b.iter(|| Csm3d::plates(black_box(layout.clone()), &prof, ImagePlanes::none()).unwrap())
-    });
-    let sys_p = Csm3d::plates(layout.clone(), &prof, ImagePlanes::none()).unwrap();
-    let mut group = c.benchmark_group("field");
-    group.throughput(Throughput::Elements(points.len() as u64));
-    group.bench_function("pattern_1000_points_edge_profile", |b| {
-        b.iter(|| {
-            k = k.wrapping_add(1);
-            let pattern: Vec<Potential> = (0..16)
-                .map(|e| {
-                    Potential::Fixed(if (e / 4 + k as usize) % 2 == 0 {
-                        10.0
-                    } else {
-                        -10.0
-                    })
-                })
-                .collect();
-            let f = sys_p.with_pattern(&pattern).unwrap();
             black_box(f.try_sample_many(&points).unwrap())
         })
     });

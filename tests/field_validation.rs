@@ -138,11 +138,11 @@ fn boundary_condition_3d_interior_converges() {
         }
         worst
     };
-    let coarse = interior_error(Discretisation::default());
+    let coarse = interior_error(uniform_patches());
     let fine = interior_error(Discretisation {
         patch_size: 2.5,
         edge_levels: 2,
-        ..Discretisation::default()
+        ..uniform_patches()
     });
     assert!(
         fine < 0.5 * coarse,
@@ -160,7 +160,7 @@ fn boundary_condition_3d_interior_converges() {
 /// unknowns the edge-profile basis (face patches ∝ (d + 1 mm)^(-1/2) toward the plate edge, rims
 /// ∝ (h − |x| + δ)^(-1/3) across the thickness) must halve the worst error of uniform patches
 /// and bring the face interior within 3 % of |V| (VALIDATION.md measures 31.6 % → 10.3 % worst,
-/// 12.9 % → 2.6 % interior). The 1 % is still not met; it is not the default.
+/// 12.9 % → 2.6 % interior), which is why it is the default. The 1 % is still not met.
 #[test]
 fn edge_profile_lowers_3d_boundary_error() {
     let errors = |d: Discretisation| {
@@ -182,11 +182,11 @@ fn edge_profile_lowers_3d_boundary_error() {
         }
         (worst, interior)
     };
-    let (uniform, _) = errors(Discretisation::default());
-    let (worst, interior) = errors(Discretisation {
-        edge_profile: true,
+    let (uniform, _) = errors(Discretisation {
+        edge_profile: false,
         ..Discretisation::default()
     });
+    let (worst, interior) = errors(Discretisation::default());
     assert!(
         worst < 0.5 * uniform,
         "edge profile {worst} V vs uniform {uniform} V"
@@ -203,20 +203,15 @@ fn edge_profile_lowers_3d_boundary_error() {
 /// default's 256 unknowns, set-back 1.2 × the patch side capped at 0.45 t, the largest error at
 /// patch corners and mid-edges of the upper faces is compared with the uniform patches':
 /// the points must be worse than the patches by at least 2× (VALIDATION.md measures 95 % vs
-/// 32 %), which is why the patches are the default.
+/// 32 %), which is why the patches are the method.
 #[test]
 fn set_back_point_charges_fail_on_thin_plates() {
-    let patches = Csm3d::plates(
-        matrix_4x4(15.0),
-        &Discretisation::default(),
-        ImagePlanes::none(),
-    )
-    .unwrap();
+    let patches = Csm3d::plates(matrix_4x4(15.0), &uniform_patches(), ImagePlanes::none()).unwrap();
     let points = Csm3d::plates(
         matrix_4x4(15.0),
         &Discretisation {
             point_charges: true,
-            ..Discretisation::default()
+            ..uniform_patches()
         },
         ImagePlanes::none(),
     )
@@ -773,4 +768,14 @@ fn bad_image_planes_are_rejected() {
         err.to_string(),
         "bad image planes: electrode E11 reaches down to z = 14.9 mm, at or below the floor (z = 16)"
     );
+}
+
+/// The default's 256 unknowns as uniformly charged patches (the 3-D default before the
+/// edge-profile basis; the tests above document that basis's convergence and its comparison with
+/// set-back point charges).
+fn uniform_patches() -> Discretisation {
+    Discretisation {
+        edge_profile: false,
+        ..Discretisation::default()
+    }
 }

@@ -255,7 +255,8 @@ pub struct Discretisation {
     /// 3-D: patches touching a plate edge carry a density that follows the thin-plate edge
     /// profile, ∝ (d + δ)^(-1/2) at distance d from the edge (δ = 0.2 × the cell width), and rims one ∝ (h − |x| +
     /// 0.005t)^(-1/3) across the thickness, instead of uniform ones. Same unknowns, ~3× the
-    /// boundary accuracy and ~2× the field accuracy at the gel, ~10× the set-up (VALIDATION.md).
+    /// boundary accuracy and ~2× the field accuracy at the gel, ~10× the set-up (VALIDATION.md);
+    /// the default since 2026-12-14 (set-up ~30 ms for the 4 × 4 matrix, within its 50 ms).
     pub edge_profile: bool,
 }
 
@@ -271,7 +272,7 @@ impl Default for Discretisation {
             box_faces: true,
             far_ratio: 4.0,
             point_charges: false,
-            edge_profile: false,
+            edge_profile: true,
         }
     }
 }
