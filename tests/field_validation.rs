@@ -112,34 +112,41 @@ fn boundary_condition_2d_within_1_percent() {
     }
 }
 
+/// Largest |φ − V| over the 4 × 4 checkerboard's test points (every patch corner and mid-edge
+/// of the upper faces, between the collocation points at the patch centres), V: everywhere, and
+/// away from the rim (the plate edges, where the surface charge is singular).
+fn plate_errors_3d(d: &Discretisation) -> (f64, f64) {
+    let sys = Csm3d::plates(matrix_4x4(15.0), d, ImagePlanes::none()).unwrap();
+    let f = sys.with_pattern(&checkerboard()).unwrap();
+    let v = f.electrode_potentials().to_vec();
+    let layout = sys.layout();
+    let (mut worst, mut interior): (f64, f64) = (0.0, 0.0);
+    for (e, p) in &sys.discretised().test_points {
+        let plate = layout.electrodes[*e].as_plate();
+        let d = p - plate.center;
+        let err = (f.try_potential(p).unwrap() - v[*e]).abs();
+        worst = worst.max(err);
+        let on_rim = (d.x.abs() - plate.half_u.norm()).abs() < 1e-9
+            || (d.y.abs() - plate.half_v.norm()).abs() < 1e-9;
+        if !on_rim {
+            interior = interior.max(err);
+        }
+    }
+    (worst, interior)
+}
+
 /// Reference: φ = V on the plate. The 3-D patches are collocated at their centres; between
 /// them, on the plate's face, the error is largest next to the rim, where the surface charge is
-/// singular and constant patches cannot follow it. The 3-D default is tuned for the field at
-/// the gel, not on the plate (VALIDATION.md: 13 % of |V| inside the faces, 32 % at the plate
-/// corners at the default; the 1 % is not met in 3-D).
-/// Here: at patch corners and mid-edges away from the rim of the 4 × 4 checkerboard the error
-/// shrinks under refinement and is within 2.5 % of |V| at 2.5 mm patches with two edge levels.
+/// singular and uniformly charged patches cannot follow it (VALIDATION.md: 13 % of |V| inside
+/// the faces, 32 % at the plate corners with uniform patches at the default size; the issue's
+/// 1 % is not met in 3-D).
+/// Here, for uniform patches: at patch corners and mid-edges away from the rim of the 4 × 4
+/// checkerboard the error shrinks under refinement and is within 2.5 % of |V| at 2.5 mm patches
+/// with two edge levels.
 #[test]
 fn boundary_condition_3d_interior_converges() {
-    let interior_error = |d: Discretisation| {
-        let sys = Csm3d::plates(matrix_4x4(15.0), &d, ImagePlanes::none()).unwrap();
-        let f = sys.with_pattern(&checkerboard()).unwrap();
-        let v = f.electrode_potentials().to_vec();
-        let layout = sys.layout();
-        let mut worst: f64 = 0.0;
-        for (e, p) in &sys.discretised().test_points {
-            let plate = layout.electrodes[*e].as_plate();
-            let d = p - plate.center;
-            let on_rim = (d.x.abs() - plate.half_u.norm()).abs() < 1e-9
-                || (d.y.abs() - plate.half_v.norm()).abs() < 1e-9;
-            if !on_rim {
-                worst = worst.max((f.try_potential(p).unwrap() - v[*e]).abs());
-            }
-        }
-        worst
-    };
-    let coarse = interior_error(uniform_patches());
-    let fine = interior_error(Discretisation {
+    let (_, coarse) = plate_errors_3d(&uniform_patches());
+    let (_, fine) = plate_errors_3d(&Discretisation {
         patch_size: 2.5,
         edge_levels: 2,
         ..uniform_patches()
@@ -163,30 +170,8 @@ fn boundary_condition_3d_interior_converges() {
 /// 12.9 % → 2.6 % interior), which is why it is the default. The 1 % is still not met.
 #[test]
 fn edge_profile_lowers_3d_boundary_error() {
-    let errors = |d: Discretisation| {
-        let sys = Csm3d::plates(matrix_4x4(15.0), &d, ImagePlanes::none()).unwrap();
-        let f = sys.with_pattern(&checkerboard()).unwrap();
-        let v = f.electrode_potentials().to_vec();
-        let layout = sys.layout();
-        let (mut worst, mut interior): (f64, f64) = (0.0, 0.0);
-        for (e, p) in &sys.discretised().test_points {
-            let plate = layout.electrodes[*e].as_plate();
-            let d = p - plate.center;
-            let err = (f.try_potential(p).unwrap() - v[*e]).abs();
-            worst = worst.max(err);
-            let on_rim = (d.x.abs() - plate.half_u.norm()).abs() < 1e-9
-                || (d.y.abs() - plate.half_v.norm()).abs() < 1e-9;
-            if !on_rim {
-                interior = interior.max(err);
-            }
-        }
-        (worst, interior)
-    };
-    let (uniform, _) = errors(Discretisation {
-        edge_profile: false,
-        ..Discretisation::default()
-    });
-    let (worst, interior) = errors(Discretisation::default());
+    let (uniform, _) = plate_errors_3d(&uniform_patches());
+    let (worst, interior) = plate_errors_3d(&Discretisation::default());
     assert!(
         worst < 0.5 * uniform,
         "edge profile {worst} V vs uniform {uniform} V"
