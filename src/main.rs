@@ -128,6 +128,24 @@ enum Command {
         #[command(flatten)]
         set: SetArgs,
     },
+    /// Calibrate one parameter of DESIGN from one observation: the value of --param for which
+    /// an observable takes the observed value at the observed time (e.g. the solution's
+    /// conductivity from the starfish's centre height after its 40 s preparation).
+    Calibrate {
+        design: PathBuf,
+        /// Dotted path of a positive number, e.g. solution.conductivity
+        #[arg(long)]
+        param: String,
+        /// The observation OBSERVABLE@TIME=VALUE, e.g. center_height@40=6 (s, and the
+        /// observable's unit: mm or rad)
+        #[arg(long)]
+        observe: String,
+        /// Output folder for calibration.json.
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        set: SetArgs,
+    },
     /// Identify adsorption a and dissociation d from an observed tip time series.
     Fit {
         /// CSV with header t,tip_angle or t,tip_x,tip_y
@@ -197,6 +215,13 @@ fn main() -> ExitCode {
             out,
             set,
         } => cmd_sweep(&design, &param, &values, &out, &set, quiet),
+        Command::Calibrate {
+            design,
+            param,
+            observe,
+            out,
+            set,
+        } => cmd_calibrate(&design, &param, &observe, &out, &set, quiet),
         Command::Fit {
             obs,
             design,
@@ -577,6 +602,62 @@ fn cmd_sweep(
         print!("{table}");
     }
     files.add("sweep.csv", table.into_bytes());
+    write(&files, out, quiet)
+}
+
+fn cmd_calibrate(
+    path: &Path,
+    param: &str,
+    observe: &str,
+    out: &Path,
+    set: &SetArgs,
+    quiet: bool,
+) -> CmdResult {
+    use gelcad::sim::calibrate::{self, CalibrationError, Target};
+    let target =
+        Target::parse(observe).map_err(|e| Failure::Input(format!("error: --observe {e}")))?;
+    let base = overrides(set)?;
+    let load = |extra: &[design::Override]| -> Result<LoadedDesign, String> {
+        let all: Vec<design::Override> = base.iter().chain(extra).cloned().collect();
+        design::load_file(path, &all).map_err(|e| e.to_string())
+    };
+    let bar = progress(quiet);
+    let c = calibrate::calibrate(&load, param, &target, bar.as_ref()).map_err(|e| match e {
+        CalibrationError::Input(m) => Failure::Input(format!("error: {m}")),
+        CalibrationError::Run(m) | CalibrationError::OutOfReach(m) => {
+            Failure::Run(format!("error: gelcad calibrate {}: {m}", path.display()))
+        }
+    })?;
+    if !quiet {
+        eprintln!(
+            "{}: {} = {:.4} (was {}) gives {} = {} at {} s; {:.2} % of {} per 1 % of the observation; {} runs",
+            c.design,
+            c.parameter,
+            c.value,
+            c.start,
+            c.target.observable,
+            c.target.value,
+            c.target.time,
+            100.0 * c.relative_change_per_percent,
+            c.parameter,
+            c.trials.len()
+        );
+        if c.crossings > 1 {
+            eprintln!(
+                "  note: {} intervals of the map cross the observation; the one nearest the design's value was taken (calibration.json lists every run)",
+                c.crossings
+            );
+        }
+        for j in &c.jumps {
+            eprintln!(
+                "  note: skipped a jump of {} across {j}",
+                c.target.observable
+            );
+        }
+    }
+    let mut files = Artifacts::new();
+    let json = serde_json::to_string_pretty(&c).map_err(|e| Failure::Run(format!("error: {e}")))?;
+    files.add("calibration.json", (json + "\n").into_bytes());
     write(&files, out, quiet)
 }
 

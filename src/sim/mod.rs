@@ -9,6 +9,8 @@ use serde::Serialize;
 use crate::design::{Design, Electrodes, Fixture, LoadedDesign, ModelChoice, Placement};
 use crate::field::DesignField;
 
+pub mod calibrate;
+
 /// The mechanical models gelcad has (names fixed: they appear in design files and results).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
