@@ -306,8 +306,12 @@ fn finish(
 
 /// The design's value at `parameter`, read from the resolved design.
 fn current_value(loaded: &LoadedDesign, parameter: &str) -> Result<f64, CalibrationError> {
-    let json = serde_json::to_value(&loaded.design)
+    let mut json = serde_json::to_value(&loaded.design)
         .map_err(|e| CalibrationError::Input(format!("cannot read the design: {e}")))?;
+    // `[material]` holds only what the file overrides; the preset fills in the rest.
+    if let Ok(material) = serde_json::to_value(loaded.material) {
+        json["material"] = material;
+    }
     let probe = Override::parse(&format!("{parameter}=1"))
         .map_err(|e| CalibrationError::Input(e.to_string()))?;
     let mut node = &json;
