@@ -164,10 +164,14 @@ pub struct Observables {
     pub curvature: [f64; 2],
     /// Principal curvatures of the same fit, largest first, 1/mm.
     pub principal_curvatures: [f64; 2],
+    /// Mean over the body's columns of the cosine between the column's thickness direction
+    /// (bottom → top particle) and the gel's initial top normal: 1 as placed, ~0 for a closed
+    /// hairpin or a body on its side, −1 upside down (SPEC 6.3's turning over).
+    pub orientation: f64,
 }
 
 impl Observables {
-    pub fn named(&self) -> [(&'static str, f64); 12] {
+    pub fn named(&self) -> [(&'static str, f64); 13] {
         [
             ("tip_x", self.tip.x),
             ("tip_y", self.tip.y),
@@ -181,6 +185,7 @@ impl Observables {
             ("curvature_y", self.curvature[1]),
             ("curvature_max", self.principal_curvatures[0]),
             ("curvature_min", self.principal_curvatures[1]),
+            ("orientation", self.orientation),
         ]
     }
 }
@@ -324,6 +329,14 @@ impl Probe {
             .collect();
         let (curvature, principal_curvatures) =
             quadric_curvatures(&mid, &self.axes[0], &self.axes[1], &self.normal);
+        let columns = x.len() / self.layers.max(1);
+        let cosines: f64 = x
+            .chunks(self.layers)
+            .map(|c| {
+                let d = c[c.len() - 1] - c[0];
+                d.dot(&self.normal) / d.norm().max(f64::MIN_POSITIVE)
+            })
+            .sum();
         Observables {
             tip,
             tip_angle: angle,
@@ -333,6 +346,7 @@ impl Probe {
             self_contacts: 0.0,
             curvature,
             principal_curvatures,
+            orientation: cosines / columns.max(1) as f64,
         }
     }
 }
@@ -716,6 +730,30 @@ mod tests {
             }
         }
         out
+    }
+
+    /// `orientation` by construction: 1 for the strip as placed, −1 turned upside down about its
+    /// length (a rigid half turn), 0 for a strip stood on its side (a quarter turn).
+    #[test]
+    fn orientation_follows_rigid_turns() {
+        let loaded = crate::design::load_bytes(
+            "free-a-minus",
+            include_str!("../../../designs/free-a-minus.toml").as_bytes(),
+            &[],
+        )
+        .unwrap();
+        let mut scene = Scene::new(&loaded).unwrap();
+        assert!((scene.observables(None).orientation - 1.0).abs() < 1e-12);
+        let x0 = scene.body.x.clone();
+        for (angle, expected) in [
+            (std::f64::consts::PI, -1.0),
+            (std::f64::consts::FRAC_PI_2, 0.0),
+        ] {
+            let turn = nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), angle);
+            scene.body.x = x0.iter().map(|p| turn * p).collect();
+            let o = scene.observables(None).orientation;
+            assert!((o - expected).abs() < 1e-9, "turned by {angle}: {o}");
+        }
     }
 
     #[test]
