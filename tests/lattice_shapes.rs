@@ -1,6 +1,7 @@
 //! The book's free-gel and plate scenes on the lattice model, each with a numeric criterion on
 //! its observables (issue [lattice] item 5): free-c faster than free-a, the -plus variants of b
-//! and d, wave beams b1a vs b1c, wave plates b and d, the cross plate.
+//! and d, wave beams b1a vs b1c, wave plates b and d, the cross plate, the width series under a
+//! heavier gel.
 //!
 //! References: the behaviour SPEC 4.3 and 5.1 report from the book, decided by comparison with a
 //! control that differs only in the feature the book names (the gel's distance, a flat face, a
@@ -318,5 +319,58 @@ fn cross_plate_domes_along_its_four_tentacles() {
     assert!(
         kx > 0.05 && (kx - ky).abs() < 0.05 * kx,
         "κx {kx:.4}, κy {ky:.4}"
+    );
+}
+
+#[test]
+fn a_heavier_gel_splits_the_width_series_into_hairpin_and_no_fold() {
+    // SPEC 5.1 "Widths": narrow beams fold into hairpins, wide ones into domes. In the lattice the
+    // mode is selected by the gel's net weight against its bending stiffness (the elastogravity
+    // length ℓ = (E h² / (12 Δρ g))^(1/3), 14.4 mm at the placeholder density 1.1 and 8.4 mm at
+    // 1.5): a beam wider than about ℓ bends across its width first and that locks it (SPEC 5.1's
+    // second-moment argument), a narrower one folds along its length. At the placeholder density
+    // width-10 folds like width-4 (docs/VALIDATION.md "Width series", open); this test pins the
+    // mechanism at density 1.5 (Δρ = 0.5 mg/mm³, inside SPEC 3.4's range 0 … 1.2), where the series
+    // splits between 6 and 8 mm. Criteria, L = 16 mm: width-10 never folds (ends > L/2 apart
+    // throughout), rises (centre > 3 mm) and is doubly convex when its centre first reaches 3 mm
+    // (both quadric curvatures > 0.02 /mm: a dome, not a cylinder); width-4 folds into the hairpin
+    // of `width_4_folds_into_a_hairpin…` (centre more than 0.35 L with ends < L/4). 60 s: width-4's
+    // legs meet at 40 s. Measured: width-10 ends at least 15.27 mm apart, centre 4.51 mm, κx 0.058,
+    // κy 0.153 /mm at 16.2 s; width-4 centre 6.57 mm with ends 3.99 mm apart at 39.6 s (highest
+    // 6.72 mm, ends down to 0.89 mm).
+    let length = 16.0;
+    let heavy = ["material.density=1.5", "program.step[0].duration=60"];
+    let wide = run("width-10", &heavy);
+    let (h, e) = (&wide.series["center_height"], &wide.series["end_to_end"]);
+    let closest = e.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(
+        closest > 0.5 * length,
+        "width-10 folded: ends {closest:.2} mm apart"
+    );
+    let highest = h.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    assert!(
+        highest > 3.0,
+        "width-10 did not rise: centre {highest:.2} mm"
+    );
+    let (kx, ky) = (
+        at_height(&wide, 3.0, "curvature_x"),
+        at_height(&wide, 3.0, "curvature_y"),
+    );
+    assert!(
+        kx > 0.02 && ky > 0.02,
+        "width-10 at 3 mm is not doubly convex: κx {kx:.4}, κy {ky:.4} /mm"
+    );
+    let narrow = run("width-4", &heavy);
+    let (h, e) = (
+        &narrow.series["center_height"],
+        &narrow.series["end_to_end"],
+    );
+    assert!(
+        h.iter()
+            .zip(e)
+            .any(|(&h, &e)| h > 0.35 * length && e < 0.25 * length),
+        "width-4 did not fold: centre up to {:.2} mm, ends down to {:.2} mm",
+        h.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+        e.iter().cloned().fold(f64::INFINITY, f64::min)
     );
 }
