@@ -31,6 +31,7 @@ use nalgebra::{Matrix3, Point3, Vector3};
 
 use super::contact::SelfContact;
 use super::envelope::{Envelope, reverse_cuthill_mckee};
+use super::world::{ContactPlane, World};
 use crate::geometry::mesh::{Mesh, SpringKind, cell_springs};
 
 /// Edge springs' share of a cell's stiffness (see the module comment).
@@ -54,111 +55,51 @@ pub struct Spring {
     pub rest: f64,
 }
 
-/// The contact and friction surroundings of a body (world frame, z up, floor at z = 0).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Surroundings {
-    /// The tank floor at z = 0.
-    pub floor: bool,
-    /// Rigid obstacles.
-    pub obstacles: Vec<Obstacle>,
-    /// Coulomb friction coefficient with the floor and obstacles.
-    pub friction: f64,
-    /// Penalty stiffness of contacts, mg/s² per mm of penetration.
-    pub contact_stiffness: f64,
-}
-
-/// A rigid obstacle, as a signed distance (negative inside).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Obstacle {
-    /// A cylinder of `radius` and `half_length` about `axis` (unit) through `center`.
-    Cylinder {
-        center: Vector3<f64>,
-        axis: Vector3<f64>,
-        radius: f64,
-        half_length: f64,
-    },
-    /// An axis-aligned box.
-    Box {
-        center: Vector3<f64>,
-        half: Vector3<f64>,
-    },
-}
-
-impl Obstacle {
-    /// False only when `p` is certainly outside (distance > 0): a box's three comparisons,
-    /// cheaper than its distance. Contacts act at distance ≤ `CONTACT_BAND` (0), so the scene's
-    /// electrode plates (`lattice::Scene::new`), far from most particles, then cost almost nothing.
-    pub fn may_touch(&self, p: &Vector3<f64>) -> bool {
-        match *self {
-            Obstacle::Box { center, half } => {
-                (0..3).all(|k| (p[k] - center[k]).abs() <= half[k] + CONTACT_BAND)
-            }
-            Obstacle::Cylinder { .. } => true,
-        }
-    }
-
-    /// Signed distance from `p` (negative inside) and its outward gradient.
-    pub fn distance(&self, p: &Vector3<f64>) -> (f64, Vector3<f64>) {
-        match *self {
-            Obstacle::Cylinder {
-                center,
-                axis,
-                radius,
-                half_length,
-            } => {
-                let d = p - center;
-                let along = d.dot(&axis);
-                let radial = d - along * axis;
-                let r = radial.norm();
-                let er = if r > 1e-12 {
-                    radial / r
-                } else {
-                    axis.cross(&Vector3::x())
-                        .try_normalize(1e-9)
-                        .unwrap_or(Vector3::y())
-                };
-                let ea = if along >= 0.0 { axis } else { -axis };
-                let (dr, da) = (r - radius, along.abs() - half_length);
-                if dr > 0.0 && da > 0.0 {
-                    let v = dr * er + da * ea;
-                    let n = v.norm();
-                    (n, v / n)
-                } else if dr > da {
-                    (dr, er)
-                } else {
-                    (da, ea)
-                }
-            }
-            Obstacle::Box { center, half } => {
-                let d = p - center;
-                let q = d.abs() - half;
-                let outside = q.map(|c| c.max(0.0));
-                if outside.norm() > 0.0 {
-                    let g = Vector3::new(
-                        outside.x * d.x.signum(),
-                        outside.y * d.y.signum(),
-                        outside.z * d.z.signum(),
-                    );
-                    let n = g.norm();
-                    (n, g / n)
-                } else {
-                    let k = q.imax();
-                    let mut g = Vector3::zeros();
-                    g[k] = d[k].signum();
-                    (q[k], g)
-                }
-            }
-        }
-    }
-}
-
-/// A contact held fixed over one step: its normal and the normal force at the step's start,
-/// which set the friction of that step (friction lagged one step, as in IPC-style solvers).
+/// A contact held fixed over one step: its normal, the collider's friction coefficient and the
+/// normal force at the step's start, which set the friction of that step (friction lagged one
+/// step, as in IPC-style solvers).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct LaggedContact {
     node: usize,
     normal: Vector3<f64>,
     force: f64,
+    friction: f64,
+}
+
+/// Most times a step is solved for its contacts (`Body::step`).
+pub const CONTACT_ROUNDS: usize = 4;
+
+/// How far a pressed contact plane may be from rapier's plane at the particle's end before the
+/// step is solved again with the new one, mm: Newton's own tolerance (`Body::tolerance`).
+pub const PLANE_TOLERANCE: f64 = 1e-5;
+
+/// The floor and obstacle contacts of one step: rapier's planes held fixed, their penalty
+/// stiffness, and the friction lagged from the step's start.
+struct Contacts<'a> {
+    planes: &'a [ContactPlane],
+    lagged: &'a [LaggedContact],
+    stiffness: f64,
+}
+
+/// The friction contacts at a step's start: planes the particle presses, with their normal
+/// force there.
+fn lagged_friction(
+    planes: &[ContactPlane],
+    x0: &[Vector3<f64>],
+    stiffness: f64,
+) -> Vec<LaggedContact> {
+    planes
+        .iter()
+        .filter_map(|c| {
+            let d = c.distance(&x0[c.node]);
+            (d < 0.0 && c.friction > 0.0).then_some(LaggedContact {
+                node: c.node,
+                normal: c.normal,
+                force: -stiffness * d,
+                friction: c.friction,
+            })
+        })
+        .collect()
 }
 
 /// Why a step failed; the caller turns it into `SimError::Numerical` with the time.
@@ -208,6 +149,9 @@ pub struct StepStats {
     pub factorizations: usize,
     /// Whether Newton met its tolerance within its iteration limit.
     pub converged: bool,
+    /// Times the step was solved again for a contact rapier found at its end but not at its
+    /// start.
+    pub contact_rounds: usize,
 }
 
 /// Fastest a particle of a gel in solution can plausibly move, mm/s: far above anything the
@@ -254,6 +198,13 @@ pub struct Body {
     /// Deepest a particle may sink into the floor or an obstacle before the step fails, mm
     /// (half the shortest spring at rest).
     pub penetration_limit: f64,
+    /// Free particles on the body's surface: those rapier is asked about at a step's start.
+    pub surface: Vec<usize>,
+    /// All free particles: those checked for penetration at a step's end.
+    free: Vec<usize>,
+    /// Distance from a collider within which a particle holds a contact plane for a step,
+    /// beyond twice its last motion over the step, mm (the shortest spring at rest).
+    pub contact_margin: f64,
 }
 
 impl Body {
@@ -317,6 +268,20 @@ impl Body {
             a.dedup()
         });
         let (dof, first) = layout(&adjacency, &pinned);
+        let mut on_surface = vec![false; n];
+        for f in &mesh.faces {
+            for &k in &f.nodes {
+                on_surface[k] = true;
+            }
+        }
+        let surface = (0..n).filter(|&i| on_surface[i] && !pinned[i]).collect();
+        let free = (0..n).filter(|&i| !pinned[i]).collect();
+        let shortest = mesh
+            .springs
+            .iter()
+            .map(|s| s.rest)
+            .fold(f64::INFINITY, f64::min)
+            .min(1e3);
         Body {
             v: vec![Vector3::zeros(); n],
             x,
@@ -335,13 +300,10 @@ impl Body {
             refactor_ratio: 0.25,
             tolerance: 1e-5,
             max_iterations: 40,
-            penetration_limit: 0.5
-                * mesh
-                    .springs
-                    .iter()
-                    .map(|s| s.rest)
-                    .fold(f64::INFINITY, f64::min)
-                    .min(1e3),
+            penetration_limit: 0.5 * shortest,
+            surface,
+            free,
+            contact_margin: shortest,
         }
     }
 
@@ -356,19 +318,138 @@ impl Body {
     }
 
     /// Advances the body by `h` seconds in `world`.
-    pub fn step(&mut self, h: f64, world: &Surroundings) -> Result<StepStats, StepError> {
+    ///
+    /// rapier gives the step's contact planes at its start (`world::World::contact_planes`:
+    /// colliders within one cell plus twice the particle's last motion); the Newton solve uses
+    /// them as fixed f64 planes. The step is solved again, from the last solution, when its
+    /// end shows the planes were not the world's: a particle inside a collider it held no
+    /// plane with (it came further than the margin) gets one there, and a pressed plane that
+    /// differs from rapier's at the particle's end by more than `PLANE_TOLERANCE` (a particle
+    /// that slid over a curved surface) is taken again there — up to `CONTACT_ROUNDS` solves.
+    pub fn step(&mut self, h: f64, world: &World) -> Result<StepStats, StepError> {
         let n = self.x.len();
         let x0 = self.x.clone();
-        let lagged = self.lagged_contacts(world);
-        self.refresh_self_contact(&x0);
-        // Inertial target and a start inside the admissible side of the floor.
+        let margin = |i: usize| self.contact_margin + 2.0 * h * self.v[i].norm();
+        let mut planes = world.contact_planes(&x0, &self.surface, margin);
+        // Friction is lagged from the step's start: the planes there and their normal forces.
+        let lagged = lagged_friction(&planes, &x0, world.contact_stiffness);
+        let mut stats = StepStats::default();
+        let mut round = 0;
+        let mut last: Option<Vec<Vector3<f64>>> = None;
+        let x = loop {
+            round += 1;
+            let contacts = Contacts {
+                planes: &planes,
+                lagged: &lagged,
+                stiffness: world.contact_stiffness,
+            };
+            let (x, s) = self.solve(h, &x0, &contacts, last.as_deref())?;
+            stats.newton_iterations += s.newton_iterations;
+            stats.factorizations += s.factorizations;
+            stats.converged = s.converged;
+            for p in &x {
+                if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
+                    return Err(StepError::NotFinite(p.x + p.y + p.z));
+                }
+            }
+            let inside = world.penetrations(&x, &self.free);
+            let held = |c: &ContactPlane| {
+                planes
+                    .binary_search_by_key(&(c.node, c.collider.into_raw_parts()), |q| {
+                        (q.node, q.collider.into_raw_parts())
+                    })
+                    .is_ok()
+            };
+            let missed: Vec<ContactPlane> = inside
+                .iter()
+                .map(|p| p.plane)
+                .filter(|c| !held(c))
+                .collect();
+            let mut moved = false;
+            if round < CONTACT_ROUNDS {
+                for c in planes.iter_mut() {
+                    let p = &x[c.node];
+                    let d = c.distance(p);
+                    if d < 0.0 {
+                        let now = world.plane(c.collider, c.node, p);
+                        if (now.distance(p) - d).abs() > PLANE_TOLERANCE {
+                            *c = now;
+                            moved = true;
+                        }
+                    }
+                }
+            }
+            if (missed.is_empty() && !moved) || round == CONTACT_ROUNDS {
+                // Penalty contact lets a particle sink by load / stiffness; deeper than half a
+                // cell it no longer describes touching (a body that sinks through the floor, or
+                // one whose top layer is pushed through its bottom). The depth is rapier's.
+                if let Some(p) = inside
+                    .iter()
+                    .filter(|p| p.depth > self.penetration_limit)
+                    .max_by(|a, b| a.depth.total_cmp(&b.depth))
+                {
+                    return Err(StepError::Penetration {
+                        node: p.plane.node,
+                        depth: p.depth,
+                        limit: self.penetration_limit,
+                        dt_hint: h * 0.5,
+                    });
+                }
+                break x;
+            }
+            stats.contact_rounds += 1;
+            planes.extend(missed);
+            planes.sort_by_key(|c| (c.node, c.collider.into_raw_parts()));
+            last = Some(x);
+        };
+        // Velocities, and the checks that stop a run going bad.
+        let mut fastest: f64 = 0.0;
+        for i in 0..n {
+            self.v[i] = (x[i] - x0[i]) / h;
+            fastest = fastest.max(self.v[i].norm());
+        }
+        if fastest > SPEED_LIMIT {
+            return Err(StepError::Runaway {
+                speed: fastest,
+                limit: SPEED_LIMIT,
+                dt_hint: h * 0.1,
+            });
+        }
+        self.x = x;
+        for (c, cell) in self.cells.iter().enumerate() {
+            let pts: Vec<Point3<f64>> = cell.iter().map(|&k| Point3::from(self.x[k])).collect();
+            let vol = crate::geometry::mesh::hex_volume(&pts, &[0, 1, 2, 3, 4, 5, 6, 7]);
+            if vol.is_nan() || vol <= 0.0 {
+                return Err(StepError::Inverted {
+                    cell: c,
+                    volume: vol,
+                    dt_hint: h * 0.5,
+                });
+            }
+        }
+        Ok(stats)
+    }
+
+    /// One implicit Euler step from `x0` with the contacts held fixed: the minimiser of Φ by
+    /// Newton, and what it took (the caller checks the result). `warm`: the solution of an
+    /// earlier solve of the same step, a start to try.
+    fn solve(
+        &mut self,
+        h: f64,
+        x0: &[Vector3<f64>],
+        contacts: &Contacts,
+        warm: Option<&[Vector3<f64>]>,
+    ) -> Result<(Vec<Vector3<f64>>, StepStats), StepError> {
+        let n = self.x.len();
+        self.refresh_self_contact(x0);
+        // Inertial target.
         let target: Vec<Vector3<f64>> = (0..n).map(|i| x0[i] + h * self.v[i]).collect();
-        let mut x = x0.clone();
-        let mut trial = x0.clone();
+        let mut x = x0.to_vec();
+        let mut trial = x0.to_vec();
         let mut stats = StepStats::default();
         let m = self.unknowns();
         let mut rhs = vec![0.0; m];
-        let mut energy = self.energy(&x, &x0, &target, h, world, &lagged);
+        let mut energy = self.energy(&x, x0, &target, h, contacts);
         // Predictor: start from the previous step's velocity continued (the inertial target)
         // when that lowers Φ. A curling body moves steadily, so this start is already close to
         // the solution and the kept factor converges from it; from x⁰ the first iteration
@@ -378,10 +459,10 @@ impl Body {
         // otherwise tunnel through the barrier, or a node leave the broad phase's reach.
         let admissible = self.self_contact.as_ref().is_none_or(|c| {
             let moves: Vec<Vector3<f64>> = (0..n).map(|i| target[i] - x0[i]).collect();
-            c.max_step(&x0, &moves) >= 1.0
+            c.max_step(x0, &moves) >= 1.0
         });
         let predicted = if admissible {
-            self.energy(&target, &x0, &target, h, world, &lagged)
+            self.energy(&target, x0, &target, h, contacts)
         } else {
             f64::INFINITY
         };
@@ -389,6 +470,22 @@ impl Body {
             x.copy_from_slice(&target);
             trial.copy_from_slice(&target);
             energy = predicted;
+        }
+        if let Some(w) = warm {
+            let admissible = self.self_contact.as_ref().is_none_or(|c| {
+                let moves: Vec<Vector3<f64>> = (0..n).map(|i| w[i] - x0[i]).collect();
+                c.max_step(x0, &moves) >= 1.0
+            });
+            let e = if admissible {
+                self.energy(w, x0, &target, h, contacts)
+            } else {
+                f64::INFINITY
+            };
+            if e < energy {
+                x.copy_from_slice(w);
+                trial.copy_from_slice(w);
+                energy = e;
+            }
         }
         let mut gradient = vec![0.0; m];
         // Modified Newton: the factor of an earlier Hessian (of this step or an earlier one) is
@@ -404,7 +501,7 @@ impl Body {
             stats.newton_iterations = iteration;
             let fresh = fresh_needed;
             let kind = if fresh { Hessian::Exact } else { Hessian::None };
-            self.assemble(&x, &x0, &target, h, world, &lagged, &mut rhs, kind);
+            self.assemble(&x, x0, &target, h, contacts, &mut rhs, kind);
             if fresh {
                 self.factored_for = None;
                 // The exact Hessian keeps Newton quadratic where springs are compressed (a
@@ -412,16 +509,7 @@ impl Body {
                 // where compression makes it indefinite, the clamped one (positive definite by
                 // construction) takes over for this factorisation.
                 if self.matrix.factor().is_err() {
-                    self.assemble(
-                        &x,
-                        &x0,
-                        &target,
-                        h,
-                        world,
-                        &lagged,
-                        &mut rhs,
-                        Hessian::Clamped,
-                    );
+                    self.assemble(&x, x0, &target, h, contacts, &mut rhs, Hessian::Clamped);
                     self.matrix
                         .factor()
                         .map_err(|e| StepError::Indefinite(e.pivot))?;
@@ -448,7 +536,7 @@ impl Body {
                             x[v] + alpha * Vector3::new(rhs[3 * d], rhs[3 * d + 1], rhs[3 * d + 2]);
                     }
                 }
-                let e = self.energy(&trial, &x0, &target, h, world, &lagged);
+                let e = self.energy(&trial, x0, &target, h, contacts);
                 // Armijo, with slack for round-off once Φ has converged to machine precision.
                 if e <= energy + 1e-4 * alpha * directional + 1e-13 * energy.abs() {
                     energy = e;
@@ -487,53 +575,7 @@ impl Body {
             }
             previous_step = step_max;
         }
-        // Velocities, and the checks that stop a run going bad.
-        let mut fastest: f64 = 0.0;
-        for i in 0..n {
-            let p = x[i];
-            if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
-                return Err(StepError::NotFinite(p.x + p.y + p.z));
-            }
-            self.v[i] = (p - x0[i]) / h;
-            fastest = fastest.max(self.v[i].norm());
-        }
-        if fastest > SPEED_LIMIT {
-            return Err(StepError::Runaway {
-                speed: fastest,
-                limit: SPEED_LIMIT,
-                dt_hint: h * 0.1,
-            });
-        }
-        // Penalty contact lets a particle sink by load / stiffness; deeper than half a cell it
-        // no longer describes touching (a body that sinks through the floor, or one whose top
-        // layer is pushed through its bottom).
-        for (i, p) in x.iter().enumerate() {
-            let mut depth = if world.floor { -p.z } else { 0.0 };
-            for o in &world.obstacles {
-                depth = depth.max(-o.distance(p).0);
-            }
-            if depth > self.penetration_limit {
-                return Err(StepError::Penetration {
-                    node: i,
-                    depth,
-                    limit: self.penetration_limit,
-                    dt_hint: h * 0.5,
-                });
-            }
-        }
-        self.x = x;
-        for (c, cell) in self.cells.iter().enumerate() {
-            let pts: Vec<Point3<f64>> = cell.iter().map(|&k| Point3::from(self.x[k])).collect();
-            let vol = crate::geometry::mesh::hex_volume(&pts, &[0, 1, 2, 3, 4, 5, 6, 7]);
-            if vol.is_nan() || vol <= 0.0 {
-                return Err(StepError::Inverted {
-                    cell: c,
-                    volume: vol,
-                    dt_hint: h * 0.5,
-                });
-            }
-        }
-        Ok(stats)
+        Ok((x, stats))
     }
 
     /// Rebuilds the self-contact candidates if the body has moved far enough, and widens or
@@ -622,37 +664,6 @@ impl Body {
             .map_or(1.0, |c| c.max_step(x, &moves))
     }
 
-    /// Contacts at the step's start: which particles touch, with what normal and force.
-    fn lagged_contacts(&self, world: &Surroundings) -> Vec<LaggedContact> {
-        let mut out = Vec::new();
-        if world.friction <= 0.0 {
-            return out;
-        }
-        for (i, p) in self.x.iter().enumerate() {
-            if self.pinned[i] {
-                continue;
-            }
-            if world.floor && p.z < 0.0 {
-                out.push(LaggedContact {
-                    node: i,
-                    normal: Vector3::z(),
-                    force: -world.contact_stiffness * p.z,
-                });
-            }
-            for o in world.obstacles.iter().filter(|o| o.may_touch(p)) {
-                let (d, n) = o.distance(p);
-                if d < 0.0 {
-                    out.push(LaggedContact {
-                        node: i,
-                        normal: n,
-                        force: -world.contact_stiffness * d,
-                    });
-                }
-            }
-        }
-        out
-    }
-
     /// Φ(x) of the module comment.
     fn energy(
         &self,
@@ -660,8 +671,7 @@ impl Body {
         x0: &[Vector3<f64>],
         target: &[Vector3<f64>],
         h: f64,
-        world: &Surroundings,
-        lagged: &[LaggedContact],
+        contacts: &Contacts,
     ) -> f64 {
         let mut e = 0.0;
         for i in 0..x.len() {
@@ -671,16 +681,22 @@ impl Body {
             e += 0.5 * self.mass[i] / (h * h) * (x[i] - target[i]).norm_squared();
             e += 0.5 * self.drag[i] / h * (x[i] - x0[i]).norm_squared();
             e -= self.force[i].dot(&x[i]);
-            e += contact_energy(&x[i], world);
+        }
+        let k = contacts.stiffness;
+        for c in contacts.planes {
+            let d = c.distance(&x[c.node]);
+            if d < 0.0 {
+                e += 0.5 * k * d * d;
+            }
         }
         for s in &self.springs {
             let l = (x[s.a] - x[s.b]).norm();
             e += 0.5 * s.k * (l - s.rest) * (l - s.rest);
         }
-        for c in lagged {
+        for c in contacts.lagged {
             let u = x[c.node] - x0[c.node];
             let ut = u - c.normal * c.normal.dot(&u);
-            e += world.friction * c.force * friction_potential(ut.norm(), friction_eps(h));
+            e += c.friction * c.force * friction_potential(ut.norm(), friction_eps(h));
         }
         if let Some(contact) = &self.self_contact {
             e += contact.energy(x);
@@ -696,8 +712,7 @@ impl Body {
         x0: &[Vector3<f64>],
         target: &[Vector3<f64>],
         h: f64,
-        world: &Surroundings,
-        lagged: &[LaggedContact],
+        contacts: &Contacts,
         rhs: &mut [f64],
         hessian: Hessian,
     ) {
@@ -738,11 +753,27 @@ impl Body {
             let g = self.mass[i] / (h * h) * (x[i] - target[i]) + self.drag[i] / h * (x[i] - x0[i])
                 - self.force[i];
             add_grad(i, &g, rhs);
-            let mut hess = Matrix3::identity() * a;
-            let (cg, ch) = contact_derivatives(&x[i], world);
-            add_grad(i, &cg, rhs);
-            hess += ch;
-            add_block(i, i, &hess, matrix);
+            add_block(i, i, &(Matrix3::identity() * a), matrix);
+        }
+        // Penalty contact with each plane: gradient k d n, Hessian k n nᵀ. The curvature is
+        // also given to particles exactly on the plane: without it a gel placed at z = 0 sees
+        // no floor in the Newton model and gravity sends the whole step through the floor
+        // (g h² below it), which the line search can only halve away. Particles in front of it
+        // get none: a stiffness they do not have slows Newton to a crawl as they lift off.
+        let k = contacts.stiffness;
+        for c in contacts.planes {
+            let d = c.distance(&x[c.node]);
+            if d <= CONTACT_BAND {
+                if d < 0.0 {
+                    add_grad(c.node, &(k * d * c.normal), rhs);
+                }
+                add_block(
+                    c.node,
+                    c.node,
+                    &(k * c.normal * c.normal.transpose()),
+                    matrix,
+                );
+            }
         }
         for s in &self.springs {
             let d = x[s.a] - x[s.b];
@@ -766,12 +797,12 @@ impl Body {
             add_block(s.b, s.a, &(-block), matrix);
         }
         let eps = friction_eps(h);
-        for c in lagged {
+        for c in contacts.lagged {
             let u = x[c.node] - x0[c.node];
             let proj = Matrix3::identity() - c.normal * c.normal.transpose();
             let ut = proj * u;
             let r = ut.norm();
-            let scale = world.friction * c.force * friction_slope(r, eps);
+            let scale = c.friction * c.force * friction_slope(r, eps);
             // ∇ of μN f0(|u_t|) is μN f1(r) u_t/r; its Hessian is μN [f1'(r) t tᵀ +
             // f1(r)/r (P − t tᵀ)] with t = u_t/r, positive semi-definite since f1' ≥ 0. The
             // bound μN f1(r)/r P used before overstated the stiffness along the slip of a
@@ -780,13 +811,13 @@ impl Body {
             let w = if r > 1e-15 {
                 scale / r
             } else {
-                world.friction * c.force * 2.0 / eps
+                c.friction * c.force * 2.0 / eps
             };
             add_grad(c.node, &(w * ut), rhs);
             let block = if r > 1e-15 {
                 let t = ut / r;
                 let tt = t * t.transpose();
-                let along = world.friction * c.force * friction_curvature(r, eps);
+                let along = c.friction * c.force * friction_curvature(r, eps);
                 w * (proj - tt) + along * tt
             } else {
                 w * proj
@@ -853,51 +884,8 @@ enum Hessian {
     Clamped,
 }
 
-/// Penalty energy of one particle against the floor and obstacles.
-fn contact_energy(p: &Vector3<f64>, world: &Surroundings) -> f64 {
-    let k = world.contact_stiffness;
-    let mut e = 0.0;
-    if world.floor && p.z < 0.0 {
-        e += 0.5 * k * p.z * p.z;
-    }
-    for o in world.obstacles.iter().filter(|o| o.may_touch(p)) {
-        let (d, _) = o.distance(p);
-        if d < 0.0 {
-            e += 0.5 * k * d * d;
-        }
-    }
-    e
-}
-
 /// Distance at or below which a particle counts as touching for the Hessian, mm.
 const CONTACT_BAND: f64 = 0.0;
-
-/// Gradient and (Gauss–Newton) Hessian of [`contact_energy`].
-fn contact_derivatives(p: &Vector3<f64>, world: &Surroundings) -> (Vector3<f64>, Matrix3<f64>) {
-    let k = world.contact_stiffness;
-    let mut g = Vector3::zeros();
-    let mut hm = Matrix3::zeros();
-    // The penalty's curvature is also given to particles exactly at the surface: without it a
-    // gel placed at z = 0 sees no floor in the Newton model and gravity sends the whole step
-    // through the floor (g h² below it), which the line search can only halve away. Particles
-    // above it get none: a stiffness they do not have slows Newton to a crawl as they lift off.
-    if world.floor && p.z <= CONTACT_BAND {
-        if p.z < 0.0 {
-            g.z += k * p.z;
-        }
-        hm[(2, 2)] += k;
-    }
-    for o in world.obstacles.iter().filter(|o| o.may_touch(p)) {
-        let (d, n) = o.distance(p);
-        if d <= CONTACT_BAND {
-            if d < 0.0 {
-                g += k * d * n;
-            }
-            hm += k * n * n.transpose();
-        }
-    }
-    (g, hm)
-}
 
 /// Slip below which friction acts as a stiff spring rather than Coulomb sliding, mm:
 /// 10 µm/s of slip velocity over the step — slow against the gel's motion (0.1 mm/s and up),
@@ -988,25 +976,5 @@ mod tests {
         assert!((bending_scale(&nodes, &cell, 2) - C11_CUBE / (3.0 * a)).abs() < 1e-12);
         // Many layers: no correction.
         assert!((bending_scale(&nodes, &cell, 200) - 1.0).abs() < 1e-3);
-    }
-
-    #[test]
-    fn obstacle_distances() {
-        let cyl = Obstacle::Cylinder {
-            center: Vector3::new(0.0, 0.0, 2.0),
-            axis: Vector3::y(),
-            radius: 2.0,
-            half_length: 2.5,
-        };
-        let (d, n) = cyl.distance(&Vector3::new(3.0, 0.0, 2.0));
-        assert!((d - 1.0).abs() < 1e-12 && (n - Vector3::x()).norm() < 1e-12);
-        let (d, _) = cyl.distance(&Vector3::new(0.0, 0.0, 1.0));
-        assert!((d + 1.0).abs() < 1e-12);
-        let bx = Obstacle::Box {
-            center: Vector3::zeros(),
-            half: Vector3::new(1.0, 2.0, 3.0),
-        };
-        let (d, n) = bx.distance(&Vector3::new(0.0, 1.5, 0.0));
-        assert!((d + 0.5).abs() < 1e-12 && (n - Vector3::y()).norm() < 1e-12);
     }
 }

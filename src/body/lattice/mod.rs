@@ -18,6 +18,7 @@ pub mod active;
 pub mod contact;
 pub mod elastic;
 pub mod envelope;
+pub mod world;
 
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
@@ -27,13 +28,14 @@ use nalgebra::{Point3, Vector3};
 use crate::chem::AdsorptionLaw;
 use crate::control::program::Drive;
 use crate::control::program::ProgramRunner;
-use crate::design::{End, Fixture, LoadedDesign, Obstacle as DesignObstacle, Placement};
+use crate::design::{End, Fixture, LoadedDesign, Placement};
 use crate::field::{DesignField, FieldSolver};
 use crate::geometry::mesh::{self, Mesh, MeshError};
 use crate::geometry::{Frame, GelShape, GeometryError};
 use crate::sim::{Model, Progress, SimError, SimResult, Snapshot};
 use active::{FaceCurrents, HeldCurrent, SolvedField, Surface};
-use elastic::{Body, Obstacle, Surroundings};
+use elastic::Body;
+use world::World;
 
 /// Why a lattice scene cannot be set up.
 #[derive(Debug, thiserror::Error)]
@@ -63,7 +65,8 @@ pub struct Scene {
     pub mesh: Mesh,
     pub frame: Frame,
     pub body: Body,
-    pub world: Surroundings,
+    /// The rapier world: floor, obstacles and electrode plates as fixed rigid bodies.
+    pub world: World,
     pub surface: Surface,
     probe: Probe,
 }
@@ -106,24 +109,13 @@ impl Scene {
         // without one (e.g. a strip between plates described about the world origin).
         let lowest = body.x.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
         let floor = matches!(design.gel.placement, Placement::Floor(_)) || lowest >= -1e-9;
-        // The electrodes are solid plates in the solution: a gel that rises to them presses on
-        // them instead of passing through (free-c-* reaches the array 5 mm up within ~10 s).
-        // Plates out of the body's reach (further than its own largest extent) cannot be
-        // touched and are left out, so contact costs nothing in the usual scenes.
-        let obstacles = env
-            .obstacles
-            .iter()
-            .map(obstacle)
-            .chain(electrode_obstacles(design, &frame, &shape))
-            .collect();
-        let world = Surroundings {
+        let world = World::of_design(
+            design,
+            &frame,
+            &shape,
             floor,
-            obstacles,
-            friction: env.friction,
-            contact_stiffness: material.youngs_modulus
-                * PASCAL
-                * mesh.spacing[0].min(mesh.spacing[1]),
-        };
+            material.youngs_modulus * PASCAL * mesh.spacing[0].min(mesh.spacing[1]),
+        );
         let surface = Surface::new(&mesh, &body.springs, material.curvature_normalisation);
         let probe = Probe::new(&mesh, &shape, &design.gel.fixture, &frame);
         Ok(Scene {
@@ -297,7 +289,7 @@ impl Probe {
     fn measure(
         &self,
         x: &[Vector3<f64>],
-        world: &Surroundings,
+        world: &World,
         previous_angle: Option<f64>,
     ) -> Observables {
         let mean = |nodes: &[usize]| {
@@ -389,55 +381,6 @@ fn drag_coefficients(mesh: &Mesh, body: &Body, viscosity: f64) -> Vec<f64> {
         .collect()
 }
 
-/// The design's electrode plates within the body's reach, as rigid boxes. Cylinder electrodes
-/// are left out: the field solver rejects them before a run gets here.
-fn electrode_obstacles(
-    design: &crate::design::Design,
-    frame: &Frame,
-    shape: &GelShape,
-) -> Vec<Obstacle> {
-    let (lo, hi) = frame.world_bounds(shape);
-    let reach = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
-    design
-        .electrodes
-        .plates()
-        .into_iter()
-        .filter(|p| p.cylinder_radius.is_none())
-        .filter(|p| {
-            let (a, b) = (p.min(), p.max());
-            (0..3).all(|k| a[k] < hi[k] + reach && b[k] > lo[k] - reach)
-        })
-        .map(|p| Obstacle::Box {
-            center: Vector3::from(p.center),
-            half: Vector3::from(p.half),
-        })
-        .collect()
-}
-
-fn obstacle(o: &DesignObstacle) -> Obstacle {
-    match o {
-        DesignObstacle::Cylinder(c) => {
-            let axis = Vector3::from(c.axis.unit());
-            // A two-component centre lies on the floor: its height is the radius.
-            let center = match c.center.as_slice() {
-                [x, y] => Vector3::new(*x, *y, c.radius),
-                [x, y, z, ..] => Vector3::new(*x, *y, *z),
-                _ => Vector3::new(0.0, 0.0, c.radius),
-            };
-            Obstacle::Cylinder {
-                center,
-                axis,
-                radius: c.radius,
-                half_length: 0.5 * c.length,
-            }
-        }
-        DesignObstacle::Box(b) => Obstacle::Box {
-            center: Vector3::from(b.center),
-            half: Vector3::from(b.size) * 0.5,
-        },
-    }
-}
-
 /// Default time step of the lattice model, s: the scenes are quasi-static and implicit Euler is
 /// stable at any step; 0.1 s resolves the adsorption's time scale (α changes by ~1e-3 per
 /// step at the book's currents). Stable range: docs/VALIDATION.md.
@@ -491,7 +434,7 @@ pub fn simulate_with_field(
     let (mut taken, mut unconverged) = (0u64, 0u64);
     let mut faces = FaceCurrents::new(scene.mesh.faces.len(), FIELD_REFRESH_DISTANCE);
     let mut held: Option<(Drive, Box<dyn FieldSolver + '_>)> = None;
-    let (mut iterations, mut factorizations) = (0u64, 0u64);
+    let (mut iterations, mut factorizations, mut contact_rounds) = (0u64, 0u64, 0u64);
     let mut strain = SurfaceStrain::default();
     while let Some(t1) = runner.next_time(t, dt) {
         let h = t1 - t;
@@ -527,6 +470,7 @@ pub fn simulate_with_field(
         }
         iterations += stats.newton_iterations as u64;
         factorizations += stats.factorizations as u64;
+        contact_rounds += stats.contact_rounds as u64;
         t = t1;
         obs = scene.observables(Some(obs.tip_angle));
         result.push(t, &obs.named())?;
@@ -565,6 +509,9 @@ pub fn simulate_with_field(
     result
         .final_values
         .insert("field_evaluations".into(), faces.evaluations.into());
+    result
+        .final_values
+        .insert("contact_resolves".into(), contact_rounds.into());
     Ok(result)
 }
 
