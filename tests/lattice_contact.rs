@@ -18,6 +18,7 @@ use gelcad::body::lattice::{Scene, simulate};
 use gelcad::design::{LoadedDesign, Override, load_bytes, load_file};
 use gelcad::geometry::mesh::Mesh;
 use gelcad::sim::{Silent, SimResult};
+use nalgebra::Vector3;
 use parry3d::math::{Pose, Vector};
 use parry3d::query::intersection_test;
 use parry3d::shape::Triangle;
@@ -239,4 +240,127 @@ fn folding_with_self_contact_is_deterministic() {
     assert!(most >= 1.0, "self-contact never engaged ({most} nodes)");
     assert_eq!(a.series, b.series);
     assert_eq!(a.snapshots, b.snapshots);
+}
+
+/// A 12 × 4 × 1 mm strip without current (uniform electrodes, 0 A/m²), `placement` and
+/// `environment` as given, for the floor and obstacle contact tests below.
+fn resting_strip(placement: &str, environment: &str) -> LoadedDesign {
+    let text = format!(
+        r#"name = "resting"
+[gel]
+outline = {{ kind = "rectangle", length = 12.0, width = 4.0 }}
+thickness = {{ kind = "uniform", value = 1.0 }}
+placement = {placement}
+[electrodes]
+kind = "uniform"
+axis = "z"
+[[program.step]]
+current_density = 0.0
+duration = 3.0
+[simulate]
+model = "lattice"
+[environment]
+{environment}
+"#
+    );
+    load_bytes("resting.toml", text.as_bytes(), &[]).expect("valid design")
+}
+
+/// Steps a scene's body through `seconds` at dt = 0.1 s (no adsorption: the rest lengths
+/// stay as built), then returns the net weight (gravity less buoyancy, the body's constant
+/// force, summed; positive down), the sum of the contact forces k·depth·n of rapier's planes
+/// at the end, and the deepest penetration rapier's point test finds there.
+fn settle(scene: &mut Scene, seconds: f64) -> (f64, Vector3<f64>, f64) {
+    let h = 0.1;
+    for _ in 0..(seconds / h).round() as usize {
+        scene.body.step(h, &scene.world).expect("step");
+    }
+    let body = &scene.body;
+    let weight = -body.force.iter().map(|f| f.z).sum::<f64>();
+    let k = scene.world.contact_stiffness;
+    let planes = scene
+        .world
+        .contact_planes(&body.x, &body.surface, |_| body.contact_margin);
+    let reaction = planes
+        .iter()
+        .map(|c| k * (-c.distance(&body.x[c.node])).max(0.0) * c.normal)
+        .sum::<Vector3<f64>>();
+    let free: Vec<usize> = (0..body.x.len()).filter(|&i| !body.pinned[i]).collect();
+    let deepest = scene
+        .world
+        .penetrations(&body.x, &free)
+        .iter()
+        .fold(0.0f64, |m, p| m.max(p.depth));
+    (weight, reaction, deepest)
+}
+
+#[test]
+fn a_strip_on_the_floor_rests_on_its_weight() {
+    // Reference: statics. At rest the floor's normal reaction (through rapier's planes, the
+    // floor being the exact plane z = 0) carries the net weight, and each bottom particle sinks
+    // by the load of its column over the penalty stiffness k = E × spacing.
+    let loaded = resting_strip(r#"{ on = "floor" }"#, "");
+    let mut scene = Scene::new(&loaded).unwrap();
+    let (weight, reaction, deepest) = settle(&mut scene, 3.0);
+    // After 3 s the strip is at rest; the floor's plane is exact and its penalty quadratic, so
+    // the solve balances the particles on it to round-off (measured 1e-15 relative).
+    assert!(
+        (reaction.z - weight).abs() < 1e-9 * weight,
+        "reaction {reaction:?} vs weight {weight}"
+    );
+    assert!(reaction.xy().norm() < 1e-9 * weight, "{reaction:?}");
+    // Sag: the 13 × 5 bottom particles share the weight; interior columns carry a full cell,
+    // edge and corner columns a half and a quarter, so the deepest sinks by more than the mean
+    // share and by at most twice it (measured 1.4×).
+    let bottom = scene.body.x.iter().filter(|p| p.z < 1e-3).count();
+    assert_eq!(bottom, 13 * 5);
+    let sag = weight / (bottom as f64 * scene.world.contact_stiffness);
+    assert!(deepest > sag && deepest < 2.0 * sag, "{deepest} vs {sag}");
+}
+
+#[test]
+fn a_strip_across_a_cylinder_rests_on_it_without_friction() {
+    // Reference: statics. A free strip laid across a cylinder (radius 1.75 mm along y, the M2
+    // spacer of curl-m2, on the floor) with friction 0 is held by the cylinder's normal
+    // reactions alone: their vertical components sum to the net weight and their horizontal
+    // ones cancel (the scene is symmetric about x = 10). The strip droops at its ends by
+    // ~1.5 Δρ g L⁴ / (E t²) ≈ 0.05 mm over the 6 mm overhangs, far from the floor 3.5 mm below.
+    let loaded = resting_strip(
+        r#"{ on = "held", origin = [10.0, 0.0, 4.0], x_axis = "+x", normal = "+z" }"#,
+        r#"friction = 0.0
+obstacles = [ { kind = "cylinder", center = [10.0, 0.0], radius = 1.75, length = 5.0, axis = "y" } ]"#,
+    );
+    let mut scene = Scene::new(&loaded).unwrap();
+    // Lay the strip's bottom 0.01 mm above the cylinder's top (z = 3.5).
+    let lowest = scene
+        .body
+        .x
+        .iter()
+        .map(|p| p.z)
+        .fold(f64::INFINITY, f64::min);
+    for p in scene.body.x.iter_mut() {
+        p.z += 3.51 - lowest;
+    }
+    // 1 s: the strip has come to rest on the cylinder within 0.5 s; without friction the
+    // symmetric rest is unstable and the strip has slid off onto the floor by 3 s (measured;
+    // its centre had drifted 4e-5 mm along x by 1.2 s).
+    let (weight, reaction, deepest) = settle(&mut scene, 1.0);
+    // Newton stops when no particle moves more than τ = 1e-5 mm (`Body::tolerance`): a
+    // contact of stiffness k is then balanced to k·τ (350 mg·mm/s², 0.7 % of the weight), the
+    // tolerance. Measured: 9e-5 of the weight, alternating in sign from step to step.
+    let k = scene.world.contact_stiffness;
+    let tol = k * scene.body.tolerance;
+    assert!(
+        (reaction.z - weight).abs() < tol,
+        "reaction {reaction:?} vs weight {weight} (tolerance {tol})"
+    );
+    assert!(reaction.x.abs() < tol, "{reaction:?}");
+    // Nothing touches the floor, and no particle sinks into the cylinder deeper than the whole
+    // weight would push a single particle on the top line (k × depth ≤ weight; measured 0.46).
+    assert!(scene.body.x.iter().all(|p| p.z > 3.0));
+    assert!(
+        deepest > 0.0 && deepest < weight / k,
+        "{deepest} vs {}",
+        weight / k
+    );
 }
