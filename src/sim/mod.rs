@@ -15,7 +15,9 @@ use crate::field::DesignField;
 pub enum Model {
     /// The book's multi-link model: fixed-ended strips, shape only (SPEC 3.1).
     Kinematic,
-    /// The 3-D mass-spring body in a rapier world: forces, gravity, contact (SPEC 3.2).
+    /// The 3-D mass-spring body in a rapier world: forces, gravity, contact (SPEC 3.2). The
+    /// gel's elasticity is gelcad's own solver; rapier keeps the world — floor, obstacles and
+    /// electrode plates as rigid bodies — and finds the contacts (`body::lattice::world`).
     Lattice,
 }
 

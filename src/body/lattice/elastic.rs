@@ -13,6 +13,10 @@
 //!        + the self-contact barrier (`contact`)
 //! ```
 //!
+//! The contact and friction potentials are those of the floor, obstacles and plates of the
+//! rapier world (`world`): penalty ½ k d² behind each contact plane rapier gave for the step
+//! (k = E × spacing) and lagged smoothed Coulomb friction with the collider's coefficient.
+//!
 //! by Newton's method with a line search; the Hessian (springs' geometric term clamped so it
 //! stays positive definite) is factored in envelope storage after a reverse Cuthill–McKee
 //! ordering (`envelope`). Rest lengths change with adsorption (`active`) without touching the

@@ -4,15 +4,19 @@
 //!
 //! Pieces: `geometry::mesh` builds the lattice; [`elastic`] carries its elasticity and motion
 //! (implicit Euler, Newton on an envelope Cholesky — why not rapier's own mechanisms is said
-//! there and in docs/PERFORMANCE.md); [`active`] turns the field into α and rest lengths.
-//! [`simulate`] runs a design and fills the result contract of `sim`.
+//! there and in docs/PERFORMANCE.md); [`world`] is the rapier world the body lives in: the
+//! floor, the design's obstacles and the electrode plates as fixed rigid bodies with colliders,
+//! and the contacts between them and the particles (f64 planes taken from rapier once per
+//! step); [`active`] turns the field into α and rest lengths. [`simulate`] runs a design and
+//! fills the result contract of `sim`.
 //!
 //! Fields: the ideal uniform one, or the charge simulation of `crate::field` for electrode
 //! arrays and matrices, sampled at the surface faces (`active::FaceCurrents`).
 //!
 //! [`contact`] keeps the body's surface off itself (a barrier in the same Newton solve).
 //!
-//! Not yet here (issue [lattice], next sessions): rapier for rigid objects that move.
+//! Not yet here (issue [lattice], next sessions): rigid objects that move (the world's bodies
+//! are fixed; a moving one would be stepped by rapier between gel steps).
 
 pub mod active;
 pub mod contact;

@@ -6,11 +6,13 @@
 //! Contact set per step. rapier and parry are built in f32, while the gel's Newton solve tests
 //! energy decrease at ~1e-13 relative: a distance with f32 round-off (~1e-7 of the coordinates)
 //! evaluated at every line-search trial would be noise at that level, and the solve could not
-//! tell a descent from round-off. So rapier is asked once per step (and again when a step is
-//! re-solved because a particle ended inside a collider it held no contact with), at the
-//! step's start: for each particle, which colliders lie within a margin (its motion over the
-//! step plus one cell, the broad phase's BVH), and on each the closest point and outward normal
-//! (the collider's own point projection, in its local frame). Each answer becomes an f64
+//! tell a descent from round-off. So rapier is asked once per step, at the step's start: for
+//! each surface particle, which colliders lie within a margin (one cell plus twice its last
+//! motion over a step; the broad phase's BVH), and on each the closest point and outward
+//! normal (the collider's own point projection, in its local frame). It is asked again at the
+//! step's end (`penetrations`, `plane`), and the step solved again, when a particle ended
+//! inside a collider it held no plane with or a pressed plane moved (`elastic::Body::step`).
+//! Each answer becomes an f64
 //! **contact plane** (point, normal) held fixed for the step; inside the Newton solve the
 //! penalty and friction energies of the particle are those of the plane — exact, smooth and the
 //! same at every trial. This is the standard linearisation of contact per step (the contact set
