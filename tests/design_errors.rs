@@ -468,3 +468,34 @@ fn sizes_beyond_any_tank_are_rejected_not_computed() {
         &["`gel.outline.rays`", "rays must be between 3 and 64"],
     );
 }
+
+#[test]
+fn sphere_obstacle_needs_a_positive_radius_and_a_2_or_3_component_centre() {
+    let base = format!("{FLOOR}\n[environment]\n");
+    let msg = error(&format!(
+        "{base}obstacles = [ {{ kind = \"sphere\", center = [3.0, 0.0], radius = -1.0 }} ]\n"
+    ));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:20:64",
+            "`environment.obstacles[0].radius`",
+            "must be > 0 mm, got -1",
+        ],
+    );
+    let msg = error(&format!(
+        "{base}obstacles = [ {{ kind = \"sphere\", center = [3.0], radius = 1.0 }} ]\n"
+    ));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:20:",
+            "`environment.obstacles[0].center`",
+            "expected [x, y] (resting on the floor) or [x, y, z]",
+        ],
+    );
+    let msg = error(&format!(
+        "{base}obstacles = [ {{ kind = \"spehre\", center = [3.0, 0.0], radius = 1.0 }} ]\n"
+    ));
+    assert_has(&msg, &["bad.toml:20:", "did you mean `sphere`?"]);
+}

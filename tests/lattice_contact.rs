@@ -364,3 +364,60 @@ obstacles = [ { kind = "cylinder", center = [10.0, 0.0], radius = 1.75, length =
         weight / k
     );
 }
+
+#[test]
+fn a_strip_on_a_sphere_rests_on_the_particle_over_its_top() {
+    // Reference: statics and geometry. A sphere obstacle (a shape only the rapier world has:
+    // `kind = "sphere"`, radius 2 mm resting on the floor at x = 10, top at z = 4) under the
+    // centre of a free strip. The sphere's normal reactions carry the net weight (within k·τ,
+    // as for the cylinder) with no net horizontal part. The contact is a point: the bottom
+    // particle straight over the top carries the weight alone (k · depth = W within k·τ), its
+    // neighbours 1 mm away being 1²/(2R) = 0.25 mm above the sphere. Friction 0.5 (the
+    // default): without it the 4 mm wide strip slides off sideways within 1 s (measured);
+    // with it, it rocks on the sphere without slipping, stable while its centre of mass
+    // (0.5 mm up) is below the sphere's radius. Lagged friction vanishes at rest (no slip in
+    // the step), so it does not enter the balance beyond the tolerance.
+    let loaded = resting_strip(
+        r#"{ on = "held", origin = [10.0, 0.0, 5.0], x_axis = "+x", normal = "+z" }"#,
+        r#"friction = 0.5
+obstacles = [ { kind = "sphere", center = [10.0, 0.0], radius = 2.0 } ]"#,
+    );
+    let mut scene = Scene::new(&loaded).unwrap();
+    let lowest = scene
+        .body
+        .x
+        .iter()
+        .map(|p| p.z)
+        .fold(f64::INFINITY, f64::min);
+    for p in scene.body.x.iter_mut() {
+        p.z += 4.01 - lowest;
+    }
+    let top = (0..scene.body.x.len())
+        .min_by(|&a, &b| {
+            let d = |i: usize| (scene.body.x[i] - Vector3::new(10.0, 0.0, 4.0)).norm();
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap();
+    let (weight, reaction, deepest) = settle(&mut scene, 1.0);
+    let k = scene.world.contact_stiffness;
+    let tol = k * scene.body.tolerance;
+    assert!(
+        (reaction.z - weight).abs() < tol,
+        "reaction {reaction:?} vs weight {weight} (tolerance {tol})"
+    );
+    assert!(reaction.xy().norm() < tol, "{reaction:?}");
+    let body = &scene.body;
+    let inside = scene.world.penetrations(&body.x, &body.surface);
+    let first = inside
+        .iter()
+        .max_by(|a, b| a.depth.total_cmp(&b.depth))
+        .expect("the strip presses on the sphere");
+    assert_eq!(first.plane.node, top);
+    assert_eq!(first.depth, deepest);
+    assert!(
+        (k * deepest - weight).abs() < tol,
+        "k·depth {} vs weight {weight}",
+        k * deepest
+    );
+    assert!(body.x.iter().all(|p| p.z > 3.0));
+}

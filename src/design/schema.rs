@@ -730,10 +730,12 @@ impl Default for Environment {
 pub enum Obstacle {
     Cylinder(CylinderObstacle),
     Box(BoxObstacle),
+    Sphere(SphereObstacle),
 }
 tagged_enum!(Obstacle, "kind", {
     "cylinder" => Cylinder(CylinderObstacle),
     "box" => Box(BoxObstacle),
+    "sphere" => Sphere(SphereObstacle),
 });
 
 /// A cylinder (e.g. a bolt spacer) lying on the floor with its axis along `axis`.
@@ -754,6 +756,15 @@ pub struct CylinderObstacle {
 pub struct BoxObstacle {
     pub center: Vec3,
     pub size: Vec3,
+}
+
+/// A ball (e.g. a bead the gel walks over), a rapier collider like the others.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereObstacle {
+    /// Centre, mm (resting on the floor, at height `radius`, when it has two components).
+    pub center: Vec<f64>,
+    pub radius: f64,
 }
 
 /// Which mechanical model, and its resolution in space and time.

@@ -752,6 +752,16 @@ fn check_environment(c: &mut Checker, e: &Environment) {
                 }
                 c.vec(&["environment.obstacles", &idx, "center"], &b.center);
             }
+            Obstacle::Sphere(sp) => {
+                c.positive(&["environment.obstacles", &idx, "radius"], sp.radius, "mm");
+                if !(2..=3).contains(&sp.center.len()) {
+                    c.fail(
+                        p(&["environment.obstacles", &idx, "center"]),
+                        "expected [x, y] (resting on the floor) or [x, y, z], mm",
+                    );
+                }
+                c.vec(&["environment.obstacles", &idx, "center"], &sp.center);
+            }
         }
     }
 }

@@ -128,6 +128,14 @@ impl World {
                 DesignObstacle::Box(b) => {
                     world.add_box(Vector3::from(b.center), Vector3::from(b.size) * 0.5, mu);
                 }
+                DesignObstacle::Sphere(sp) => {
+                    let center = match sp.center.as_slice() {
+                        [x, y] => Vector3::new(*x, *y, sp.radius),
+                        [x, y, z, ..] => Vector3::new(*x, *y, *z),
+                        _ => Vector3::new(0.0, 0.0, sp.radius),
+                    };
+                    world.add_sphere(center, sp.radius, mu);
+                }
             }
         }
         // The electrodes are solid plates in the solution: a gel that rises to them presses on
@@ -192,6 +200,20 @@ impl World {
         self.insert(
             Pose::from_translation(f32v(&center)),
             SharedShape::cuboid(half.x as f32, half.y as f32, half.z as f32),
+            friction,
+        )
+    }
+
+    /// Adds a ball of `radius` about `center`.
+    pub fn add_sphere(
+        &mut self,
+        center: Vector3<f64>,
+        radius: f64,
+        friction: f64,
+    ) -> ColliderHandle {
+        self.insert(
+            Pose::from_translation(f32v(&center)),
+            SharedShape::ball(radius as f32),
             friction,
         )
     }
@@ -368,6 +390,16 @@ mod tests {
         let p = w.plane(bx, 0, &q);
         assert!((p.normal - Vector3::y()).norm() < 1e-6);
         assert!((p.distance(&q) + 0.5).abs() < 1e-6);
+        // Ball (a shape the analytic obstacles did not have): radial normal, distance r − R.
+        let ball = w.add_sphere(Vector3::new(-10.0, 5.0, 2.0), 2.0, 0.5);
+        w.update();
+        for (r, d) in [(2.5, 0.5), (2.0 - 3e-5, -3e-5), (2.0, 0.0)] {
+            let dir = Vector3::new(0.48, 0.6, 0.64);
+            let q = Vector3::new(-10.0, 5.0, 2.0) + r * dir;
+            let p = w.plane(ball, 0, &q);
+            assert!((p.normal - dir).norm() < 1e-5, "{r}: {:?}", p.normal);
+            assert!((p.distance(&q) - d).abs() < 1e-6, "{r}: {}", p.distance(&q));
+        }
         // Planes within a margin, sorted; the penetration test finds the inside ones.
         let x = vec![
             Vector3::new(0.0, 0.0, 4.0 + 0.05),
