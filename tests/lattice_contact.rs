@@ -421,3 +421,48 @@ obstacles = [ { kind = "sphere", center = [10.0, 0.0], radius = 2.0 } ]"#,
     );
     assert!(body.x.iter().all(|p| p.z > 3.0));
 }
+
+#[test]
+fn a_strip_dropped_onto_the_floor_is_caught_by_the_re_solve() {
+    // Reference: the contact set's own rule (`elastic::Body::step`) and statics. A strip let
+    // go from rest 1.5 mm above the floor holds no floor plane at the start of its first steps
+    // (the margin is one cell, 1 mm, plus twice its last motion); the step in which it reaches
+    // the floor ends with particles inside it and is solved again with their planes. It must
+    // then rest on the floor as the strip placed there does: no particle deeper than twice the
+    // mean column's sag (as in `a_strip_on_the_floor_rests_on_its_weight`), reaction = weight.
+    // The first step from rest, g·(Δρ/ρ)·h² = 9810 · (0.1/1.1) · 0.01 ≈ 9 mm less drag, goes
+    // far past the 1 mm margin. Measured: one re-solve in the whole run; with a single solve
+    // per step (`CONTACT_ROUNDS` = 1) the first step ends 6.6 mm inside the floor and the run
+    // stops with `StepError::Penetration`.
+    let loaded = resting_strip(
+        r#"{ on = "held", origin = [0.0, 0.0, 3.0], x_axis = "+x", normal = "+z" }"#,
+        "",
+    );
+    let mut scene = Scene::new(&loaded).unwrap();
+    let lowest = scene
+        .body
+        .x
+        .iter()
+        .map(|p| p.z)
+        .fold(f64::INFINITY, f64::min);
+    for p in scene.body.x.iter_mut() {
+        p.z += 1.5 - lowest;
+    }
+    assert!(scene.world.floor);
+    let mut resolved = 0;
+    for _ in 0..30 {
+        resolved += scene
+            .body
+            .step(0.1, &scene.world)
+            .expect("step")
+            .contact_rounds;
+    }
+    assert!(resolved > 0, "the landing should need a re-solve");
+    let (weight, reaction, deepest) = settle(&mut scene, 3.0);
+    assert!(
+        (reaction.z - weight).abs() < 1e-9 * weight,
+        "reaction {reaction:?} vs weight {weight}"
+    );
+    let sag = weight / (65.0 * scene.world.contact_stiffness);
+    assert!(deepest < 2.0 * sag, "{deepest} vs {sag}");
+}
