@@ -13,14 +13,14 @@
 //!        + the self-contact barrier (`contact`)
 //! ```
 //!
-//! The contact and friction potentials are those of the floor, obstacles and plates of the
-//! rapier world (`world`): penalty ½ k d² behind each contact plane rapier gave for the step
-//! (k = E × spacing) and lagged smoothed Coulomb friction with the collider's coefficient.
-//!
 //! by Newton's method with a line search; the Hessian (springs' geometric term clamped so it
 //! stays positive definite) is factored in envelope storage after a reverse Cuthill–McKee
 //! ordering (`envelope`). Rest lengths change with adsorption (`active`) without touching the
 //! structure.
+//!
+//! The contact and friction potentials are those of the floor, obstacles and plates of the
+//! rapier world (`world`): penalty ½ k d² behind each contact plane rapier gave for the step
+//! (k = E × spacing) and lagged smoothed Coulomb friction with the collider's coefficient.
 //!
 //! Stiffness. Each hexahedral cell gives each of its 24 springs `k = β E V / l²` (V the cell's
 //! volume): with β = 0.1 for edges and 0.4 for face diagonals a cubic lattice is isotropic with
@@ -153,8 +153,8 @@ pub struct StepStats {
     pub factorizations: usize,
     /// Whether Newton met its tolerance within its iteration limit.
     pub converged: bool,
-    /// Times the step was solved again for a contact rapier found at its end but not at its
-    /// start.
+    /// Times the step was solved again because rapier's contacts at its end were not those
+    /// held: a contact missed at its start, or a pressed plane that moved.
     pub contact_rounds: usize,
 }
 
