@@ -468,3 +468,92 @@ fn sizes_beyond_any_tank_are_rejected_not_computed() {
         &["`gel.outline.rays`", "rays must be between 3 and 64"],
     );
 }
+
+/// The 4 × 4 matrix with a `[field]` section whose 3-D discretisation each test breaks.
+const MATRIX: &str = r#"name = "matrix"
+
+[gel]
+outline = { kind = "rectangle", length = 16.0, width = 4.0 }
+thickness = { kind = "uniform", value = 1.0 }
+placement = { on = "floor", center = [0.0, 0.0] }
+
+[electrodes]
+kind = "matrix"
+rows = 4
+cols = 4
+size = 10.0
+gap = 5.0
+height = 15.0
+
+[field]
+patch_size = 2.5
+edge_levels = 1
+rim_layers = 1
+basis = "edge-profile"
+
+[[program.step]]
+voltages = { E11 = 10.0 }
+duration = 10.0
+"#;
+
+#[test]
+fn field_3d_keys_are_accepted() {
+    let d = design::load_bytes("matrix.toml", MATRIX.as_bytes(), &[]).unwrap();
+    assert_eq!(d.design.field.patch_size, Some(2.5));
+    assert_eq!(d.design.field.edge_levels, Some(1));
+    assert_eq!(d.design.field.rim_layers, Some(1));
+}
+
+/// A patch larger than the 10 mm plates, levels beyond the bound, a basis that does not exist
+/// and a discretisation too fine for the dense solver: each names its line, column and key.
+#[test]
+fn field_3d_discretisation_is_bounded() {
+    let msg = error(&replaced(MATRIX, "patch_size = 2.5", "patch_size = 12.0"));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:17:14",
+            "`field.patch_size`",
+            "larger than every electrode plate (largest side 10 mm)",
+        ],
+    );
+    let msg = error(&replaced(MATRIX, "patch_size = 2.5", "patch_size = -1.0"));
+    assert_has(&msg, &["bad.toml:17:14", "must be > 0 mm, got -1"]);
+    let msg = error(&replaced(MATRIX, "edge_levels = 1", "edge_levels = 9"));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:18:15",
+            "`field.edge_levels`",
+            "edge_levels must be between 0 and 4, got 9",
+        ],
+    );
+    let msg = error(&replaced(MATRIX, "rim_layers = 1", "rim_layers = 5"));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:19:14",
+            "rim_layers must be between 0 and 4, got 5",
+        ],
+    );
+    let msg = error(&replaced(MATRIX, "\"edge-profile\"", "\"wrap\""));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:20:9",
+            "`field.basis`",
+            "unknown value `wrap`",
+            "`edge-profile`, `uniform`, `points`",
+        ],
+    );
+    // 0.5 mm patches with one edge level: 22 × 22 per face plus the rims, 1,056 per plate.
+    let msg = error(&replaced(MATRIX, "patch_size = 2.5", "patch_size = 0.5"));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:17:14",
+            "give 16896 unknowns",
+            "more than the 3-D solver accepts (6000)",
+        ],
+    );
+}

@@ -135,3 +135,55 @@ fn out_writes_deterministic_figure_and_grid() {
     assert!(csv.starts_with("u,v,x,y,z,phi,ix,iy,iz\n"));
     assert!(!csv.to_lowercase().contains("nan"));
 }
+
+/// `[field] patch_size` reaches the 3-D solver: halving the patches moves the current density
+/// 3 mm under E11 (reference: the default 5 mm run; the two discretisations differ by a few
+/// per cent there, VALIDATION.md, so a change above 1e-3 relative shows the key took effect,
+/// and below 20 % that both are the same field). `spacing` stays the 2-D contour spacing and
+/// leaves the 3-D field unchanged to the last byte. A patch larger than the plates is bad
+/// input: exit 2 naming the key.
+#[test]
+fn patch_size_sets_the_3d_discretisation() {
+    let probe = |sets: &[&str]| -> Vec<f64> {
+        let mut args = vec![
+            "field",
+            "designs/starfish-checkerboard.toml",
+            "--probe",
+            "-22.5,22.5,12",
+        ];
+        for s in sets {
+            args.push("--set");
+            args.push(s);
+        }
+        let o = gelcad(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        stdout(&o)
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .map(|c| c.parse().unwrap())
+            .collect()
+    };
+    let base = probe(&[]);
+    let fine = probe(&["field.patch_size=2.5"]);
+    let rel = (fine[6] - base[6]).abs() / base[6].abs();
+    assert!(rel > 1e-3 && rel < 0.2, "iz {} vs {}", fine[6], base[6]);
+    assert_eq!(probe(&["field.spacing=0.05"]), base);
+
+    let bad = gelcad(&[
+        "field",
+        "designs/starfish-checkerboard.toml",
+        "--set",
+        "field.patch_size=12.0",
+        "--probe",
+        "0,0,0",
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(
+        stderr(&bad)
+            .contains("`field.patch_size`: a 12 mm patch is larger than every electrode plate"),
+        "{}",
+        stderr(&bad)
+    );
+}

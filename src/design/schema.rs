@@ -668,10 +668,18 @@ pub enum WaveShape {
 #[serde(deny_unknown_fields, default)]
 pub struct FieldOptions {
     pub solver: FieldSolverChoice,
-    /// Contour point spacing on the electrodes, mm (solver default when absent).
+    /// 2-D: contour point spacing on the strips' cross-sections, mm (solver default when absent).
     pub spacing: Option<f64>,
     /// Charge set-back from the contour, as a fraction of the spacing (solver default when absent).
     pub setback: Option<f64>,
+    /// 3-D: largest patch side on the plates, mm (solver default when absent).
+    pub patch_size: Option<f64>,
+    /// 3-D: the patch size halves this many times toward every plate edge.
+    pub edge_levels: Option<u32>,
+    /// 3-D: layers of patches across each plate's thickness (its side faces); 0 = none.
+    pub rim_layers: Option<u32>,
+    /// 3-D: the charge each patch carries (solver default when absent).
+    pub basis: Option<FieldBasis>,
     /// Treat the tank floor (z = 0) as an insulating plane (image charges).
     pub insulating_floor: bool,
     /// Height of the insulating water surface, mm (none: unbounded solution).
@@ -684,10 +692,26 @@ impl Default for FieldOptions {
             solver: FieldSolverChoice::Auto,
             spacing: None,
             setback: None,
+            patch_size: None,
+            edge_levels: None,
+            rim_layers: None,
+            basis: None,
             insulating_floor: false,
             surface_height: None,
         }
     }
+}
+
+/// The 3-D solver's charge basis on each patch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FieldBasis {
+    /// Patches along the plate edges follow the thin-plate edge singularity (the default).
+    EdgeProfile,
+    /// Uniformly charged patches.
+    Uniform,
+    /// Point charges set back behind the patch centres (kept for comparison).
+    Points,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

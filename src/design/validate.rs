@@ -707,6 +707,7 @@ fn check_field(c: &mut Checker, design: &Design) {
     if let Some(s) = f.setback {
         c.positive(&["field.setback"], s, "");
     }
+    check_field_3d(c, design);
     if let Some(h) = f.surface_height {
         c.positive(&["field.surface_height"], h, "mm");
     }
@@ -721,6 +722,93 @@ fn check_field(c: &mut Checker, design: &Design) {
             "an ideal uniform field has no electrodes to simulate charges on; use \"auto\" or \"uniform\"",
         ),
         _ => {}
+    }
+}
+
+/// Largest `field.edge_levels` and `field.rim_layers` accepted: each edge level adds a ring of
+/// patches along every plate edge, and beyond 4 the unknowns outgrow any useful set-up time.
+pub const MAX_EDGE_LEVELS: u32 = 4;
+pub const MAX_RIM_LAYERS: u32 = 4;
+/// Most 3-D unknowns a design may ask for (a dense LU of 6,000 takes seconds; the default
+/// 4 × 4 matrix has 256).
+pub const MAX_UNKNOWNS_3D: usize = 6000;
+
+/// `[field]` 3-D discretisation: bounded counts, a patch no larger than the plates, and a
+/// total number of unknowns the dense solver can factorise.
+fn check_field_3d(c: &mut Checker, design: &Design) {
+    let f = &design.field;
+    if let Some(n) = f.edge_levels {
+        c.count(&["field.edge_levels"], n, 0, MAX_EDGE_LEVELS, "edge_levels");
+    }
+    if let Some(n) = f.rim_layers {
+        c.count(&["field.rim_layers"], n, 0, MAX_RIM_LAYERS, "rim_layers");
+    }
+    let plates = design.electrodes.plates();
+    let sides: Vec<[f64; 2]> = plates
+        .iter()
+        .map(|b| {
+            let n = match b.normal {
+                WorldAxis::X => 0,
+                WorldAxis::Y => 1,
+                WorldAxis::Z => 2,
+            };
+            let o: Vec<usize> = (0..3).filter(|&k| k != n).collect();
+            [2.0 * b.half[o[0]], 2.0 * b.half[o[1]]]
+        })
+        .collect();
+    if let Some(s) = f.patch_size {
+        c.positive(&["field.patch_size"], s, "mm");
+        let largest = sides.iter().flatten().copied().fold(0.0, f64::max);
+        if s.is_finite() && s > 0.0 && largest > 0.0 && s > largest {
+            c.fail(
+                p(&["field.patch_size"]),
+                format!(
+                    "a {s} mm patch is larger than every electrode plate (largest side \
+                     {largest} mm); give at most {largest} mm"
+                ),
+            );
+            return;
+        }
+    }
+    let three_d = match f.solver {
+        FieldSolverChoice::Csm3d => true,
+        FieldSolverChoice::Auto => !matches!(
+            design.electrodes,
+            Electrodes::Uniform(_) | Electrodes::Array(_)
+        ),
+        _ => false,
+    };
+    let ok = f.patch_size.is_none_or(|s| s.is_finite() && s > 0.0)
+        && f.edge_levels.is_none_or(|n| n <= MAX_EDGE_LEVELS)
+        && f.rim_layers.is_none_or(|n| n <= MAX_RIM_LAYERS);
+    if !three_d || !ok || (f.patch_size, f.edge_levels, f.rim_layers) == (None, None, None) {
+        return;
+    }
+    let mut disc = crate::field::Discretisation::default();
+    disc.patch_size = f.patch_size.unwrap_or(disc.patch_size);
+    disc.edge_levels = f.edge_levels.unwrap_or(disc.edge_levels);
+    disc.rim_layers = f.rim_layers.unwrap_or(disc.rim_layers);
+    let unknowns: usize = sides
+        .iter()
+        .map(|&[a, b]| crate::field::csm3d::plate_unknowns(a, b, &disc))
+        .sum();
+    if unknowns > MAX_UNKNOWNS_3D {
+        let key = if f.patch_size.is_some() {
+            "field.patch_size"
+        } else if f.edge_levels.is_some() {
+            "field.edge_levels"
+        } else {
+            "field.rim_layers"
+        };
+        c.fail(
+            p(&[key]),
+            format!(
+                "patch_size {} mm, edge_levels {}, rim_layers {} give {unknowns} unknowns on \
+                 these plates, more than the 3-D solver accepts ({MAX_UNKNOWNS_3D}); use larger \
+                 patches or fewer levels",
+                disc.patch_size, disc.edge_levels, disc.rim_layers
+            ),
+        );
     }
 }
 

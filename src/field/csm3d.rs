@@ -460,6 +460,20 @@ impl ChargeSystem<PatchKernel> {
     }
 }
 
+/// Patches per plate side of length `len`: graded toward both ends, at least two.
+fn side_cuts(len: f64, disc: &Discretisation) -> Vec<f64> {
+    let half = len / 2.0;
+    graded_cuts(len, disc.patch_size.min(half), disc.edge_levels)
+}
+
+/// The unknowns of one `size_u × size_v` plate: both faces plus the rim layers.
+pub fn plate_unknowns(size_u: f64, size_v: f64, disc: &Discretisation) -> usize {
+    let nu = side_cuts(size_u, disc).len() - 1;
+    let nv = side_cuts(size_v, disc).len() - 1;
+    let sheets = if disc.box_faces { 2 } else { 1 };
+    sheets * nu * nv + 2 * disc.rim_layers as usize * (nu + nv)
+}
+
 fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
     let mut out = Discretised::default();
     for (e, el) in layout.electrodes.iter().enumerate() {
@@ -469,7 +483,7 @@ fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
         // Cuts on [−1, 1] along each side.
         // At least two patches per side, so a narrow strip still resolves its two edges.
         let cuts = |half: f64| -> Vec<f64> {
-            graded_cuts(2.0 * half, disc.patch_size.min(half), disc.edge_levels)
+            side_cuts(2.0 * half, disc)
                 .iter()
                 .map(|c| c / half - 1.0)
                 .collect()

@@ -10,7 +10,7 @@ use super::layout::{Discretisation, Electrode, Layout, Plate, Potential};
 use super::plot::{Figure, PlotPlane, plot_electrodes};
 use super::uniform::UniformField;
 use super::{FieldError, FieldSolver};
-use crate::design::{Design, Electrodes, FieldSolverChoice, Level, WorldAxis};
+use crate::design::{Design, Electrodes, FieldBasis, FieldSolverChoice, Level, WorldAxis};
 
 fn unit(a: WorldAxis) -> Vector3<f64> {
     Vector3::from(a.unit())
@@ -98,16 +98,40 @@ fn step(design: &Design, index: usize) -> Result<&crate::design::Step, FieldErro
     })
 }
 
-/// `[field]` spacing and set-back over the solver defaults. `spacing` is the contour spacing
-/// in 2-D and the patch size in 3-D: both are the distance between collocation points.
+/// `[field]` discretisation over the solver defaults: `spacing` and `setback` for the 2-D
+/// contour, `patch_size`, `edge_levels`, `rim_layers` and `basis` for the 3-D patches.
 pub fn discretisation_from_design(design: &Design) -> Discretisation {
+    let f = &design.field;
     let mut d = Discretisation::default();
-    if let Some(s) = design.field.spacing {
+    if let Some(s) = f.spacing {
         d.spacing = s;
+    }
+    if let Some(r) = f.setback {
+        d.setback_ratio = r;
+    }
+    if let Some(s) = f.patch_size {
         d.patch_size = s;
     }
-    if let Some(r) = design.field.setback {
-        d.setback_ratio = r;
+    if let Some(n) = f.edge_levels {
+        d.edge_levels = n;
+    }
+    if let Some(n) = f.rim_layers {
+        d.rim_layers = n;
+    }
+    match f.basis {
+        None => {}
+        Some(FieldBasis::EdgeProfile) => {
+            d.edge_profile = true;
+            d.point_charges = false;
+        }
+        Some(FieldBasis::Uniform) => {
+            d.edge_profile = false;
+            d.point_charges = false;
+        }
+        Some(FieldBasis::Points) => {
+            d.edge_profile = false;
+            d.point_charges = true;
+        }
     }
     d
 }
