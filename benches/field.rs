@@ -1,7 +1,7 @@
 //! Field solver speed (issue "[field]", item 2): factorising the 4 × 4 matrix at the default
 //! discretisation, and the current density at 1,000 points for a new voltage pattern (also
-//! reported as points/s for the 16-electrode matrix); the same with the uniform patches the
-//! default's edge-profile basis replaced.
+//! reported as points/s for the 16-electrode matrix); the same with the edge-profile and the
+//! uniform patches the default's edge-wrap basis replaced.
 //! `cargo bench --bench field`; numbers in docs/PERFORMANCE.md.
 
 use std::hint::black_box;
@@ -26,11 +26,17 @@ fn matrix_4x4() -> Layout {
 }
 
 fn bench(c: &mut Criterion) {
-    // The default (edge-profile patches) and the uniform patches it replaced, same 256 unknowns
-    // (VALIDATION.md has the accuracy of each).
+    // The default (edge-wrap patches), the edge-profile patches it replaced and the uniform
+    // patches before those, same 256 unknowns (VALIDATION.md has the accuracy of each).
     bench_discretisation(c, "", &Discretisation::default());
+    let profile = Discretisation {
+        edge_wrap: false,
+        ..Discretisation::default()
+    };
+    bench_discretisation(c, "_edge_profile", &profile);
     let uniform = Discretisation {
         edge_profile: false,
+        edge_wrap: false,
         ..Discretisation::default()
     };
     bench_discretisation(c, "_uniform_patches", &uniform);

@@ -123,6 +123,7 @@ fn main() {
         box_faces: true,
         rim_layers: 2,
         far_ratio: 8.0,
+        edge_wrap: false,
         ..Default::default()
     };
     let (nr, tr, ra, rb) = run(&reference);
@@ -137,6 +138,7 @@ fn main() {
         rim_layers: 1,
         far_ratio: 8.0,
         edge_profile: true,
+        edge_wrap: false,
         ..Default::default()
     };
     let (np, tp, pa, pb) = run(&reference_p);
@@ -150,22 +152,25 @@ fn main() {
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (bx, rim, ps, lv, far, prof) in [
-        (false, 0, 5.0, 1, 4.0, false),
-        (false, 0, 2.0, 1, 4.0, false),
-        (false, 1, 5.0, 1, 4.0, false),
-        (false, 1, 2.0, 1, 4.0, false),
-        (true, 1, 5.0, 0, 4.0, false),
-        (true, 1, 5.0, 0, 4.0, true),
-        (true, 1, 5.0, 0, 8.0, false),
-        (true, 2, 5.0, 0, 4.0, false),
-        (true, 1, 3.4, 0, 4.0, false),
-        (true, 1, 3.4, 0, 4.0, true),
-        (true, 1, 5.0, 1, 4.0, false),
-        (true, 1, 5.0, 1, 4.0, true),
-        (true, 2, 5.0, 1, 4.0, false),
-        (true, 1, 3.4, 1, 4.0, false),
-        (true, 1, 3.4, 1, 4.0, true),
-        (true, 2, 5.0, 2, 4.0, false),
+        (false, 0, 5.0, 1, 4.0, 0u8),
+        (false, 0, 2.0, 1, 4.0, 0u8),
+        (false, 1, 5.0, 1, 4.0, 0u8),
+        (false, 1, 2.0, 1, 4.0, 0u8),
+        (true, 1, 5.0, 0, 4.0, 0u8),
+        (true, 1, 5.0, 0, 4.0, 1),
+        (true, 1, 5.0, 0, 8.0, 0u8),
+        (true, 2, 5.0, 0, 4.0, 0u8),
+        (true, 1, 3.4, 0, 4.0, 0u8),
+        (true, 1, 3.4, 0, 4.0, 1),
+        (true, 1, 5.0, 1, 4.0, 0u8),
+        (true, 1, 5.0, 1, 4.0, 1),
+        (true, 2, 5.0, 1, 4.0, 0u8),
+        (true, 1, 3.4, 1, 4.0, 0u8),
+        (true, 1, 3.4, 1, 4.0, 1),
+        (true, 2, 5.0, 2, 4.0, 0u8),
+        (true, 1, 5.0, 0, 4.0, 2),
+        (true, 1, 3.4, 0, 4.0, 2),
+        (true, 1, 5.0, 1, 4.0, 2),
     ] {
         let d = Discretisation {
             patch_size: ps,
@@ -173,7 +178,8 @@ fn main() {
             rim_layers: rim,
             box_faces: bx,
             far_ratio: far,
-            edge_profile: prof,
+            edge_profile: prof > 0,
+            edge_wrap: prof == 2,
             ..Default::default()
         };
         let (n, el, a, b) = run(&d);
@@ -181,7 +187,7 @@ fn main() {
             "| {} | {} | {ps} | {lv} | {far} | {} | {n} | {el:.0} | {:.4} | {:.4} | {:.4} | {:.4} |",
             if bx { "both" } else { "mid" },
             rim,
-            if prof { "yes" } else { "no" },
+            ["no", "yes", "wrap"][prof as usize],
             max_rel(&a, &ra),
             max_rel(&b, &rb),
             max_rel(&a, &pa),
@@ -192,15 +198,24 @@ fn main() {
     speed(
         &layout,
         &Discretisation::default(),
-        "the default discretisation",
+        "the default discretisation (edge wrap)",
     );
     speed(
         &layout,
         &Discretisation {
-            edge_profile: true,
+            edge_wrap: false,
             ..Default::default()
         },
-        "the default with edge_profile",
+        "the default with edge_profile (no edge wrap)",
+    );
+    speed(
+        &layout,
+        &Discretisation {
+            edge_profile: false,
+            edge_wrap: false,
+            ..Default::default()
+        },
+        "the default with uniform patches",
     );
 }
 

@@ -1,6 +1,6 @@
 //! 3-D boundary error on the plates, by surface kind, and the collocation matrix's condition
 //! number, for a discretisation given on the command line (docs/VALIDATION.md, 3-D table):
-//! `cargo run --release --example field_probe3d -- PATCH_MM EDGE_LEVELS RIM_LAYERS [points SETBACK | profile]`.
+//! `cargo run --release --example field_probe3d -- PATCH_MM EDGE_LEVELS RIM_LAYERS [points SETBACK | profile | wrap]`.
 
 use std::time::Instant;
 
@@ -25,13 +25,16 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let num = |i: usize| args[i].parse::<f64>().expect("numeric argument");
     let points = args.get(3).map(|s| s == "points").unwrap_or(false);
-    let profile = args.get(3).map(|s| s == "profile").unwrap_or(false);
+    // With no basis argument: uniform patches (the original probe's meaning).
+    let wrap = args.get(3).map(|s| s == "wrap").unwrap_or(false);
+    let profile = wrap || args.get(3).map(|s| s == "profile").unwrap_or(false);
     let mut d = Discretisation {
         patch_size: num(0),
         edge_levels: num(1) as u32,
         rim_layers: num(2) as u32,
         point_charges: points,
         edge_profile: profile,
+        edge_wrap: wrap,
         ..Discretisation::default()
     };
     if points {
@@ -73,7 +76,18 @@ fn main() {
                     continue; // the collocation point
                 }
                 let p = s.center + s.e1 * (su * s.a) + s.e2 * (sv * s.b);
-                let err = (f.try_potential(&p).unwrap() - v[e]).abs() / 10.0;
+                let signed = (f.try_potential(&p).unwrap() - v[e]) * v[e].signum() / 10.0;
+                let err = signed.abs();
+                if std::env::var("PROBE_VERBOSE").is_ok() && err > 0.03 {
+                    let dd = p - cells.layout().electrodes[e].as_plate().center;
+                    eprintln!(
+                        "{e} local ({:.3}, {:.3}, {:.3}) err {:+.2} %",
+                        dd.x,
+                        dd.y,
+                        dd.z,
+                        100.0 * signed
+                    );
+                }
                 let dd = p - plate.center;
                 let ex = (dd.x.abs() - 5.0).abs() < 1e-9;
                 let ey = (dd.y.abs() - 5.0).abs() < 1e-9;
@@ -100,6 +114,8 @@ fn main() {
         "| {} | {} | {} | {} | {} | {} | {:.0} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2e} |",
         if points {
             "set-back points"
+        } else if wrap {
+            "edge-wrap patches"
         } else if profile {
             "edge-profile patches"
         } else {

@@ -489,7 +489,7 @@ height = 15.0
 patch_size = 2.5
 edge_levels = 1
 rim_layers = 1
-basis = "edge-profile"
+basis = "edge-wrap"
 
 [[program.step]]
 voltages = { E11 = 10.0 }
@@ -536,14 +536,14 @@ fn field_3d_discretisation_is_bounded() {
             "rim_layers must be between 0 and 4, got 5",
         ],
     );
-    let msg = error(&replaced(MATRIX, "\"edge-profile\"", "\"wrap\""));
+    let msg = error(&replaced(MATRIX, "\"edge-wrap\"", "\"wrap\""));
     assert_has(
         &msg,
         &[
             "bad.toml:20:9",
             "`field.basis`",
             "unknown value `wrap`",
-            "`edge-profile`, `uniform`, `points`",
+            "`edge-wrap`, `edge-profile`, `uniform`, `points`",
         ],
     );
     // 0.5 mm patches with one edge level: 22 × 22 per face plus the rims, 1,056 per plate.

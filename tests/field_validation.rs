@@ -171,7 +171,10 @@ fn boundary_condition_3d_interior_converges() {
 #[test]
 fn edge_profile_lowers_3d_boundary_error() {
     let (uniform, _) = plate_errors_3d(&uniform_patches());
-    let (worst, interior) = plate_errors_3d(&Discretisation::default());
+    let (worst, interior) = plate_errors_3d(&Discretisation {
+        edge_wrap: false,
+        ..Discretisation::default()
+    });
     assert!(
         worst < 0.5 * uniform,
         "edge profile {worst} V vs uniform {uniform} V"
@@ -180,6 +183,83 @@ fn edge_profile_lowers_3d_boundary_error() {
         interior <= 0.03 * 10.0,
         "interior error {interior} V > 3 % of 10 V"
     );
+}
+
+/// The largest |φ − V| / max |V| on the 4 × 4 checkerboard at the corners and mid-edges of
+/// every patch (both faces and the rims; the collocation points are the patch centres), split
+/// as `field_probe3d` splits them: face interior, face edge lines (face meets rim), rim, and
+/// the plates' corners.
+fn plate_errors_by_class(d: &Discretisation) -> [f64; 4] {
+    let sys = Csm3d::plates(matrix_4x4(15.0), d, ImagePlanes::none()).unwrap();
+    let f = sys.with_pattern(&checkerboard()).unwrap();
+    let v = f.electrode_potentials().to_vec();
+    let vmax = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let disc = sys.discretised();
+    let mut out = [0.0f64; 4];
+    for (j, s) in disc.sources.iter().enumerate() {
+        let e = disc.owner[j];
+        let plate = sys.layout().electrodes[e].as_plate();
+        for su in [-1.0, 0.0, 1.0] {
+            for sv in [-1.0, 0.0, 1.0] {
+                if su == 0.0 && sv == 0.0 {
+                    continue;
+                }
+                let p = s.center + s.e1 * (su * s.a) + s.e2 * (sv * s.b);
+                let err = (f.try_potential(&p).unwrap() - v[e]).abs() / vmax;
+                let d = p - plate.center;
+                let ex = (d.x.abs() - plate.half_u.norm()).abs() < 1e-9;
+                let ey = (d.y.abs() - plate.half_v.norm()).abs() < 1e-9;
+                let class = if ex && ey {
+                    3
+                } else if s.e2.z.abs() > 0.5 {
+                    2
+                } else if ex || ey {
+                    1
+                } else {
+                    0
+                };
+                out[class] = out[class].max(err);
+            }
+        }
+    }
+    out
+}
+
+/// The issue's boundary condition in 3-D at the default discretisation (edge-wrap basis, 256
+/// unknowns). Reference: φ = V on every plate of the 4 × 4 checkerboard (±10 V), at the corners
+/// and mid-edges of every patch. The issue asks for 1 % of max |V| at every test point; that is
+/// met on the face interiors only. This test asserts what is achieved, with a margin over
+/// VALIDATION.md's measurement (0.9 % interior, 2.3 % edge lines, 3.2 % rim, 3.2 % plate
+/// corners): interior ≤ 1.2 %, edge lines ≤ 3 %, rim and corners ≤ 4 %; and that the edge wrap
+/// beats the edge-profile basis it replaced (worst 10.3 %) at every class but the corners
+/// (7.4 %, against which it must not be worse).
+#[test]
+fn boundary_condition_3d_at_default() {
+    let wrap = plate_errors_by_class(&Discretisation::default());
+    let bounds = [0.012, 0.03, 0.04, 0.04];
+    let names = ["face interior", "face edge lines", "rim", "plate corners"];
+    for k in 0..4 {
+        assert!(
+            wrap[k] <= bounds[k],
+            "{}: {:.2} % of max |V| > {:.1} %",
+            names[k],
+            100.0 * wrap[k],
+            100.0 * bounds[k]
+        );
+    }
+    let profile = plate_errors_by_class(&Discretisation {
+        edge_wrap: false,
+        ..Discretisation::default()
+    });
+    for k in 0..4 {
+        assert!(
+            wrap[k] <= profile[k],
+            "{}: edge wrap {:.2} % vs edge profile {:.2} %",
+            names[k],
+            100.0 * wrap[k],
+            100.0 * profile[k]
+        );
+    }
 }
 
 /// Reference: φ = V on the plate (the book's boundary condition, SPEC 4.2). The issue asks for
@@ -761,6 +841,7 @@ fn bad_image_planes_are_rejected() {
 fn uniform_patches() -> Discretisation {
     Discretisation {
         edge_profile: false,
+        edge_wrap: false,
         ..Discretisation::default()
     }
 }

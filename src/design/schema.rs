@@ -706,7 +706,10 @@ impl Default for FieldOptions {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum FieldBasis {
-    /// Patches along the plate edges follow the thin-plate edge singularity (the default).
+    /// Patches along the plate edges take their shape from a 2-D cross-section of the plate,
+    /// plate corners a corner factor (the default).
+    EdgeWrap,
+    /// Patches along the plate edges follow analytic edge singularities.
     EdgeProfile,
     /// Uniformly charged patches.
     Uniform,

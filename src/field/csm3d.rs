@@ -43,6 +43,13 @@ pub struct Patch {
     pub sing: [i8; 2],
     /// Per axis, the profile's regularisation δ, mm.
     pub delta: [f64; 2],
+    /// Per axis whose `sing` is ±3 (face, toward the edge at ±) or 4 (rim, across the
+    /// thickness): the charge fraction of each sub-strip, measured on a 2-D cross-section of
+    /// the plate (`Discretisation::edge_wrap`).
+    pub weights: [[f64; SUB]; 2],
+    /// When set, the sub-strip charges are `grid[k][l]` (a plate-corner patch: the product of
+    /// the two edge profiles times the corner factor) instead of the product of `weights`.
+    pub grid: Option<[[f64; SUB]; SUB]>,
 }
 
 /// Sub-strips per profiled axis; the profile is integrated exactly over each.
@@ -64,11 +71,26 @@ const RIM_DELTA: f64 = 0.005;
 /// A profiled axis is cut at d_k = 2·half·(k/SUB)² from the edge (equal charge per strip for
 /// δ = 0); each strip carries the exact integral of (d + δ)^(-1/2) over it, spread uniformly.
 #[inline]
-fn strips(half: f64, sing: i8, delta: f64) -> ([[f64; 3]; SUB], usize) {
+fn strips(half: f64, sing: i8, delta: f64, weights: &[f64; SUB]) -> ([[f64; 3]; SUB], usize) {
     let mut out = [[0.0; 3]; SUB];
     if sing == 0 {
         out[0] = [0.0, half, 1.0];
         return (out, 1);
+    }
+    if sing == 4 || sing.abs() == 3 {
+        // Measured weights on the same cuts as the analytic profiles.
+        let sg = f64::from(sing.signum());
+        for (k, o) in out.iter_mut().enumerate() {
+            let (x0, x1) = if sing == 4 {
+                (chebyshev_cut(half, k), chebyshev_cut(half, k + 1))
+            } else {
+                let d = |k: usize| 2.0 * half * (k as f64 / SUB as f64).powi(2);
+                let (c0, c1) = (sg * (half - d(k)), sg * (half - d(k + 1)));
+                (c0.min(c1), c0.max(c1))
+            };
+            *o = [0.5 * (x0 + x1), 0.5 * (x1 - x0), weights[k]];
+        }
+        return (out, SUB);
     }
     if sing == 2 {
         // Symmetric, toward both sides: ∝ (half − |x| + δ)^(-1/3), the 90° box edges'
@@ -106,9 +128,24 @@ fn strips(half: f64, sing: i8, delta: f64) -> ([[f64; 3]; SUB], usize) {
     (out, SUB)
 }
 
+/// The k-th of the SUB + 1 Chebyshev cuts of [−half, half], ascending.
+#[inline]
+fn chebyshev_cut(half: f64, k: usize) -> f64 {
+    -half * (std::f64::consts::PI * k as f64 / SUB as f64).cos()
+}
+
+/// The face cuts' distances from the edge, d_k = 2·half·(k/SUB)², as fractions of the cell
+/// width, and the rim's Chebyshev cuts as fractions of the thickness from its lower side.
+pub(crate) fn face_cut_fraction(k: usize) -> f64 {
+    (k as f64 / SUB as f64).powi(2)
+}
+pub(crate) fn rim_cut_fraction(k: usize) -> f64 {
+    0.5 + chebyshev_cut(0.5, k)
+}
+
 /// Mean and second central moment of one axis' charge.
-fn axis_moments(half: f64, sing: i8, delta: f64) -> (f64, f64) {
-    let (st, n) = strips(half, sing, delta);
+fn axis_moments(half: f64, sing: i8, delta: f64, weights: &[f64; SUB]) -> (f64, f64) {
+    let (st, n) = strips(half, sing, delta, weights);
     let mean: f64 = st[..n].iter().map(|s| s[2] * s[0]).sum();
     let m2: f64 = st[..n]
         .iter()
@@ -120,8 +157,8 @@ fn axis_moments(half: f64, sing: i8, delta: f64) -> (f64, f64) {
 /// One axis' sub-strip grid for summation by parts: vertex positions in ascending order and
 /// the density jump across each (ρ_left − ρ_right, ρ = charge / width, zero outside).
 #[inline]
-fn vertices(half: f64, sing: i8, delta: f64) -> ([[f64; 2]; SUB + 1], usize) {
-    let (mut st, n) = strips(half, sing, delta);
+fn vertices(half: f64, sing: i8, delta: f64, weights: &[f64; SUB]) -> ([[f64; 2]; SUB + 1], usize) {
+    let (mut st, n) = strips(half, sing, delta, weights);
     st[..n].sort_by(|a, b| a[0].total_cmp(&b[0]));
     let mut out = [[0.0; 2]; SUB + 1];
     let mut left = 0.0;
@@ -151,18 +188,98 @@ impl Patch {
             b,
             sing: [0, 0],
             delta: [0.0; 2],
+            weights: [[0.0; SUB]; 2],
+            grid: None,
         }
     }
 
-    /// Charge centroid offsets along e1, e2 and the central second moments along them.
+    /// Charge centroid offsets along e1, e2, the central second moments along them and the
+    /// mixed one (zero unless the charges are a `grid`).
     #[inline]
-    fn moments(&self) -> (f64, f64, f64, f64) {
+    fn moments(&self) -> (f64, f64, f64, f64, f64) {
         if self.sing == [0, 0] {
-            return (0.0, 0.0, self.a * self.a / 3.0, self.b * self.b / 3.0);
+            return (0.0, 0.0, self.a * self.a / 3.0, self.b * self.b / 3.0, 0.0);
         }
-        let (mu, muu) = axis_moments(self.a, self.sing[0], self.delta[0]);
-        let (mv, mvv) = axis_moments(self.b, self.sing[1], self.delta[1]);
-        (mu, mv, muu, mvv)
+        let Some(g) = &self.grid else {
+            let (mu, muu) = axis_moments(self.a, self.sing[0], self.delta[0], &self.weights[0]);
+            let (mv, mvv) = axis_moments(self.b, self.sing[1], self.delta[1], &self.weights[1]);
+            return (mu, mv, muu, mvv, 0.0);
+        };
+        let (su, nu) = strips(self.a, self.sing[0], self.delta[0], &self.weights[0]);
+        let (sv, nv) = strips(self.b, self.sing[1], self.delta[1], &self.weights[1]);
+        let (mut mu, mut mv, mut muu, mut mvv, mut muv) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for k in 0..nu {
+            for l in 0..nv {
+                let w = g[k][l];
+                let (u, v) = (su[k][0], sv[l][0]);
+                mu += w * u;
+                mv += w * v;
+                muu += w * (u * u + su[k][1] * su[k][1] / 3.0);
+                mvv += w * (v * v + sv[l][1] * sv[l][1] / 3.0);
+                muv += w * u * v;
+            }
+        }
+        (mu, mv, muu - mu * mu, mvv - mv * mv, muv - mu * mv)
+    }
+
+    /// The sub-strip grid for summation by parts: vertex positions along e1 and e2 (ascending)
+    /// and the density's second difference at each vertex.
+    #[inline]
+    #[allow(clippy::type_complexity)]
+    fn jumps(
+        &self,
+    ) -> (
+        [f64; SUB + 1],
+        usize,
+        [f64; SUB + 1],
+        usize,
+        [[f64; SUB + 1]; SUB + 1],
+    ) {
+        let mut xs = [0.0; SUB + 1];
+        let mut ys = [0.0; SUB + 1];
+        let mut j = [[0.0; SUB + 1]; SUB + 1];
+        let Some(g) = &self.grid else {
+            let (vu, nu) = vertices(self.a, self.sing[0], self.delta[0], &self.weights[0]);
+            let (vv, nv) = vertices(self.b, self.sing[1], self.delta[1], &self.weights[1]);
+            for i in 0..nu {
+                xs[i] = vu[i][0];
+                for k in 0..nv {
+                    j[i][k] = vu[i][1] * vv[k][1];
+                }
+            }
+            for k in 0..nv {
+                ys[k] = vv[k][0];
+            }
+            return (xs, nu, ys, nv, j);
+        };
+        let axis = |half: f64, sing: i8, delta: f64, w: &[f64; SUB]| {
+            let (st, n) = strips(half, sing, delta, w);
+            let mut order: [usize; SUB] = std::array::from_fn(|k| k);
+            order[..n].sort_by(|&p, &q| st[p][0].total_cmp(&st[q][0]));
+            let mut pos = [0.0; SUB + 1];
+            for (i, &k) in order[..n].iter().enumerate() {
+                pos[i] = st[k][0] - st[k][1];
+            }
+            pos[n] = st[order[n - 1]][0] + st[order[n - 1]][1];
+            (st, n, order, pos)
+        };
+        let (su, nu, ou, pu) = axis(self.a, self.sing[0], self.delta[0], &self.weights[0]);
+        let (sv, nv, ov, pv) = axis(self.b, self.sing[1], self.delta[1], &self.weights[1]);
+        // Density on sorted cells, zero outside.
+        let rho = |i: isize, k: isize| -> f64 {
+            if i < 0 || k < 0 || i as usize >= nu || k as usize >= nv {
+                return 0.0;
+            }
+            let (a, b) = (ou[i as usize], ov[k as usize]);
+            g[a][b] / (4.0 * su[a][1] * sv[b][1])
+        };
+        for (i, row) in j.iter_mut().enumerate().take(nu + 1) {
+            for (k, x) in row.iter_mut().enumerate().take(nv + 1) {
+                let (ii, kk) = (i as isize, k as isize);
+                *x = rho(ii - 1, kk - 1) - rho(ii, kk - 1) - rho(ii - 1, kk) + rho(ii, kk);
+            }
+        }
+        (pu, nu + 1, pv, nv + 1, j)
     }
 
     /// The charge centroid: where the point and point + quadrupole forms are anchored.
@@ -171,16 +288,16 @@ impl Patch {
         if self.sing == [0, 0] {
             return self.center;
         }
-        let (mu, mv, _, _) = self.moments();
+        let (mu, mv, _, _, _) = self.moments();
         self.center + self.e1 * mu + self.e2 * mv
     }
 
     /// Traceless quadrupole about the centroid in the patch frame (11, 22, 33; off-diagonal
     /// terms vanish: the density is a product of one profile per axis).
     #[inline]
-    fn local_quadrupole(&self) -> (f64, f64, f64) {
-        let (_, _, muu, mvv) = self.moments();
-        (2.0 * muu - mvv, 2.0 * mvv - muu, -(muu + mvv))
+    fn local_quadrupole(&self) -> (f64, f64, f64, f64) {
+        let (_, _, muu, mvv, muv) = self.moments();
+        (2.0 * muu - mvv, 2.0 * mvv - muu, -(muu + mvv), 3.0 * muv)
     }
 }
 
@@ -201,6 +318,8 @@ impl Mirror for Patch {
             b: self.b,
             sing: self.sing,
             delta: self.delta,
+            weights: self.weights,
+            grid: self.grid,
         }
     }
 }
@@ -265,17 +384,17 @@ impl PatchKernel {
         let (u, v, w) = (d.dot(&s.e1), d.dot(&s.e2), d.dot(&n));
         // Traceless second moments of the patch's unit charge about its centroid
         // (a uniform rectangle: (2a² − b²)/3, (2b² − a²)/3, −(a² + b²)/3).
-        let (q11, q22, q33) = s.local_quadrupole();
+        let (q11, q22, q33, q12) = s.local_quadrupole();
         let r2 = d.norm_squared();
         let inv = 1.0 / r2.sqrt();
         let inv2 = inv * inv;
         let inv5 = inv2 * inv2 * inv;
-        let quad = q11 * u * u + q22 * v * v + q33 * w * w;
+        let quad = q11 * u * u + q22 * v * v + q33 * w * w + 2.0 * q12 * u * v;
         let phi = inv + 0.5 * quad * inv5;
         if !with_field {
             return (phi, Vector3::zeros());
         }
-        let grad_quad = s.e1 * (q11 * u) + s.e2 * (q22 * v) + n * (q33 * w);
+        let grad_quad = s.e1 * (q11 * u + q12 * v) + s.e2 * (q22 * v + q12 * u) + n * (q33 * w);
         let e = d * (inv2 * inv + 2.5 * quad * inv5 * inv2) - grad_quad * inv5;
         (phi, e)
     }
@@ -287,13 +406,12 @@ impl PatchKernel {
         }
         // Summation by parts over the sub-strip grid: each grid vertex's antiderivative once,
         // weighted by the jump of the density there (49 instead of 144 for 6 × 6 sub-strips).
-        let (vu, nu) = vertices(s.a, s.sing[0], s.delta[0]);
-        let (vv, nv) = vertices(s.b, s.sing[1], s.delta[1]);
+        let (xs, nu, ys, nv, j) = s.jumps();
         let eps2 = 1e-18 * (s.a * s.a + s.b * s.b);
         let mut sum = 0.0;
-        for pu in &vu[..nu] {
-            for pv in &vv[..nv] {
-                sum += pu[1] * pv[1] * corner_g(pu[0] - x, pv[0] - y, z, eps2);
+        for i in 0..nu {
+            for k in 0..nv {
+                sum += j[i][k] * corner_g(xs[i] - x, ys[k] - y, z, eps2);
             }
         }
         sum
@@ -304,16 +422,15 @@ impl PatchKernel {
         let (ex, ey, ez) = if s.sing == [0, 0] {
             Self::rect_field(s.a, s.b, x, y, z)
         } else {
-            let (vu, nu) = vertices(s.a, s.sing[0], s.delta[0]);
-            let (vv, nv) = vertices(s.b, s.sing[1], s.delta[1]);
+            let (xs, nu, ys, nv, j) = s.jumps();
             let eps2 = 1e-18 * (s.a * s.a + s.b * s.b);
             let az = z.abs();
             let (mut ex, mut ey, mut ez) = (0.0, 0.0, 0.0);
-            for pu in &vu[..nu] {
-                let u = pu[0] - x;
-                for pv in &vv[..nv] {
-                    let v = pv[0] - y;
-                    let c = pu[1] * pv[1];
+            for (i, &xu) in xs[..nu].iter().enumerate() {
+                let u = xu - x;
+                for (k, &yv) in ys[..nv].iter().enumerate() {
+                    let v = yv - y;
+                    let c = j[i][k];
                     ex += c * (v / (u * u + z * z + eps2).sqrt()).asinh();
                     ey += c * (u / (v * v + z * z + eps2).sqrt()).asinh();
                     if az > 0.0 {
@@ -383,10 +500,14 @@ impl Kernel for PatchKernel {
 
     fn quadrupole_zone(&self, s: &Patch) -> Option<(f64, [f64; 6])> {
         let (a2, b2) = (s.a * s.a, s.b * s.b);
-        let (q1, q2, q3) = s.local_quadrupole();
+        let (q1, q2, q3, q12) = s.local_quadrupole();
         let n = s.e1.cross(&s.e2);
-        let m =
-            |i: usize, j: usize| q1 * s.e1[i] * s.e1[j] + q2 * s.e2[i] * s.e2[j] + q3 * n[i] * n[j];
+        let m = |i: usize, j: usize| {
+            q1 * s.e1[i] * s.e1[j]
+                + q2 * s.e2[i] * s.e2[j]
+                + q3 * n[i] * n[j]
+                + q12 * (s.e1[i] * s.e2[j] + s.e2[i] * s.e1[j])
+        };
         Some((
             MIDDLE_RATIO * MIDDLE_RATIO * 4.0 * (a2 + b2),
             [m(0, 0), m(0, 1), m(0, 2), m(1, 1), m(1, 2), m(2, 2)],
@@ -448,7 +569,7 @@ impl ChargeSystem<PatchKernel> {
         layout.validate()?;
         disc.validate()?;
         planes.validate(&layout)?;
-        let d = discretise(&layout, disc);
+        let d = discretise(&layout, disc)?;
         ChargeSystem::new(
             PatchKernel {
                 far_ratio: disc.far_ratio,
@@ -457,6 +578,165 @@ impl ChargeSystem<PatchKernel> {
             planes,
             d,
         )
+    }
+}
+
+/// The charge density around one plate edge, measured on a 2-D cross-section: an isolated
+/// strip of the plate's width and thickness (the book's 2-D solver, corners graded five
+/// times; 0.12 % boundary error at its corners), held at 1 V against a small far counter
+/// electrode. Pieces of constant density as (start, end, charge): on the face by distance
+/// from the edge (both faces and both edges averaged), on the rim by height above its lower
+/// side.
+#[derive(Debug, Clone)]
+pub(crate) struct EdgeWrap {
+    face: Vec<[f64; 3]>,
+    rim: Vec<[f64; 3]>,
+    thickness: f64,
+}
+
+impl EdgeWrap {
+    pub(crate) fn measure(width: f64, thickness: f64) -> Result<EdgeWrap, FieldError> {
+        use super::csm2d::Csm2d;
+        use super::layout::{Electrode, Plate, Potential};
+        let strip = |cx: f64, w: f64| Plate {
+            center: Point3::new(cx, 0.0, 0.0),
+            half_u: Vector3::new(w / 2.0, 0.0, 0.0),
+            half_v: Vector3::new(0.0, 1.0, 0.0),
+            thickness,
+        };
+        let layout = Layout::new(vec![
+            Electrode::plate("wrap", strip(0.0, width)),
+            Electrode::plate("counter", strip(1000.0 * width, 2.0 * thickness)),
+        ]);
+        let disc = Discretisation {
+            spacing: (0.4 * thickness).min(0.1),
+            ..Discretisation::default()
+        };
+        let sys = Csm2d::strips(layout, Vector3::y(), &disc, ImagePlanes::none())?;
+        let f = sys.with_pattern(&[Potential::Fixed(1.0), Potential::Fixed(0.0)])?;
+        let d = sys.discretised();
+        let (hw, ht) = (width / 2.0, thickness / 2.0);
+        let eps = 1e-9 * width;
+        let (mut face, mut rim) = (Vec::new(), Vec::new());
+        for (j, q) in f.charges().iter().enumerate() {
+            if d.owner[j] != 0 {
+                continue;
+            }
+            let c = d.collocation[j];
+            let len = (d.sources[j] - c).norm() / disc.setback_ratio;
+            if (c.z.abs() - ht).abs() < eps {
+                let dist = hw - c.x.abs();
+                face.push([dist - len / 2.0, dist + len / 2.0, *q]);
+            } else {
+                rim.push([c.z + ht - len / 2.0, c.z + ht + len / 2.0, *q]);
+            }
+        }
+        Ok(EdgeWrap {
+            face,
+            rim,
+            thickness,
+        })
+    }
+
+    /// Charge of the pieces between `x0` and `x1`, each spread uniformly over its length.
+    fn integral(pieces: &[[f64; 3]], x0: f64, x1: f64) -> f64 {
+        pieces
+            .iter()
+            .map(|p| {
+                let o = (p[1].min(x1) - p[0].max(x0)).max(0.0);
+                p[2] * o / (p[1] - p[0])
+            })
+            .sum()
+    }
+
+    fn normalised(mut w: [f64; SUB]) -> [f64; SUB] {
+        let total: f64 = w.iter().sum();
+        for x in w.iter_mut() {
+            *x /= total;
+        }
+        w
+    }
+
+    /// Sub-strip weights of a face cell `cell` wide whose side lies on the edge.
+    fn face_weights(&self, cell: f64) -> [f64; SUB] {
+        let mut w = [0.0; SUB];
+        for (k, x) in w.iter_mut().enumerate() {
+            *x = Self::integral(
+                &self.face,
+                cell * face_cut_fraction(k),
+                cell * face_cut_fraction(k + 1),
+            );
+        }
+        Self::normalised(w)
+    }
+
+    /// Sub-strip weights across the rim (the 2-D rim, bottom to top).
+    fn rim_weights(&self) -> [f64; SUB] {
+        let mut w = [0.0; SUB];
+        let t = self.thickness;
+        for (k, x) in w.iter_mut().enumerate() {
+            *x = Self::integral(
+                &self.rim,
+                t * rim_cut_fraction(k),
+                t * rim_cut_fraction(k + 1),
+            );
+        }
+        Self::normalised(w)
+    }
+}
+
+/// The thin quarter-plane's corner exponent: the density of a plate corner goes like
+/// r^(ν − 1) with ν ≈ 0.2966, i.e. r^ν times the product of the two edges' d^(-1/2).
+const CORNER_NU: f64 = 0.2966;
+
+/// The corner factor's reach on the faces and along the rims, in plate sides: the factor is
+/// (r / (r + r_c))^ν, r^ν near the corner and 1 far from it. Chosen by the boundary error of
+/// the 4 × 4 matrix at 5 mm cells (VALIDATION.md, "3-D edge wrap").
+const CORNER_REACH_FACE: f64 = 0.15;
+const CORNER_REACH_RIM: f64 = 0.09;
+
+#[inline]
+fn corner_factor(r: f64, reach: f64) -> f64 {
+    (r / (r + reach)).powf(CORNER_NU)
+}
+
+/// A plate-corner face patch's sub-strip charges: the two measured edge profiles times the
+/// corner factor, r the distance of each sub-strip cell's centre from the plate corner.
+fn corner_grid(p: &Patch, side: f64) -> [[f64; SUB]; SUB] {
+    let (su, _) = strips(p.a, p.sing[0], p.delta[0], &p.weights[0]);
+    let (sv, _) = strips(p.b, p.sing[1], p.delta[1], &p.weights[1]);
+    let (cu, cv) = (
+        f64::from(p.sing[0].signum()) * p.a,
+        f64::from(p.sing[1].signum()) * p.b,
+    );
+    let mut g = [[0.0; SUB]; SUB];
+    let mut total = 0.0;
+    for k in 0..SUB {
+        for l in 0..SUB {
+            let r = (su[k][0] - cu).hypot(sv[l][0] - cv);
+            g[k][l] = su[k][2] * sv[l][2] * corner_factor(r, CORNER_REACH_FACE * side);
+            total += g[k][l];
+        }
+    }
+    for row in g.iter_mut() {
+        for x in row.iter_mut() {
+            *x /= total;
+        }
+    }
+    g
+}
+
+/// A rim patch at a plate corner: its along-edge profile times the corner factor.
+fn corner_factor_along(p: &mut Patch, side: f64) {
+    let (su, _) = strips(p.a, p.sing[0], p.delta[0], &p.weights[0]);
+    let c = f64::from(p.sing[0].signum()) * p.a;
+    let mut total = 0.0;
+    for (k, w) in p.weights[0].iter_mut().enumerate() {
+        *w *= corner_factor((su[k][0] - c).abs(), CORNER_REACH_RIM * side);
+        total += *w;
+    }
+    for w in p.weights[0].iter_mut() {
+        *w /= total;
     }
 }
 
@@ -474,11 +754,32 @@ pub fn plate_unknowns(size_u: f64, size_v: f64, disc: &Discretisation) -> usize 
     sheets * nu * nv + 2 * disc.rim_layers as usize * (nu + nv)
 }
 
-fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
+fn discretise(layout: &Layout, disc: &Discretisation) -> Result<Discretised<Patch>, FieldError> {
     let mut out = Discretised::default();
+    // One 2-D cross-section per distinct (side, thickness): the 16 plates of a matrix share one.
+    let mut wraps: Vec<(f64, f64, EdgeWrap)> = Vec::new();
+    let mut wrap_of = |side: f64, t: f64| -> Result<EdgeWrap, FieldError> {
+        if let Some(w) = wraps
+            .iter()
+            .find(|w| (w.0 - side).abs() < 1e-12 * side && (w.1 - t).abs() < 1e-12 * t)
+        {
+            return Ok(w.2.clone());
+        }
+        let w = EdgeWrap::measure(side, t)?;
+        wraps.push((side, t, w.clone()));
+        Ok(w)
+    };
     for (e, el) in layout.electrodes.iter().enumerate() {
         let p = el.as_plate();
         let (lu, lv) = (p.half_u.norm(), p.half_v.norm());
+        let wrap = if disc.edge_wrap && disc.edge_profile && !disc.point_charges {
+            Some([
+                wrap_of(2.0 * lu, p.thickness)?,
+                wrap_of(2.0 * lv, p.thickness)?,
+            ])
+        } else {
+            None
+        };
         let (e1, e2) = (p.half_u / lu, p.half_v / lv);
         // Cuts on [−1, 1] along each side.
         // At least two patches per side, so a narrow strip still resolves its two edges.
@@ -508,6 +809,13 @@ fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
                 _ => 0,
             }
         };
+        let wrap_sing = |w: &[f64]| -> i8 {
+            match (w[0] <= -1.0 + 1e-12, w[1] >= 1.0 - 1e-12) {
+                (true, false) => -3,
+                (false, true) => 3,
+                _ => 0,
+            }
+        };
         let sheets: &[f64] = if disc.box_faces { &[-1.0, 1.0] } else { &[0.0] };
         for &sheet in sheets {
             for wu in eu.windows(2) {
@@ -525,11 +833,20 @@ fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
                         out.sources.push(point(src));
                         out.collocation.push(col);
                     } else {
-                        out.sources.push(Patch {
+                        let mut patch = Patch {
                             sing: [edge_sing(wu), edge_sing(wv)],
                             delta: [EDGE_DELTA * 2.0 * a, EDGE_DELTA * 2.0 * b],
                             ..Patch::uniform(center, e1, e2, a, b)
-                        });
+                        };
+                        if let Some(wr) = &wrap {
+                            patch.sing = [wrap_sing(wu), wrap_sing(wv)];
+                            patch.weights =
+                                [wr[0].face_weights(2.0 * a), wr[1].face_weights(2.0 * b)];
+                            if patch.sing[0] != 0 && patch.sing[1] != 0 {
+                                patch.grid = Some(corner_grid(&patch, 2.0 * lu.min(lv)));
+                            }
+                        }
+                        out.sources.push(patch);
                         out.collocation.push(center);
                     }
                     out.owner.push(e);
@@ -557,6 +874,19 @@ fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
                             let a = 0.5 * (w[1] - w[0]) * len_along;
                             out.sources.push(if disc.point_charges {
                                 point(center - across * (side * setback(a, rim_b)))
+                            } else if let (Some(wr), 1) = (&wrap, nl) {
+                                // Along the edge the face profile of the other side (toward
+                                // the plate corner), across the thickness the 2-D rim.
+                                let k = if along == e2 { 1 } else { 0 };
+                                let mut patch = Patch {
+                                    sing: [wrap_sing(w), 4],
+                                    weights: [wr[k].face_weights(2.0 * a), wr[1 - k].rim_weights()],
+                                    ..Patch::uniform(center, along, n, a, rim_b)
+                                };
+                                if patch.sing[0] != 0 {
+                                    corner_factor_along(&mut patch, 2.0 * lu.min(lv));
+                                }
+                                patch
                             } else {
                                 Patch {
                                     sing: [edge_sing(w), if disc.edge_profile { 2 } else { 0 }],
@@ -594,7 +924,7 @@ fn discretise(layout: &Layout, disc: &Discretisation) -> Discretised<Patch> {
             }
         }
     }
-    out
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -708,7 +1038,7 @@ mod tests {
     #[test]
     fn profiled_patch_moments_match_closed_form() {
         for sing in [-1i8, 1, 2] {
-            let (st, n) = strips(2.5, sing, 1.0);
+            let (st, n) = strips(2.5, sing, 1.0, &[0.0; SUB]);
             let total: f64 = st[..n].iter().map(|s| s[2]).sum();
             assert!((total - 1.0).abs() < 1e-12, "{sing}: {total}");
             let width: f64 = st[..n].iter().map(|s| 2.0 * s[1]).sum();
@@ -741,8 +1071,8 @@ mod tests {
         ];
         for s in patches {
             // The summation by parts equals the plain sum over the sub-strip rectangles.
-            let (su, nu) = strips(s.a, s.sing[0], s.delta[0]);
-            let (sv, nv) = strips(s.b, s.sing[1], s.delta[1]);
+            let (su, nu) = strips(s.a, s.sing[0], s.delta[0], &s.weights[0]);
+            let (sv, nv) = strips(s.b, s.sing[1], s.delta[1], &s.weights[1]);
             for (x, y, z) in [(0.3, -0.2, 0.1), (2.4, 0.0, 0.0), (-4.0, 1.0, 0.5)] {
                 let mut sum = 0.0;
                 for pu in &su[..nu] {
@@ -778,6 +1108,84 @@ mod tests {
                     "{dir:?}: {e:?} vs {exact_e:?}"
                 );
             }
+        }
+    }
+
+    /// The edge-wrap basis' corner patch: the measured 2-D weights and the corner grid each sum
+    /// to 1, the grid's summation by parts equals the plain sum over its sub-rectangles
+    /// (1e-12), the charge leans toward the plate corner, and at 1.5 diagonals the point +
+    /// quadrupole form (now with the mixed moment) agrees with the closed form within the
+    /// bounds used for the other patches (0.5 % of φ, 1.5 % of E).
+    #[test]
+    fn edge_wrap_corner_patch_matches_closed_form() {
+        let wrap = EdgeWrap::measure(10.0, 0.2).unwrap();
+        for w in [wrap.face_weights(5.0), wrap.rim_weights()] {
+            let total: f64 = w.iter().sum();
+            assert!((total - 1.0).abs() < 1e-12, "{total}");
+            assert!(w.iter().all(|x| *x > 0.0), "{w:?}");
+        }
+        let mut s = Patch {
+            sing: [3, -3],
+            weights: [wrap.face_weights(5.0), wrap.face_weights(5.0)],
+            ..Patch::uniform(
+                Point3::new(2.5, -2.5, 15.1),
+                Vector3::x(),
+                Vector3::y(),
+                2.5,
+                2.5,
+            )
+        };
+        s.grid = Some(corner_grid(&s, 10.0));
+        let g = s.grid.unwrap();
+        let total: f64 = g.iter().flatten().sum();
+        assert!((total - 1.0).abs() < 1e-12, "{total}");
+        let (su, nu) = strips(s.a, s.sing[0], s.delta[0], &s.weights[0]);
+        let (sv, nv) = strips(s.b, s.sing[1], s.delta[1], &s.weights[1]);
+        for (x, y, z) in [(0.3, -0.2, 0.1), (2.4, -2.4, 0.0), (-4.0, 1.0, 0.5)] {
+            let mut sum = 0.0;
+            for k in 0..nu {
+                for l in 0..nv {
+                    sum += g[k][l]
+                        * PatchKernel::rect_potential(
+                            su[k][1],
+                            sv[l][1],
+                            x - su[k][0],
+                            y - sv[l][0],
+                            z,
+                        );
+                }
+            }
+            let vf = PatchKernel::near_potential(&s, x, y, z);
+            assert!((vf - sum).abs() < 1e-12 * sum, "{vf} vs {sum}");
+        }
+        let c = s.centroid() - s.center;
+        assert!(
+            c.x > 0.0 && c.y < 0.0,
+            "centroid {c:?} toward the corner (+a, −b)"
+        );
+        let k = PatchKernel { far_ratio: 4.0 };
+        let (mid2, q) = k.quadrupole_zone(&s).unwrap();
+        for dir in [
+            Vector3::new(1.0, 1.0, 0.2),
+            Vector3::new(1.0, -1.0, -0.3),
+            Vector3::new(-0.2, 1.0, 0.5),
+            Vector3::new(0.0, 0.0, 1.0),
+        ] {
+            let d = dir.normalize() * (mid2.sqrt() * 1.0001);
+            let (phi, e) = super::super::csm::point_quadrupole(&q, &d, d.norm_squared());
+            let (x, y, z) = PatchKernel::local(&s, &(s.centroid() + d));
+            let exact_phi = PatchKernel::near_potential(&s, x, y, z);
+            let exact_e = PatchKernel::near_field(&s, x, y, z);
+            assert!(
+                (phi - exact_phi).abs() < 5e-3 * exact_phi,
+                "{dir:?}: {phi} vs {exact_phi}"
+            );
+            assert!(
+                (e - exact_e).norm() < 1.5e-2 * exact_e.norm(),
+                "{dir:?}: {e:?} vs {exact_e:?}"
+            );
+            let (phi2, e2) = PatchKernel::quadrupole(&s, &d, true);
+            assert!((phi2 - phi).abs() < 1e-12 * phi && (e2 - e).norm() < 1e-12 * e.norm());
         }
     }
 }

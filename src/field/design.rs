@@ -120,17 +120,17 @@ pub fn discretisation_from_design(design: &Design) -> Discretisation {
     }
     match f.basis {
         None => {}
+        Some(FieldBasis::EdgeWrap) => {
+            (d.edge_profile, d.edge_wrap, d.point_charges) = (true, true, false);
+        }
         Some(FieldBasis::EdgeProfile) => {
-            d.edge_profile = true;
-            d.point_charges = false;
+            (d.edge_profile, d.edge_wrap, d.point_charges) = (true, false, false);
         }
         Some(FieldBasis::Uniform) => {
-            d.edge_profile = false;
-            d.point_charges = false;
+            (d.edge_profile, d.edge_wrap, d.point_charges) = (false, false, false);
         }
         Some(FieldBasis::Points) => {
-            d.edge_profile = false;
-            d.point_charges = true;
+            (d.edge_profile, d.edge_wrap, d.point_charges) = (false, false, true);
         }
     }
     d

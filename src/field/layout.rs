@@ -226,9 +226,10 @@ pub enum Potential {
 ///
 /// 3-D defaults are chosen for the speed budget (the 4 × 4 matrix factorised in under 50 ms,
 /// 1,000 points in under 2 ms): 5 mm patches on both faces and one layer of rim patches, 256
-/// unknowns for the matrix. The current density 15 mm below is then within 3–4 % of a converged
-/// run; `edge_levels = 1` brings it to ~1 % at three times the unknowns and evaluation cost.
-/// On the plates themselves the boundary error stays far above 1 % (VALIDATION.md).
+/// unknowns for the matrix, with the edge-wrap basis. The current density 14–15 mm below is
+/// then within ~1 % of a converged run. On the plates the boundary error is 0.9 % of |V| on
+/// the face interiors and up to 3.2 % on the edge lines, rims and plate corners: the issue's
+/// 1 % is not met there (VALIDATION.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Discretisation {
     /// 2-D: contour point spacing along every edge of a strip's cross-section, mm.
@@ -258,6 +259,13 @@ pub struct Discretisation {
     /// boundary accuracy and ~2× the field accuracy at the gel, ~10× the set-up (VALIDATION.md);
     /// the default since 2026-12-14 (set-up ~30 ms for the 4 × 4 matrix, within its 50 ms).
     pub edge_profile: bool,
+    /// 3-D, with `edge_profile`: patches touching a plate edge take their across-edge shape
+    /// from a 2-D cross-section of the plate solved once per plate size (face density by
+    /// distance from the edge, rim density across the thickness; one-layer rims only) instead
+    /// of the analytic guesses, and plate-corner patches a corner factor (r/(r + r_c))^0.2966.
+    /// Same unknowns; at the default worst boundary error 10.3 → 3.2 % of |V|, field at the gel
+    /// 1.5/2.4 → 0.9/1.0 % (VALIDATION.md, "3-D edge wrap"); the default since 2026-12-14.
+    pub edge_wrap: bool,
 }
 
 impl Default for Discretisation {
@@ -273,6 +281,7 @@ impl Default for Discretisation {
             far_ratio: 4.0,
             point_charges: false,
             edge_profile: true,
+            edge_wrap: true,
         }
     }
 }
