@@ -740,6 +740,9 @@ fn corner_factor_along(p: &mut Patch, side: f64) {
     }
 }
 
+/// Widest 2-D cross-section solved for the edge wrap, mm (~400 line charges).
+const WRAP_MAX_WIDTH: f64 = 20.0;
+
 /// Patches per plate side of length `len`: graded toward both ends, at least two.
 fn side_cuts(len: f64, disc: &Discretisation) -> Vec<f64> {
     let half = len / 2.0;
@@ -773,9 +776,13 @@ fn discretise(layout: &Layout, disc: &Discretisation) -> Result<Discretised<Patc
         let p = el.as_plate();
         let (lu, lv) = (p.half_u.norm(), p.half_v.norm());
         let wrap = if disc.edge_wrap && disc.edge_profile && !disc.point_charges {
+            // A wide plate's cross-section is cut to WRAP_MAX_WIDTH (or two patches): the
+            // profile is only read within one patch of the edge, and the 2-D unknowns grow
+            // with the width (~20 per mm).
+            let width = |side: f64| side.min(WRAP_MAX_WIDTH.max(2.0 * disc.patch_size));
             Some([
-                wrap_of(2.0 * lu, p.thickness)?,
-                wrap_of(2.0 * lv, p.thickness)?,
+                wrap_of(width(2.0 * lu), p.thickness)?,
+                wrap_of(width(2.0 * lv), p.thickness)?,
             ])
         } else {
             None
