@@ -164,10 +164,12 @@ fn boundary_condition_3d_interior_converges() {
 /// Reference: φ = V on the plate, test points at every patch corner and mid-edge of the upper
 /// faces (between the collocation points at the patch centres, including the points on the
 /// plate edges and the plate corners, where the charge is singular). At the default's 256
-/// unknowns the edge-profile basis (face patches ∝ (d + 1 mm)^(-1/2) toward the plate edge, rims
-/// ∝ (h − |x| + δ)^(-1/3) across the thickness) must halve the worst error of uniform patches
+/// unknowns the edge-profile basis without the edge wrap (face patches ∝ (d + 1 mm)^(-1/2)
+/// toward the plate edge, rims ∝ (h − |x| + δ)^(-1/3) across the thickness) must halve the
+/// worst error of uniform patches
 /// and bring the face interior within 3 % of |V| (VALIDATION.md measures 31.6 % → 10.3 % worst,
-/// 12.9 % → 2.6 % interior), which is why it is the default. The 1 % is still not met.
+/// 12.9 % → 2.6 % interior), which made it the default before the edge wrap
+/// (`boundary_condition_3d_at_default`). The 1 % is still not met.
 #[test]
 fn edge_profile_lowers_3d_boundary_error() {
     let (uniform, _) = plate_errors_3d(&uniform_patches());

@@ -11,6 +11,9 @@
 //! `Discretisation::edge_profile` gives the patches touching a plate edge a density that follows
 //! the edge singularity (integrated exactly per sub-strip, evaluated by summation by parts over
 //! the sub-strip grid), with the point + quadrupole forms anchored at the charge centroid.
+//! `Discretisation::edge_wrap` (the default) takes those across-edge shapes from a 2-D
+//! cross-section of the plate solved once with the book's 2-D solver, and gives plate-corner
+//! patches a corner factor on a full sub-strip grid (VALIDATION.md, "3-D edge wrap").
 //! `Discretisation::point_charges` switches to the set-back point charges, kept so the
 //! comparison can be re-run (VALIDATION.md: same unknowns, boundary error, condition number).
 //! Modelling the plate as its mid-surface alone is cheaper but misses the charge on the rims,
