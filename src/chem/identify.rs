@@ -208,33 +208,19 @@ impl OnePoint {
     /// Parses `C@T=V` with C one of x, y, angle (or tip_x, tip_y, tip_angle), T in s, V in mm
     /// (rad for the angle).
     pub fn parse(s: &str) -> Result<OnePoint, FitError> {
-        let bad = |m: &str| FitError::OnePoint(format!("{s}: {m}; expected e.g. x@30=12.3"));
-        let (c, rest) = s.split_once('@').ok_or_else(|| bad("missing `@`"))?;
-        let (t, v) = rest.split_once('=').ok_or_else(|| bad("missing `=`"))?;
-        let coordinate = match c.trim() {
+        let example = "x@30=12.3";
+        let (c, time, value) =
+            crate::sim::calibrate::split_observation(s, example).map_err(FitError::OnePoint)?;
+        let coordinate = match c {
             "x" | "tip_x" => Coordinate::TipX,
             "y" | "tip_y" => Coordinate::TipY,
             "angle" | "tip_angle" => Coordinate::TipAngle,
             other => {
-                return Err(bad(&format!(
-                    "unknown coordinate `{other}` (x, y or angle)"
+                return Err(FitError::OnePoint(format!(
+                    "{s}: unknown coordinate `{other}` (x, y or angle); expected e.g. {example}"
                 )));
             }
         };
-        let time: f64 = t
-            .trim()
-            .parse()
-            .map_err(|_| bad("the time is not a number"))?;
-        let value: f64 = v
-            .trim()
-            .parse()
-            .map_err(|_| bad("the value is not a number"))?;
-        if !(time.is_finite() && time > 0.0) {
-            return Err(bad("the time must be > 0 s"));
-        }
-        if !value.is_finite() {
-            return Err(bad("the value must be finite"));
-        }
         Ok(OnePoint {
             coordinate,
             time,

@@ -941,6 +941,36 @@ fn discretise(layout: &Layout, disc: &Discretisation) -> Result<Discretised<Patc
 mod tests {
     use super::*;
 
+    /// The point + quadrupole form just inside its zone (at `quadrupole_zone`'s inner radius)
+    /// against the patch's exact near field, along each of `dirs` from `anchor`: 0.5 % in φ and
+    /// 1.5 % in E, the bound `far_ratio` is chosen for. Returns each offset with the form's φ, E.
+    fn check_quadrupole_zone(
+        k: &PatchKernel,
+        s: &Patch,
+        anchor: Point3<f64>,
+        dirs: &[Vector3<f64>],
+    ) -> Vec<(Vector3<f64>, f64, Vector3<f64>)> {
+        let (mid2, q) = k.quadrupole_zone(s).unwrap();
+        dirs.iter()
+            .map(|dir| {
+                let d = dir.normalize() * (mid2.sqrt() * 1.0001);
+                let (phi, e) = super::super::csm::point_quadrupole(&q, &d, d.norm_squared());
+                let (x, y, z) = PatchKernel::local(s, &(anchor + d));
+                let exact_phi = PatchKernel::near_potential(s, x, y, z);
+                let exact_e = PatchKernel::near_field(s, x, y, z);
+                assert!(
+                    (phi - exact_phi).abs() < 5e-3 * exact_phi,
+                    "{dir:?}: {phi} vs {exact_phi}"
+                );
+                assert!(
+                    (e - exact_e).norm() < 1.5e-2 * exact_e.norm(),
+                    "{dir:?}: {e:?} vs {exact_e:?}"
+                );
+                (d, phi, e)
+            })
+            .collect()
+    }
+
     /// Reference: direct midpoint quadrature (400 × 400) of a uniformly charged 2 × 1 patch;
     /// the closed form agrees to 1e-3 (the quadrature's own error) near and on the patch plane.
     #[test]
@@ -1017,26 +1047,16 @@ mod tests {
             ),
         ];
         for s in patches {
-            let (mid2, q) = k.quadrupole_zone(&s).unwrap();
-            for dir in [
-                Vector3::new(0.0, 0.0, -1.0),
-                Vector3::new(1.0, 0.3, -0.4),
-                Vector3::new(-0.2, 1.0, 0.5),
-            ] {
-                let d = dir.normalize() * (mid2.sqrt() * 1.0001);
-                let (phi, e) = super::super::csm::point_quadrupole(&q, &d, d.norm_squared());
-                let (x, y, z) = PatchKernel::local(&s, &(s.center + d));
-                let exact_phi = PatchKernel::near_potential(&s, x, y, z);
-                let exact_e = PatchKernel::near_field(&s, x, y, z);
-                assert!(
-                    (phi - exact_phi).abs() < 5e-3 * exact_phi,
-                    "{phi} vs {exact_phi}"
-                );
-                assert!(
-                    (e - exact_e).norm() < 1.5e-2 * exact_e.norm(),
-                    "{dir:?}: {e:?} vs {exact_e:?}"
-                );
-            }
+            check_quadrupole_zone(
+                &k,
+                &s,
+                s.center,
+                &[
+                    Vector3::new(0.0, 0.0, -1.0),
+                    Vector3::new(1.0, 0.3, -0.4),
+                    Vector3::new(-0.2, 1.0, 0.5),
+                ],
+            );
         }
     }
 
@@ -1174,26 +1194,13 @@ mod tests {
             "centroid {c:?} toward the corner (+a, −b)"
         );
         let k = PatchKernel { far_ratio: 4.0 };
-        let (mid2, q) = k.quadrupole_zone(&s).unwrap();
-        for dir in [
+        let dirs = [
             Vector3::new(1.0, 1.0, 0.2),
             Vector3::new(1.0, -1.0, -0.3),
             Vector3::new(-0.2, 1.0, 0.5),
             Vector3::new(0.0, 0.0, 1.0),
-        ] {
-            let d = dir.normalize() * (mid2.sqrt() * 1.0001);
-            let (phi, e) = super::super::csm::point_quadrupole(&q, &d, d.norm_squared());
-            let (x, y, z) = PatchKernel::local(&s, &(s.centroid() + d));
-            let exact_phi = PatchKernel::near_potential(&s, x, y, z);
-            let exact_e = PatchKernel::near_field(&s, x, y, z);
-            assert!(
-                (phi - exact_phi).abs() < 5e-3 * exact_phi,
-                "{dir:?}: {phi} vs {exact_phi}"
-            );
-            assert!(
-                (e - exact_e).norm() < 1.5e-2 * exact_e.norm(),
-                "{dir:?}: {e:?} vs {exact_e:?}"
-            );
+        ];
+        for (d, phi, e) in check_quadrupole_zone(&k, &s, s.centroid(), &dirs) {
             let (phi2, e2) = PatchKernel::quadrupole(&s, &d, true);
             assert!((phi2 - phi).abs() < 1e-12 * phi && (e2 - e).norm() < 1e-12 * e.norm());
         }

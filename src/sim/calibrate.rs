@@ -28,26 +28,11 @@ pub struct Target {
 impl Target {
     /// Parses `NAME@T=V`.
     pub fn parse(s: &str) -> Result<Target, String> {
-        let bad = |m: &str| format!("{s}: {m}; expected e.g. center_height@40=6");
-        let (name, rest) = s.split_once('@').ok_or_else(|| bad("missing `@`"))?;
-        let (t, v) = rest.split_once('=').ok_or_else(|| bad("missing `=`"))?;
-        let name = name.trim();
+        let (name, time, value) = split_observation(s, "center_height@40=6")?;
         if name.is_empty() {
-            return Err(bad("no observable before `@`"));
-        }
-        let time: f64 = t
-            .trim()
-            .parse()
-            .map_err(|_| bad("the time is not a number"))?;
-        let value: f64 = v
-            .trim()
-            .parse()
-            .map_err(|_| bad("the value is not a number"))?;
-        if !(time.is_finite() && time > 0.0) {
-            return Err(bad("the time must be > 0 s"));
-        }
-        if !value.is_finite() {
-            return Err(bad("the value must be finite"));
+            return Err(format!(
+                "{s}: no observable before `@`; expected e.g. center_height@40=6"
+            ));
         }
         Ok(Target {
             observable: name.to_string(),
@@ -55,6 +40,30 @@ impl Target {
             value,
         })
     }
+}
+
+/// Splits an observation `NAME@T=V` into its trimmed name, a time > 0 and a finite value; the
+/// errors quote `s` and end with `example`. Shared by `gelcad calibrate --observe` and
+/// `gelcad fit --one-point`.
+pub fn split_observation<'a>(s: &'a str, example: &str) -> Result<(&'a str, f64, f64), String> {
+    let bad = |m: &str| format!("{s}: {m}; expected e.g. {example}");
+    let (name, rest) = s.split_once('@').ok_or_else(|| bad("missing `@`"))?;
+    let (t, v) = rest.split_once('=').ok_or_else(|| bad("missing `=`"))?;
+    let time: f64 = t
+        .trim()
+        .parse()
+        .map_err(|_| bad("the time is not a number"))?;
+    let value: f64 = v
+        .trim()
+        .parse()
+        .map_err(|_| bad("the value is not a number"))?;
+    if !(time.is_finite() && time > 0.0) {
+        return Err(bad("the time must be > 0 s"));
+    }
+    if !value.is_finite() {
+        return Err(bad("the value must be finite"));
+    }
+    Ok((name.trim(), time, value))
 }
 
 /// One simulation of the search.
