@@ -242,6 +242,19 @@ fn folding_with_self_contact_is_deterministic() {
     assert_eq!(a.snapshots, b.snapshots);
 }
 
+/// Moves the body rigidly so that its lowest particle is at height `z`, mm.
+fn lay_bottom_at(scene: &mut Scene, z: f64) {
+    let lowest = scene
+        .body
+        .x
+        .iter()
+        .map(|p| p.z)
+        .fold(f64::INFINITY, f64::min);
+    for p in scene.body.x.iter_mut() {
+        p.z += z - lowest;
+    }
+}
+
 /// A 12 × 4 × 1 mm strip without current (uniform electrodes, 0 A/m²), `placement` and
 /// `environment` as given, for the floor and obstacle contact tests below.
 fn resting_strip(placement: &str, environment: &str) -> LoadedDesign {
@@ -332,15 +345,7 @@ obstacles = [ { kind = "cylinder", center = [10.0, 0.0], radius = 1.75, length =
     );
     let mut scene = Scene::new(&loaded).unwrap();
     // Lay the strip's bottom 0.01 mm above the cylinder's top (z = 3.5).
-    let lowest = scene
-        .body
-        .x
-        .iter()
-        .map(|p| p.z)
-        .fold(f64::INFINITY, f64::min);
-    for p in scene.body.x.iter_mut() {
-        p.z += 3.51 - lowest;
-    }
+    lay_bottom_at(&mut scene, 3.51);
     // 1 s: the strip has come to rest on the cylinder within 0.5 s; without friction the
     // symmetric rest is unstable and the strip has slid off onto the floor by 3 s (measured;
     // its centre had drifted 4e-5 mm along x by 1.2 s).
@@ -383,15 +388,7 @@ fn a_strip_on_a_sphere_rests_on_the_particle_over_its_top() {
 obstacles = [ { kind = "sphere", center = [10.0, 0.0], radius = 2.0 } ]"#,
     );
     let mut scene = Scene::new(&loaded).unwrap();
-    let lowest = scene
-        .body
-        .x
-        .iter()
-        .map(|p| p.z)
-        .fold(f64::INFINITY, f64::min);
-    for p in scene.body.x.iter_mut() {
-        p.z += 4.01 - lowest;
-    }
+    lay_bottom_at(&mut scene, 4.01);
     let top = (0..scene.body.x.len())
         .min_by(|&a, &b| {
             let d = |i: usize| (scene.body.x[i] - Vector3::new(10.0, 0.0, 4.0)).norm();
@@ -439,15 +436,7 @@ fn a_strip_dropped_onto_the_floor_is_caught_by_the_re_solve() {
         "",
     );
     let mut scene = Scene::new(&loaded).unwrap();
-    let lowest = scene
-        .body
-        .x
-        .iter()
-        .map(|p| p.z)
-        .fold(f64::INFINITY, f64::min);
-    for p in scene.body.x.iter_mut() {
-        p.z += 1.5 - lowest;
-    }
+    lay_bottom_at(&mut scene, 1.5);
     assert!(scene.world.floor);
     let mut resolved = 0;
     for _ in 0..30 {

@@ -1117,27 +1117,17 @@ mod tests {
             }
             let c = s.centroid();
             assert!((c - s.center).dot(&s.e1) > 0.0, "centroid toward the edge");
-            let (mid2, q) = k.quadrupole_zone(&s).unwrap();
-            for dir in [
-                Vector3::new(0.0, 0.0, -1.0),
-                Vector3::new(1.0, 0.3, -0.4),
-                Vector3::new(-0.2, 1.0, 0.5),
-                Vector3::new(-1.0, -0.2, -0.5),
-            ] {
-                let d = dir.normalize() * (mid2.sqrt() * 1.0001);
-                let (phi, e) = super::super::csm::point_quadrupole(&q, &d, d.norm_squared());
-                let (x, y, z) = PatchKernel::local(&s, &(c + d));
-                let exact_phi = PatchKernel::near_potential(&s, x, y, z);
-                let exact_e = PatchKernel::near_field(&s, x, y, z);
-                assert!(
-                    (phi - exact_phi).abs() < 5e-3 * exact_phi,
-                    "{dir:?}: {phi} vs {exact_phi}"
-                );
-                assert!(
-                    (e - exact_e).norm() < 1.5e-2 * exact_e.norm(),
-                    "{dir:?}: {e:?} vs {exact_e:?}"
-                );
-            }
+            check_quadrupole_zone(
+                &k,
+                &s,
+                c,
+                &[
+                    Vector3::new(0.0, 0.0, -1.0),
+                    Vector3::new(1.0, 0.3, -0.4),
+                    Vector3::new(-0.2, 1.0, 0.5),
+                    Vector3::new(-1.0, -0.2, -0.5),
+                ],
+            );
         }
     }
 
