@@ -700,14 +700,7 @@ const CORNER_REACH_RIM: f64 = 0.09;
 
 #[inline]
 fn corner_factor(r: f64, reach: f64) -> f64 {
-    let env = |k: &str, d: f64| {
-        std::env::var(k)
-            .ok()
-            .and_then(|v| v.parse::<f64>().ok())
-            .unwrap_or(d)
-    };
-    let r = r + env("GC_R0", 0.0) * 0.2;
-    (r / (r + reach * env("GC_RCS", 1.0))).powf(env("GC_NU", CORNER_NU))
+    (r / (r + reach)).powf(CORNER_NU)
 }
 
 /// A plate-corner face patch's sub-strip charges: the two measured edge profiles times the
@@ -742,191 +735,11 @@ fn corner_factor_along(p: &mut Patch, side: f64) {
     let c = f64::from(p.sing[0].signum()) * p.a;
     let mut total = 0.0;
     for (k, w) in p.weights[0].iter_mut().enumerate() {
-        *w *= corner_factor(
-            (su[k][0] - c).abs(),
-            CORNER_REACH_RIM
-                * side
-                * std::env::var("GC_RCR")
-                    .ok()
-                    .and_then(|v| v.parse::<f64>().ok())
-                    .unwrap_or(1.0),
-        );
+        *w *= corner_factor((su[k][0] - c).abs(), CORNER_REACH_RIM * side);
         total += *w;
     }
     for w in p.weights[0].iter_mut() {
         *w /= total;
-    }
-}
-
-/// Fine-solve patches: the sub-strip grid of the isolated plate's measurement is this many
-/// edge levels finer than the discretisation it shapes.
-const MEASURE_EXTRA_LEVELS: u32 = 2;
-
-/// The charge of an isolated plate (1 V against a far counter plate), solved once per plate
-/// size on a mesh `MEASURE_EXTRA_LEVELS` edge levels finer than the one it shapes, with the
-/// edge-wrap basis and the guessed corner factor. Its charge, summed over the sub-strip cells
-/// of a coarse plate-corner patch (and along a corner rim patch), replaces the guessed factor
-/// there: the coarse shape is measured on the fine mesh (VALIDATION.md, "3-D measured corner").
-#[derive(Debug, Clone)]
-pub(crate) struct MeasuredPlate {
-    /// Face patches: (u, v) of the centre in plate coordinates, the patch, its charge.
-    face: Vec<(f64, f64, Patch, f64)>,
-    /// Rim patches: (axis along which the rim runs: 0 = e1, 1 = e2; side ±1 of the other
-    /// axis; centre coordinate along; the patch; its charge).
-    rim: Vec<(usize, f64, f64, Patch, f64)>,
-}
-
-/// Fraction of one patch axis' sub-strips (centred at `c` in plate coordinates) in [x0, x1].
-#[inline]
-fn axis_overlap(c: f64, s: &[f64; 3], x0: f64, x1: f64) -> f64 {
-    let (a, b) = (c + s[0] - s[1], c + s[0] + s[1]);
-    ((b.min(x1) - a.max(x0)).max(0.0)) / (b - a)
-}
-
-impl MeasuredPlate {
-    fn measure(
-        lu: f64,
-        lv: f64,
-        thickness: f64,
-        disc: &Discretisation,
-        wraps: &mut Vec<(f64, f64, EdgeWrap)>,
-    ) -> Result<MeasuredPlate, FieldError> {
-        use super::layout::{Electrode, Plate, Potential};
-        let plate = |c: Point3<f64>, u: f64, v: f64| Plate {
-            center: c,
-            half_u: Vector3::new(u, 0.0, 0.0),
-            half_v: Vector3::new(0.0, v, 0.0),
-            thickness,
-        };
-        let far = 1000.0 * lu.max(lv);
-        let layout = Layout::new(vec![
-            Electrode::plate("plate", plate(Point3::origin(), lu, lv)),
-            Electrode::plate(
-                "counter",
-                plate(Point3::new(far, 0.0, 0.0), thickness, thickness),
-            ),
-        ]);
-        let fine = Discretisation {
-            edge_levels: disc.edge_levels + MEASURE_EXTRA_LEVELS,
-            ..*disc
-        };
-        let d = discretise_with(&layout, &fine, wraps, false)?;
-        let sys = ChargeSystem::new(
-            PatchKernel {
-                far_ratio: fine.far_ratio,
-            },
-            layout,
-            ImagePlanes::none(),
-            d,
-        )?;
-        let f = sys.with_pattern(&[Potential::Fixed(1.0), Potential::Fixed(0.0)])?;
-        let d = sys.discretised();
-        let (mut face, mut rim) = (Vec::new(), Vec::new());
-        for (j, q) in f.charges().iter().enumerate() {
-            if d.owner[j] != 0 {
-                continue;
-            }
-            let s = d.sources[j];
-            let (cu, cv) = (s.center.x, s.center.y);
-            if s.e2.z.abs() < 0.5 {
-                face.push((cu, cv, s, *q));
-            } else if s.e1.x.abs() > 0.5 {
-                rim.push((0, cv.signum(), cu, s, *q));
-            } else {
-                rim.push((1, cu.signum(), cv, s, *q));
-            }
-        }
-        Ok(MeasuredPlate { face, rim })
-    }
-
-    /// The fine charge in the plate-coordinate rectangle [u0, u1] × [v0, v1], both faces.
-    fn face_charge(&self, u0: f64, u1: f64, v0: f64, v1: f64) -> f64 {
-        let mut total = 0.0;
-        for (cu, cv, s, q) in &self.face {
-            if cu + s.a <= u0 || cu - s.a >= u1 || cv + s.b <= v0 || cv - s.b >= v1 {
-                continue;
-            }
-            let (su, nu) = strips(s.a, s.sing[0], s.delta[0], &s.weights[0]);
-            let (sv, nv) = strips(s.b, s.sing[1], s.delta[1], &s.weights[1]);
-            let ou: Vec<f64> = su[..nu]
-                .iter()
-                .map(|x| axis_overlap(*cu, x, u0, u1))
-                .collect();
-            let ov: Vec<f64> = sv[..nv]
-                .iter()
-                .map(|x| axis_overlap(*cv, x, v0, v1))
-                .collect();
-            let mut frac = 0.0;
-            for k in 0..nu {
-                for l in 0..nv {
-                    let w = match &s.grid {
-                        Some(g) => g[k][l],
-                        None => su[k][2] * sv[l][2],
-                    };
-                    frac += w * ou[k] * ov[l];
-                }
-            }
-            total += q * frac;
-        }
-        total
-    }
-
-    /// The fine charge on the rim along `axis` at `side`, between x0 and x1 along it.
-    fn rim_charge(&self, axis: usize, side: f64, x0: f64, x1: f64) -> f64 {
-        let mut total = 0.0;
-        for (ax, sd, c, s, q) in &self.rim {
-            if *ax != axis || *sd != side || c + s.a <= x0 || c - s.a >= x1 {
-                continue;
-            }
-            let (su, nu) = strips(s.a, s.sing[0], s.delta[0], &s.weights[0]);
-            let frac: f64 = su[..nu]
-                .iter()
-                .map(|x| x[2] * axis_overlap(*c, x, x0, x1))
-                .sum();
-            total += q * frac;
-        }
-        total
-    }
-
-    /// A coarse plate-corner face patch centred at (cu, cv): the measured charge of each of
-    /// its sub-strip cells.
-    fn face_grid(&self, p: &Patch, cu: f64, cv: f64) -> [[f64; SUB]; SUB] {
-        let (su, _) = strips(p.a, p.sing[0], p.delta[0], &p.weights[0]);
-        let (sv, _) = strips(p.b, p.sing[1], p.delta[1], &p.weights[1]);
-        let mut g = [[0.0; SUB]; SUB];
-        let mut total = 0.0;
-        for k in 0..SUB {
-            for l in 0..SUB {
-                let (u, v) = (cu + su[k][0], cv + sv[l][0]);
-                g[k][l] = self
-                    .face_charge(u - su[k][1], u + su[k][1], v - sv[l][1], v + sv[l][1])
-                    .max(0.0);
-                total += g[k][l];
-            }
-        }
-        for row in g.iter_mut() {
-            for x in row.iter_mut() {
-                *x /= total;
-            }
-        }
-        g
-    }
-
-    /// A coarse rim patch at a plate corner, centred at `c` along `axis` on `side`: its
-    /// along-edge weights from the measured rim charge.
-    fn rim_along(&self, p: &mut Patch, axis: usize, side: f64, c: f64) {
-        let (su, _) = strips(p.a, p.sing[0], p.delta[0], &p.weights[0]);
-        let mut total = 0.0;
-        for (k, w) in p.weights[0].iter_mut().enumerate() {
-            let x = c + su[k][0];
-            *w = self
-                .rim_charge(axis, side, x - su[k][1], x + su[k][1])
-                .max(0.0);
-            total += *w;
-        }
-        for w in p.weights[0].iter_mut() {
-            *w /= total;
-        }
     }
 }
 
@@ -948,30 +761,10 @@ pub fn plate_unknowns(size_u: f64, size_v: f64, disc: &Discretisation) -> usize 
 }
 
 fn discretise(layout: &Layout, disc: &Discretisation) -> Result<Discretised<Patch>, FieldError> {
-    discretise_with(
-        layout,
-        disc,
-        &mut Vec::new(),
-        std::env::var("GC_MEAS").is_ok(),
-    )
-}
-
-/// `measured`: plate-corner patches take their shape from a finer solve of the isolated plate
-/// (`MeasuredPlate`) instead of the guessed corner factor.
-fn discretise_with(
-    layout: &Layout,
-    disc: &Discretisation,
-    wraps: &mut Vec<(f64, f64, EdgeWrap)>,
-    measured: bool,
-) -> Result<Discretised<Patch>, FieldError> {
     let mut out = Discretised::default();
-    // One isolated-plate measurement per distinct (u side, v side, thickness).
-    let mut plates: Vec<([f64; 3], MeasuredPlate)> = Vec::new();
     // One 2-D cross-section per distinct (side, thickness): the 16 plates of a matrix share one.
-    let wrap_of = |wraps: &mut Vec<(f64, f64, EdgeWrap)>,
-                   side: f64,
-                   t: f64|
-     -> Result<EdgeWrap, FieldError> {
+    let mut wraps: Vec<(f64, f64, EdgeWrap)> = Vec::new();
+    let mut wrap_of = |side: f64, t: f64| -> Result<EdgeWrap, FieldError> {
         if let Some(w) = wraps
             .iter()
             .find(|w| (w.0 - side).abs() < 1e-12 * side && (w.1 - t).abs() < 1e-12 * t)
@@ -991,26 +784,12 @@ fn discretise_with(
             // with the width (~20 per mm).
             let width = |side: f64| side.min(WRAP_MAX_WIDTH.max(2.0 * disc.patch_size));
             Some([
-                wrap_of(wraps, width(2.0 * lu), p.thickness)?,
-                wrap_of(wraps, width(2.0 * lv), p.thickness)?,
+                wrap_of(width(2.0 * lu), p.thickness)?,
+                wrap_of(width(2.0 * lv), p.thickness)?,
             ])
         } else {
             None
         };
-        let key = [lu, lv, p.thickness];
-        let shape = if measured && wrap.is_some() && disc.rim_layers == 1 {
-            let same = |k: &[f64; 3]| k.iter().zip(&key).all(|(a, b)| (a - b).abs() < 1e-12 * b);
-            if let Some(i) = plates.iter().position(|(k, _)| same(k)) {
-                Some(i)
-            } else {
-                let m = MeasuredPlate::measure(lu, lv, p.thickness, disc, wraps)?;
-                plates.push((key, m));
-                Some(plates.len() - 1)
-            }
-        } else {
-            None
-        };
-        let shape = shape.map(|i| &plates[i].1);
         let (e1, e2) = (p.half_u / lu, p.half_v / lv);
         // Cuts on [−1, 1] along each side.
         // At least two patches per side, so a narrow strip still resolves its two edges.
@@ -1074,13 +853,7 @@ fn discretise_with(
                             patch.weights =
                                 [wr[0].face_weights(2.0 * a), wr[1].face_weights(2.0 * b)];
                             if patch.sing[0] != 0 && patch.sing[1] != 0 {
-                                patch.grid = Some(match shape {
-                                    Some(m) if std::env::var("GC_MFACE").is_ok() => {
-                                        m.face_grid(&patch, cu, cv)
-                                    }
-                                    Some(_) => corner_grid(&patch, 2.0 * lu.min(lv)),
-                                    None => corner_grid(&patch, 2.0 * lu.min(lv)),
-                                });
+                                patch.grid = Some(corner_grid(&patch, 2.0 * lu.min(lv)));
                             }
                         }
                         out.sources.push(patch);
@@ -1121,15 +894,7 @@ fn discretise_with(
                                     ..Patch::uniform(center, along, n, a, rim_b)
                                 };
                                 if patch.sing[0] != 0 {
-                                    match shape {
-                                        Some(m) => m.rim_along(
-                                            &mut patch,
-                                            k,
-                                            side,
-                                            0.5 * (w[0] + w[1]) * len_along,
-                                        ),
-                                        None => corner_factor_along(&mut patch, 2.0 * lu.min(lv)),
-                                    }
+                                    corner_factor_along(&mut patch, 2.0 * lu.min(lv));
                                 }
                                 patch
                             } else {
