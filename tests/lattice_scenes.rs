@@ -204,3 +204,29 @@ fn mesh_files_are_written() {
     assert!(surface.contains("POINTS 170 double"), "{}", &surface[..200]);
     assert!(surface.contains("POLYGONS 168 840"));
 }
+
+/// The Newton warning of a run, if any (`lattice::newton_warning`).
+fn newton_warning(r: &SimResult) -> Option<&String> {
+    r.warnings.iter().find(|w| w.contains("Newton"))
+}
+
+#[test]
+fn default_design_converges_at_every_step() {
+    // Issue #5: the embedded default job (starfish-turnover, what `gelcad run` runs) warned
+    // that Newton missed its tolerance in 12 of 600 steps (40 iterations per solve: the
+    // turnover at 39.7–40.7 s and a fold at 25 s). Criterion: every step ends with no particle
+    // moving more than `Body::tolerance` = 1e-5 mm in Newton's last iteration, i.e. no warning.
+    let r = simulate(&shipped("starfish-turnover"), "test".into(), &Silent).unwrap();
+    assert_eq!(newton_warning(&r), None, "warnings: {:?}", r.warnings);
+}
+
+#[test]
+fn beam_turnover_converges_after_halving_steps() {
+    // beam-turnover at dt = 0.1 s: with 200 iterations and no halving 7 of 1000 steps (74.1 s
+    // on, during the turnover) missed the tolerance, with 400 still 4; they converge as halves
+    // (`elastic::Body::step`). Criterion: no Newton warning (every part of every step within
+    // 1e-5 mm), and at least one step was halved — the path that made it so.
+    let r = simulate(&shipped("beam-turnover"), "test".into(), &Silent).unwrap();
+    assert_eq!(newton_warning(&r), None, "warnings: {:?}", r.warnings);
+    assert!(r.final_values["step_halvings"].as_u64().unwrap() >= 1);
+}

@@ -70,6 +70,24 @@ struct LaggedContact {
     friction: f64,
 }
 
+/// Most Newton iterations of one solve. Steps that need more than a few are those where the
+/// body goes through an event Newton contracts slowly on: a buckling or snap-through (the
+/// exact Hessian indefinite, the clamped one too stiff along the soft mode), or a particle
+/// resting on a plane with almost no load (its contact curvature switching on and off between
+/// iterations); there every iteration shortens the correction by only a few per cent. 40 cut
+/// those steps off at corrections of 2e-5–9e-2 mm (starfish-turnover: 12 of 600 steps,
+/// beam-turnover 15 of 1000, the same events at any simulate.dt: docs/VALIDATION.md "Stable
+/// ranges"). With 200 the few steps that still miss the tolerance are halved (`Body::step`);
+/// the convergence test is unchanged, so they end at the same accuracy as every other step,
+/// and a run is bit for bit as before up to its first step that needed more than 40. 200 and
+/// two halvings cost less than 400 alone (starfish-turnover 1 232 against 1 501
+/// factorisations; 100 left a step unconverged after two halvings; docs/PERFORMANCE.md).
+pub const MAX_ITERATIONS: usize = 200;
+
+/// Most times a step that missed Newton's tolerance is halved (`Body::step`): it ends as at most
+/// 2^`MAX_HALVINGS` parts.
+pub const MAX_HALVINGS: usize = 2;
+
 /// Most times a step is solved for its contacts (`Body::step`).
 pub const CONTACT_ROUNDS: usize = 4;
 
@@ -156,6 +174,25 @@ pub struct StepStats {
     /// Times the step was solved again because rapier's contacts at its end were not those
     /// held: a contact missed at its start, or a pressed plane that moved.
     pub contact_rounds: usize,
+    /// Largest particle motion of the last Newton iteration, mm: below `Body::tolerance` when
+    /// converged; otherwise the size of the correction still being made when the iteration
+    /// limit stopped Newton (the order of the step's lag behind its equilibrium while Newton
+    /// contracts steadily).
+    pub last_correction: f64,
+    /// Steps (this one or its parts) that missed the tolerance and were solved again as two
+    /// halves (`Body::step`).
+    pub halvings: usize,
+}
+
+impl StepStats {
+    /// The effort of two consecutive parts of a step added to this one's; converged when both
+    /// parts are.
+    fn absorb(&mut self, part: &StepStats) {
+        self.newton_iterations += part.newton_iterations;
+        self.factorizations += part.factorizations;
+        self.contact_rounds += part.contact_rounds;
+        self.halvings += part.halvings;
+    }
 }
 
 /// Fastest a particle of a gel in solution can plausibly move, mm/s: far above anything the
@@ -198,6 +235,7 @@ pub struct Body {
     /// what any observable resolves (1e-6 tripled the iterations of a starfish resting on its
     /// tips and moved its centre by 0.1 µm).
     pub tolerance: f64,
+    /// Most Newton iterations per solve (`MAX_ITERATIONS`).
     pub max_iterations: usize,
     /// Deepest a particle may sink into the floor or an obstacle before the step fails, mm
     /// (half the shortest spring at rest).
@@ -303,7 +341,7 @@ impl Body {
             factored_for: None,
             refactor_ratio: 0.25,
             tolerance: 1e-5,
-            max_iterations: 40,
+            max_iterations: MAX_ITERATIONS,
             penetration_limit: 0.5 * shortest,
             surface,
             free,
@@ -330,7 +368,53 @@ impl Body {
     /// plane with (it came further than the margin) gets one there, and a pressed plane that
     /// differs from rapier's at the particle's end by more than `PLANE_TOLERANCE` (a particle
     /// that slid over a curved surface) is taken again there — up to `CONTACT_ROUNDS` solves.
+    ///
+    /// A step whose Newton solve stops at the iteration limit is taken again from its start as
+    /// two halves, each of which may be halved again, `MAX_HALVINGS` times at most. A shorter
+    /// step makes Φ more convex (drag/h and m/h² grow against a buckling mode's negative
+    /// stiffness) and asks Newton for a shorter way, so it converges where the full step
+    /// crawled (beam-turnover: 4 of 1000 steps stay unconverged at dt = 0.1 s with 400
+    /// iterations, none at 0.05 s; docs/VALIDATION.md). The step's end is then the same equilibrium, to the same
+    /// tolerance, as any converged step; the adsorption's rest lengths of the whole step apply
+    /// to both halves (the caller set them).
     pub fn step(&mut self, h: f64, world: &World) -> Result<StepStats, StepError> {
+        self.step_halving(h, world, MAX_HALVINGS)
+    }
+
+    /// `step` with at most `halvings` halvings left.
+    fn step_halving(
+        &mut self,
+        h: f64,
+        world: &World,
+        halvings: usize,
+    ) -> Result<StepStats, StepError> {
+        let start = (halvings > 0).then(|| (self.x.clone(), self.v.clone()));
+        let whole = self.step_once(h, world)?;
+        let Some((x, v)) = start.filter(|_| !whole.converged) else {
+            return Ok(whole);
+        };
+        self.x = x;
+        self.v = v;
+        let mut stats = StepStats {
+            halvings: whole.halvings + 1,
+            ..StepStats::default()
+        };
+        stats.absorb(&whole);
+        let first = self.step_halving(0.5 * h, world, halvings - 1)?;
+        let second = self.step_halving(0.5 * h, world, halvings - 1)?;
+        stats.absorb(&first);
+        stats.absorb(&second);
+        stats.converged = first.converged && second.converged;
+        stats.last_correction = [&first, &second]
+            .iter()
+            .filter(|s| !s.converged)
+            .map(|s| s.last_correction)
+            .fold(0.0, f64::max);
+        Ok(stats)
+    }
+
+    /// One step of `h` without halving (`step`).
+    fn step_once(&mut self, h: f64, world: &World) -> Result<StepStats, StepError> {
         let n = self.x.len();
         let x0 = self.x.clone();
         let margin = |i: usize| self.contact_margin + 2.0 * h * self.v[i].norm();
@@ -351,6 +435,7 @@ impl Body {
             stats.newton_iterations += s.newton_iterations;
             stats.factorizations += s.factorizations;
             stats.converged = s.converged;
+            stats.last_correction = s.last_correction;
             for p in &x {
                 if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
                     return Err(StepError::NotFinite(p.x + p.y + p.z));
@@ -553,6 +638,7 @@ impl Body {
             if !step_max.is_finite() {
                 return Err(StepError::NotFinite(step_max));
             }
+            stats.last_correction = step_max;
             if accepted {
                 std::mem::swap(&mut x, &mut trial);
                 trial.copy_from_slice(&x);

@@ -450,9 +450,12 @@ pub fn simulate_with_field(
     push_snapshot(&mut result, &scene, t);
     next_snapshot += snapshot_every;
     let (mut taken, mut unconverged) = (0u64, 0u64);
+    // Unconverged steps: the first one's time and the largest correction left.
+    let (mut first_unconverged, mut lag) = (None, 0.0f64);
     let mut faces = FaceCurrents::new(scene.mesh.faces.len(), FIELD_REFRESH_DISTANCE);
     let mut held: Option<(Drive, Box<dyn FieldSolver + '_>)> = None;
     let (mut iterations, mut factorizations, mut contact_rounds) = (0u64, 0u64, 0u64);
+    let mut halvings = 0u64;
     let mut strain = SurfaceStrain::default();
     while let Some(t1) = runner.next_time(t, dt) {
         let h = t1 - t;
@@ -485,10 +488,13 @@ pub fn simulate_with_field(
         taken += 1;
         if !stats.converged {
             unconverged += 1;
+            first_unconverged.get_or_insert(t1);
+            lag = lag.max(stats.last_correction);
         }
         iterations += stats.newton_iterations as u64;
         factorizations += stats.factorizations as u64;
         contact_rounds += stats.contact_rounds as u64;
+        halvings += stats.halvings as u64;
         t = t1;
         obs = scene.observables(Some(obs.tip_angle));
         result.push(t, &obs.named())?;
@@ -507,11 +513,10 @@ pub fn simulate_with_field(
         progress.advance(1);
     }
     progress.finish();
-    if unconverged > 0 {
-        result.warnings.push(format!(
-            "Newton did not reach its tolerance in {unconverged} of {taken} steps; results may \
-             lag the equilibrium — reduce simulate.dt"
-        ));
+    if let Some(first) = first_unconverged {
+        result
+            .warnings
+            .push(newton_warning(unconverged, taken, first, lag, &scene.body));
     }
     if let Some(w) = strain.warning() {
         result.warnings.push(w);
@@ -530,7 +535,29 @@ pub fn simulate_with_field(
     result
         .final_values
         .insert("contact_resolves".into(), contact_rounds.into());
+    result
+        .final_values
+        .insert("step_halvings".into(), halvings.into());
     Ok(result)
+}
+
+/// The warning for steps where Newton stopped at its iteration limit even in the step's
+/// shortest parts (`elastic::Body::step` halves it `MAX_HALVINGS` times). It states the lag and
+/// what the failures are, and advises no smaller simulate.dt: the step was already split
+/// 2^`MAX_HALVINGS` times there, and with 40 iterations the shipped scenes' failures recurred
+/// at every dt (beam-turnover: 15, 10, 4 steps at dt = 0.1, 0.05, 0.025 s; docs/VALIDATION.md
+/// "Stable ranges").
+fn newton_warning(unconverged: u64, taken: u64, first: f64, lag: f64, body: &Body) -> String {
+    format!(
+        "Newton stopped at its iteration limit ({}) in {unconverged} of {taken} steps even with \
+         the step split into {} parts, first at t = {first:.2} s, with its last correction up \
+         to {lag:.1e} mm (tolerance {:.0e} mm): the shapes at those steps lag the equilibrium \
+         by about that much. Such steps are events Newton converges slowly on (buckling, \
+         snap-through, a particle resting on a contact with almost no load)",
+        body.max_iterations,
+        1 << elastic::MAX_HALVINGS,
+        body.tolerance
+    )
 }
 
 /// Largest surface strain p_l·|α| the scenes are read at: the adsorption law is the book's for
