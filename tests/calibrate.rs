@@ -130,3 +130,32 @@ fn bad_parameter_or_observation_is_an_input_error() {
         assert!(!out.exists());
     }
 }
+
+#[test]
+fn a_map_whose_every_run_fails_says_so_and_writes_nothing() {
+    // free-c-minus (gel 5 mm under the array) at 64 S/m: every point of the map, 2 … 2048 S/m,
+    // drives the surface strain past the adsorption law's range within seconds and the lattice
+    // stops (SPEC 2.2); the calibration must report those failures, not a range of values.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cal");
+    let o = gelcad(&[
+        "calibrate",
+        "designs/free-c-minus.toml",
+        "--set",
+        "solution.conductivity=64",
+        "--set",
+        "program.step[0].duration=40",
+        "--param",
+        "solution.conductivity",
+        "--observe",
+        "center_height@40=3",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("every run of the map failed"), "{err}");
+    assert!(err.contains("small-α range"), "{err}");
+    assert!(!out.exists(), "nothing written on failure");
+}

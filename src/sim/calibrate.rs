@@ -191,6 +191,14 @@ pub fn calibrate(
         Ok(f)
     };
     let mut brackets = crossings(&map);
+    if map.iter().all(|m| m.1.is_nan()) {
+        return Err(CalibrationError::Run(format!(
+            "every run of the map failed ({parameter} from {:.3e} to {:.3e}); the first: {}",
+            map[0].0,
+            map[map.len() - 1].0,
+            failed[0]
+        )));
+    }
     if brackets.is_empty() {
         let (lo, hi) = map
             .iter()
@@ -201,7 +209,7 @@ pub fn calibrate(
         let failures = if failed.is_empty() {
             String::new()
         } else {
-            format!("; {} runs failed: {}", failed.len(), failed.join("; "))
+            format!("; {} runs failed, the first: {}", failed.len(), failed[0])
         };
         return Err(CalibrationError::OutOfReach(format!(
             "{} = {} at {} s is out of reach: for {parameter} from {:.3e} to {:.3e} the model \
