@@ -5,6 +5,7 @@
 //! collocation; 3.34 mm and 2.5 mm patches with the corner cut-off (480 and 768
 //! unknowns); the default mesh with `patch_order = 1` (768 unknowns); and the sea anemone's layout (two plates and the cylinder electrode's point
 //! charges, 1,485 unknowns).
+//! The macro basis, the design default for matrices, comes first (`_macro`).
 //! `cargo bench --bench field`; numbers in docs/PERFORMANCE.md.
 
 use std::hint::black_box;
@@ -14,7 +15,12 @@ use gelcad::field::*;
 use nalgebra::Point3;
 
 fn bench(c: &mut Criterion) {
-    // The default (edge-wrap patches), the edge-profile patches it replaced and the uniform
+    // The macro basis, the design default for electrode matrices (VALIDATION.md, "3-D macro
+    // basis"): 21 responses per plate, 336 unknowns, its isolated plate solved in the set-up.
+    bench_system(c, "_macro", |l| {
+        Macro3d::macro_plates(l, ImagePlanes::none()).unwrap()
+    });
+    // The default patches (edge-wrap patches), the edge-profile patches it replaced and the uniform
     // patches before those, same 256 unknowns (VALIDATION.md has the accuracy of each).
     bench_discretisation(c, "", &Discretisation::default());
     let profile = Discretisation {
@@ -60,14 +66,25 @@ fn bench(c: &mut Criterion) {
     bench_discretisation(c, "_patch_order_1", &order1);
 }
 
-/// Set-up of the matrix, then a new pattern and the current density at 1,000 points.
+/// [`bench_system`] on the patches of `disc`.
 fn bench_discretisation(c: &mut Criterion, suffix: &str, disc: &Discretisation) {
+    bench_system(c, suffix, |l| {
+        Csm3d::plates(l, disc, ImagePlanes::none()).unwrap()
+    });
+}
+
+/// Set-up of the matrix, then a new pattern and the current density at 1,000 points.
+fn bench_system<K: Kernel>(
+    c: &mut Criterion,
+    suffix: &str,
+    setup: impl Fn(Layout) -> ChargeSystem<K>,
+) {
     let layout = cases::matrix_4x4(15.0);
     c.bench_function(&format!("field/setup_4x4_matrix{suffix}"), |b| {
-        b.iter(|| Csm3d::plates(black_box(layout.clone()), disc, ImagePlanes::none()).unwrap())
+        b.iter(|| setup(black_box(layout.clone())))
     });
 
-    let sys = Csm3d::plates(layout.clone(), disc, ImagePlanes::none()).unwrap();
+    let sys = setup(layout.clone());
     // A 40 × 25 grid on the gel plane 1 mm above the floor, 14 mm below the electrodes.
     let points: Vec<Point3<f64>> = (0..40)
         .flat_map(|i| {

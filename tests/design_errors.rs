@@ -1012,3 +1012,28 @@ fn unitless_bounds_have_no_stray_space() {
     let msg = error_with(BASE, &["simulate.dt=0"]);
     assert_has(&msg, &["must be > 0 s, got 0"]);
 }
+
+/// `field.basis = "macro"`: accepted on plates; with a patch option (it has no patches) or a
+/// cylinder electrode (it is built from isolated plates) refused, naming the line, column and
+/// key.
+#[test]
+fn field_macro_basis_is_checked() {
+    let plain = replaced(MATRIX, "patch_size = 2.5\n", "");
+    let plain = replaced(&plain, "edge_levels = 1\n", "");
+    let plain = replaced(&plain, "rim_layers = 1\n", "");
+    let macro_basis = replaced(&plain, "basis = \"edge-wrap\"", "basis = \"macro\"");
+    let d = design::load_bytes("matrix.toml", macro_basis.as_bytes(), &[]).unwrap();
+    assert_eq!(d.design.field.basis, Some(design::FieldBasis::Macro));
+    let with_patch = replaced(MATRIX, "basis = \"edge-wrap\"", "basis = \"macro\"");
+    assert_has(
+        &error(&with_patch),
+        &[
+            "bad.toml:17:",
+            "`field.patch_size`",
+            "basis = \"macro\"` has none",
+        ],
+    );
+    let anemone = std::fs::read_to_string("designs/sea-anemone.toml").unwrap();
+    let msg = error_with(&anemone, &["field.basis=macro"]);
+    assert_has(&msg, &["`field.basis`", "takes plates only", "cylinder"]);
+}

@@ -160,11 +160,16 @@ fn out_writes_deterministic_figure_and_grid() {
 #[test]
 fn patch_size_sets_the_3d_discretisation() {
     let probe = checkerboard_probe;
-    let base = probe(&[]);
+    // A matrix takes the macro basis unless a patch option is set; the patches' own default
+    // is the edge wrap.
+    let base = probe(&["field.basis=edge-wrap"]);
     let fine = probe(&["field.patch_size=2.5"]);
     let rel = (fine[6] - base[6]).abs() / base[6].abs();
     assert!(rel > 1e-3 && rel < 0.2, "iz {} vs {}", fine[6], base[6]);
-    assert_eq!(probe(&["field.spacing=0.05"]), base);
+    assert_eq!(
+        probe(&["field.basis=edge-wrap", "field.spacing=0.05"]),
+        base
+    );
 
     let bad = checkerboard_bad_input(&["--set", "field.patch_size=12.0", "--probe", "0,0,0"]);
     assert!(
@@ -182,8 +187,19 @@ fn patch_size_sets_the_3d_discretisation() {
 #[test]
 fn collocation_key_selects_least_squares() {
     let probe = checkerboard_probe;
-    let base = probe(&[]);
+    // Any patch option selects the patches (a matrix's default is the macro basis), so the
+    // patches' defaults give the edge wrap's bytes.
+    let base = probe(&["field.basis=edge-wrap"]);
     assert_eq!(probe(&["field.collocation=square"]), base);
+    let macro_basis = probe(&[]);
+    assert_eq!(probe(&["field.basis=macro"]), macro_basis);
+    let rel = (macro_basis[6] - base[6]).abs() / base[6].abs();
+    assert!(
+        rel > 1e-4 && rel < 0.05,
+        "iz {} vs {}",
+        macro_basis[6],
+        base[6]
+    );
     let lsq = probe(&["field.collocation=least-squares"]);
     let rel = (lsq[6] - base[6]).abs() / base[6].abs();
     assert!(rel > 1e-3 && rel < 0.2, "iz {} vs {}", lsq[6], base[6]);

@@ -158,7 +158,12 @@ fn default_field_at_the_gel_against_the_reference() {
         cases::max_relative_difference(&cb, &rb),
     );
     assert!(da < 5e-4 && db < 5e-4, "reference not converged: {da} {db}");
-    let sys = Csm3d::plates(layout, &Discretisation::default(), ImagePlanes::none()).unwrap();
+    let sys = Csm3d::plates(
+        layout.clone(),
+        &Discretisation::default(),
+        ImagePlanes::none(),
+    )
+    .unwrap();
     let pattern: Vec<Potential> = volts.iter().map(|&v| Potential::Fixed(v)).collect();
     let f = sys.with_pattern(&pattern).unwrap();
     let j = |pts: &[Point3<f64>]| -> Vec<Vector3<f64>> {
@@ -173,5 +178,23 @@ fn default_field_at_the_gel_against_the_reference() {
     assert!(
         ea < 0.01 && eb < 0.01,
         "default at the gel: {ea:.4} (z = 0) / {eb:.4} (z = 10 mm)"
+    );
+    // The macro basis, the design default for matrices: measured 0.09 / 0.12 % against the
+    // N = 12 reference (VALIDATION.md, "3-D macro basis"); bound 0.3 %, within the reference's
+    // own 5e-4 and the far form's TOL.
+    let sys = Macro3d::macro_plates(layout, ImagePlanes::none()).unwrap();
+    let f = sys.with_pattern(&pattern).unwrap();
+    let j = |pts: &[Point3<f64>]| -> Vec<Vector3<f64>> {
+        pts.iter()
+            .map(|p| f.try_current_density(p).unwrap())
+            .collect()
+    };
+    let (ma, mb) = (
+        cases::max_relative_difference(&j(&floor), &ra),
+        cases::max_relative_difference(&j(&below), &rb),
+    );
+    assert!(
+        ma < 3e-3 && mb < 3e-3,
+        "macro basis at the gel: {ma:.5} (z = 0) / {mb:.5} (z = 10 mm)"
     );
 }

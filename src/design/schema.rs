@@ -732,8 +732,12 @@ impl Default for FieldOptions {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum FieldBasis {
+    /// Plates only: each plate's charge is a combination of one finely meshed isolated
+    /// plate's responses to polynomial excitations (`field::macro_basis`); the default for
+    /// electrode matrices.
+    Macro,
     /// Patches along the plate edges take their shape from a 2-D cross-section of the plate,
-    /// plate corners a corner factor (the default).
+    /// plate corners a corner factor (the default for other 3-D layouts).
     EdgeWrap,
     /// Patches along the plate edges follow analytic edge singularities.
     EdgeProfile,

@@ -6,6 +6,7 @@
 use nalgebra::{Point3, Vector3};
 
 use super::layout::{Electrode, Layout, Plate, Potential};
+use super::reference::{BoxElectrode, Class, Panel, classify, graded_axis};
 
 /// The 4 × 4 matrix in the plane z = `height`, E_ij by row i from north (+y) and column j
 /// from west (−x), centred on the origin (15 mm pitch).
@@ -65,4 +66,61 @@ pub fn max_relative_difference(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
         .map(|(x, y)| (x - y).norm())
         .fold(0.0, f64::max)
         / scale
+}
+
+/// Points on the surface of an axis-aligned plate normal to z (centre `c`, half extents
+/// `half`) where its boundary condition is checked, with their class: along each in-plane
+/// axis the cuts of the converged reference's mesh (`cells` per half side, power 4) and the
+/// quarters between them, over the upper face and over both rims at five heights. They are
+/// never the macro basis's fit points (Gauss points) nor, except the cuts' midpoints, the
+/// isolated mesh's collocation points.
+pub fn plate_surface_points(
+    c: Point3<f64>,
+    half: [f64; 3],
+    cells: usize,
+) -> Vec<(Point3<f64>, Class)> {
+    let cuts = |h: f64| -> Vec<f64> {
+        let g = graded_axis(h, cells, 4.0);
+        let mut along: Vec<f64> = g
+            .windows(2)
+            .flat_map(|w| (0..4).map(move |k| w[0] + (w[1] - w[0]) * k as f64 / 4.0))
+            .collect();
+        along.push(h);
+        along
+    };
+    let (xs, ys) = (cuts(half[0]), cuts(half[1]));
+    let b = BoxElectrode { center: c, half };
+    let face = Panel {
+        center: c,
+        normal: 2,
+        half: [half[0], half[1]],
+        electrode: 0,
+    };
+    let rim = Panel {
+        center: c,
+        normal: 0,
+        half: [half[1], half[2]],
+        electrode: 0,
+    };
+    let zs = [-1.0, -0.5, 0.0, 0.5, 1.0].map(|f| f * half[2]);
+    let mut out = Vec::new();
+    for &x in &xs {
+        for &y in &ys {
+            out.push(c + Vector3::new(x, y, half[2]));
+        }
+    }
+    let face_points = out.len();
+    for &z in &zs {
+        for s in [-1.0, 1.0] {
+            out.extend(ys.iter().map(|&y| c + Vector3::new(s * half[0], y, z)));
+            out.extend(xs.iter().map(|&x| c + Vector3::new(x, s * half[1], z)));
+        }
+    }
+    out.into_iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let on = if i < face_points { &face } else { &rim };
+            (p, classify(&b, on, &p))
+        })
+        .collect()
 }

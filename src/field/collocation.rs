@@ -28,6 +28,7 @@ pub(crate) fn solve_units(
     mut p: Mat<f64>,
     owner: &[usize],
     ne: usize,
+    charge: &[f64],
 ) -> Result<DMatrix<f64>, FieldError> {
     let (m, n) = (p.nrows() - 1, p.ncols() - 1);
     if m < n {
@@ -39,20 +40,20 @@ pub(crate) fn solve_units(
     let (k, g) = if m == n {
         for i in 0..n {
             p[(i, n)] = -1.0;
-            p[(n, i)] = 1.0;
+            p[(n, i)] = charge[i];
         }
         p[(n, n)] = 0.0;
         let g = Mat::<f64>::from_fn(n + 1, ne, |i, e| if i < n { rhs[(i, e)] } else { 0.0 });
         (p, g)
     } else {
-        constrained_normal(p.as_ref().submatrix(0, 0, m, n), &rhs)
+        constrained_normal(p.as_ref().submatrix(0, 0, m, n), &rhs, charge)
     };
     factor_solve(k, g, m, n)
 }
 
 /// Least squares with Σq = 0 exact: the KKT system [BᵀB c; cᵀ 0] of the normal equations,
 /// B = [P −1], and its right-hand sides [BᵀV; 0].
-fn constrained_normal(p: MatRef<'_, f64>, rhs: &Mat<f64>) -> (Mat<f64>, Mat<f64>) {
+fn constrained_normal(p: MatRef<'_, f64>, rhs: &Mat<f64>, charge: &[f64]) -> (Mat<f64>, Mat<f64>) {
     let (m, n) = (p.nrows(), p.ncols());
     let b = Mat::<f64>::from_fn(m, n + 1, |i, j| if j < n { p[(i, j)] } else { -1.0 });
     let btb = b.transpose() * &b;
@@ -61,8 +62,8 @@ fn constrained_normal(p: MatRef<'_, f64>, rhs: &Mat<f64>) -> (Mat<f64>, Mat<f64>
     let scale = (0..=n).map(|i| btb[(i, i)]).fold(0.0f64, f64::max).sqrt();
     let k = Mat::<f64>::from_fn(n + 2, n + 2, |i, j| match (i <= n, j <= n) {
         (true, true) => btb[(i, j)],
-        (true, false) if i < n => scale,
-        (false, true) if j < n => scale,
+        (true, false) if i < n => scale * charge[i],
+        (false, true) if j < n => scale * charge[j],
         _ => 0.0,
     });
     let g = Mat::<f64>::from_fn(
@@ -151,7 +152,7 @@ mod tests {
             })
         };
         let owner: Vec<usize> = (0..m).map(|i| (i / 3) % ne).collect();
-        let x = solve_units(spare(&p), &owner, ne).unwrap();
+        let x = solve_units(spare(&p), &owner, ne, &[1.0; 7]).unwrap();
         for e in 0..ne {
             let q: f64 = (0..n).map(|j| x[(j, e)]).sum();
             let scale = (0..n).map(|j| x[(j, e)].abs()).fold(0.0, f64::max);
@@ -177,7 +178,7 @@ mod tests {
         // Square: the rows are exact.
         let sq = Mat::<f64>::from_fn(n, n, |i, j| p[(3 * i, j)]);
         let own: Vec<usize> = (0..n).map(|i| owner[3 * i]).collect();
-        let y = solve_units(spare(&sq), &own, ne).unwrap();
+        let y = solve_units(spare(&sq), &own, ne, &[1.0; 7]).unwrap();
         for i in 0..n {
             let phi: f64 = (0..n).map(|j| sq[(i, j)] * y[(j, 0)]).sum();
             let v = if own[i] == 0 { 1.0 } else { 0.0 };

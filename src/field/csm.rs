@@ -67,6 +67,14 @@ pub trait Kernel: std::fmt::Debug {
         None
     }
 
+    /// The net charge of a unit-strength source: what charge neutrality (Σq = 0) and the
+    /// floating electrodes' zero net charge weigh its strength by. 1 for a point, line or
+    /// patch charge; a macro basis function carries its response's net charge, zero for the
+    /// odd ones.
+    fn net_charge(&self, _s: &Self::Source) -> f64 {
+        1.0
+    }
+
     /// Where the source sits for its far form.
     fn anchor(&self, s: &Self::Source) -> Point3<f64>;
 
@@ -298,7 +306,8 @@ impl<K: Kernel> ChargeSystem<K> {
             ne,
             planes.is_free_space(),
         );
-        let sol = solve_units(p, &row_owner, ne)?;
+        let charge: Vec<f64> = disc.sources.iter().map(|s| kernel.net_charge(s)).collect();
+        let sol = solve_units(p, &row_owner, ne, &charge)?;
         if sol.iter().any(|v| !v.is_finite()) {
             return Err(FieldError::Singular("unit solutions are not finite".into()));
         }
@@ -307,7 +316,7 @@ impl<K: Kernel> ChargeSystem<K> {
         let mut net = DMatrix::<f64>::zeros(ne, ne);
         for (j, &f) in disc.owner.iter().enumerate() {
             for e in 0..ne {
-                net[(f, e)] += unit_q[(j, e)];
+                net[(f, e)] += charge[j] * unit_q[(j, e)];
             }
         }
         let anchors = copies.iter().map(|(_, s)| Anchor::of(&kernel, s)).collect();
@@ -500,6 +509,17 @@ impl<K: Kernel> PatternField<'_, K> {
     /// Source strengths (kernel units), one per unknown.
     pub fn charges(&self) -> &[f64] {
         &self.q
+    }
+
+    /// The net charge on every electrode (kernel units, Σ strength × the source's net charge;
+    /// zero on a floating electrode, and in sum by neutrality).
+    pub fn net_charges(&self) -> Vec<f64> {
+        let mut out = vec![0.0; self.system.layout.electrodes.len()];
+        let d = &self.system.disc;
+        for ((s, &e), q) in d.sources.iter().zip(&d.owner).zip(&self.q) {
+            out[e] += q * self.system.kernel.net_charge(s);
+        }
+        out
     }
 
     /// How many sources (copies included) the evaluation visits for this pattern: after

@@ -34,7 +34,7 @@ use super::csm::{ChargeSystem, Discretised, Kernel, graded_cuts};
 use super::images::{ImagePlanes, Mirror, ZMap};
 use super::layout::{Cylinder, Discretisation, Layout, MAX_CYLINDER_UNKNOWNS, Shape};
 
-mod order;
+pub(crate) mod order;
 
 /// Below this many patch diagonals the closed form is used.
 const MIDDLE_RATIO: f64 = 1.5;

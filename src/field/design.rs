@@ -7,6 +7,7 @@ use super::csm2d::Csm2d;
 use super::csm3d::Csm3d;
 use super::images::ImagePlanes;
 use super::layout::{Cylinder, Discretisation, Electrode, Layout, Plate, Potential};
+use super::macro_basis::Macro3d;
 use super::plot::{Figure, PlotPlane, plot_electrodes};
 use super::uniform::UniformField;
 use super::{FieldError, FieldSolver};
@@ -129,7 +130,7 @@ pub fn discretisation_from_design(design: &Design) -> Discretisation {
         d.rim_layers = n;
     }
     match f.basis {
-        None => {}
+        None | Some(FieldBasis::Macro) => {}
         Some(FieldBasis::EdgeWrap) => {
             (d.edge_profile, d.edge_wrap, d.point_charges) = (true, true, false);
         }
@@ -187,6 +188,8 @@ pub enum DesignField {
     },
     Csm2d(Box<Csm2d>),
     Csm3d(Box<Csm3d>),
+    /// 3-D on macro basis functions (plates only).
+    Macro3d(Box<Macro3d>),
 }
 
 impl DesignField {
@@ -232,6 +235,10 @@ impl DesignField {
                     Ok(DesignField::Csm2d(Box::new(Csm2d::strips(
                         layout, axis, &disc, planes,
                     )?)))
+                } else if macro_basis(design, e) {
+                    Ok(DesignField::Macro3d(Box::new(Macro3d::macro_plates(
+                        layout, planes,
+                    )?)))
                 } else {
                     Ok(DesignField::Csm3d(Box::new(Csm3d::plates(
                         layout, &disc, planes,
@@ -246,6 +253,7 @@ impl DesignField {
             DesignField::Uniform { .. } => "uniform",
             DesignField::Csm2d(_) => "csm2d",
             DesignField::Csm3d(_) => "csm3d",
+            DesignField::Macro3d(_) => "csm3d-macro",
         }
     }
 
@@ -255,6 +263,7 @@ impl DesignField {
             DesignField::Uniform { .. } => None,
             DesignField::Csm2d(s) => Some(s.layout()),
             DesignField::Csm3d(s) => Some(s.layout()),
+            DesignField::Macro3d(s) => Some(s.layout()),
         }
     }
 
@@ -271,6 +280,7 @@ impl DesignField {
             )),
             DesignField::Csm2d(s) => Ok(Box::new(s.with_pattern(pattern)?)),
             DesignField::Csm3d(s) => Ok(Box::new(s.with_pattern(pattern)?)),
+            DesignField::Macro3d(s) => Ok(Box::new(s.with_pattern(pattern)?)),
         }
     }
 
@@ -342,7 +352,31 @@ impl DesignField {
             DesignField::Csm3d(s) => Ok(Box::new(
                 s.with_pattern(&pattern_from_step(design, index)?)?,
             )),
+            DesignField::Macro3d(s) => Ok(Box::new(
+                s.with_pattern(&pattern_from_step(design, index)?)?,
+            )),
         }
+    }
+}
+
+/// Whether the 3-D field takes the macro basis: when `[field] basis = "macro"`, and for an
+/// electrode matrix (identical plates, the book's 4 × 4) unless the design sets a patch
+/// option. There it meets the boundary condition to 1 % of |V| everywhere on the plates
+/// (VALIDATION.md, "3-D macro basis"); other layouts keep the patches, whose behaviour on
+/// long strips, cylinders and facing pairs is the measured one.
+fn macro_basis(design: &Design, e: &Electrodes) -> bool {
+    let f = &design.field;
+    let patch_options = f.patch_size.is_some()
+        || f.edge_levels.is_some()
+        || f.rim_layers.is_some()
+        || f.collocation.is_some()
+        || f.corner_cutoff.is_some()
+        || f.rim_corner_reach.is_some()
+        || f.patch_order.is_some();
+    match f.basis {
+        Some(FieldBasis::Macro) => true,
+        Some(_) => false,
+        None => matches!(e, Electrodes::Matrix(_)) && !patch_options,
     }
 }
 

@@ -22,6 +22,7 @@ pub mod design;
 mod error;
 pub mod images;
 pub mod layout;
+pub mod macro_basis;
 pub mod plot;
 pub mod reference;
 pub mod uniform;
@@ -33,6 +34,7 @@ pub use design::{DesignField, layout_from_design, pattern_from_step};
 pub use error::FieldError;
 pub use images::ImagePlanes;
 pub use layout::{Discretisation, Electrode, Layout, Plate, Potential};
+pub use macro_basis::{Macro3d, MacroKernel};
 pub use uniform::UniformField;
 
 use nalgebra::{Point3, Vector3};

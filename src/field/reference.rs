@@ -114,13 +114,19 @@ impl Panel {
     /// Potential at `x` of this panel with unit charge, centred at `c` (a mirror image of its
     /// centre: an axis-aligned rectangle reflected in an axis plane is itself, moved).
     #[inline]
-    fn unit_potential(&self, c: &Point3<f64>, x: &Point3<f64>) -> f64 {
+    pub fn unit_potential(&self, c: &Point3<f64>, x: &Point3<f64>) -> f64 {
+        self.unit_potential_within(NEAR_DIAGONALS, c, x)
+    }
+
+    /// [`Panel::unit_potential`] with the closed form only within `diagonals` panel diagonals.
+    #[inline]
+    pub fn unit_potential_within(&self, diagonals: f64, c: &Point3<f64>, x: &Point3<f64>) -> f64 {
         let (u, v) = self.axes();
         let (a, b) = (self.half[0], self.half[1]);
         let d = x - c;
         let d2 = d.norm_squared();
         let diag2 = 4.0 * (a * a + b * b);
-        if d2 < NEAR_DIAGONALS * NEAR_DIAGONALS * diag2 {
+        if d2 < diagonals * diagonals * diag2 {
             return PatchKernel::rect_potential(a, b, d[u], d[v], d[self.normal]);
         }
         let q = self.quadrupole();
@@ -131,7 +137,7 @@ impl Panel {
 
     /// E at `x` of this panel with unit charge, centred at `c`.
     #[inline]
-    fn unit_field(&self, c: &Point3<f64>, x: &Point3<f64>) -> Vector3<f64> {
+    pub fn unit_field(&self, c: &Point3<f64>, x: &Point3<f64>) -> Vector3<f64> {
         let (u, v) = self.axes();
         let (a, b) = (self.half[0], self.half[1]);
         let d = x - c;
@@ -274,6 +280,26 @@ impl Reference {
     /// plane); with an odd mirror the net charge and the common φ0 of the bordered system
     /// vanish by symmetry, so the square system P q = V is the whole problem.
     pub fn solve(all: &[Panel], mirrors: &[Mirror], volts: &[f64]) -> Result<Self, FieldError> {
+        let bad = all.iter().find(|p| p.electrode >= volts.len());
+        if let Some(bad) = bad {
+            return Err(FieldError::BadDiscretisation(format!(
+                "reference panel of electrode {} but {} voltages",
+                bad.electrode,
+                volts.len()
+            )));
+        }
+        let mut r = Self::solve_excitations(all, mirrors, &[&|p: &Panel| volts[p.electrode]])?;
+        Ok(r.remove(0))
+    }
+
+    /// Solves φ = `f(panel)` at every panel centre of the fundamental domain for each
+    /// excitation `f`, sharing one factorisation (an excitation must have the mirrors'
+    /// parities for the solve to be the whole problem's).
+    pub fn solve_excitations(
+        all: &[Panel],
+        mirrors: &[Mirror],
+        excitations: &[&dyn Fn(&Panel) -> f64],
+    ) -> Result<Vec<Self>, FieldError> {
         let scale = all
             .iter()
             .map(|p| p.center.coords.amax())
@@ -301,21 +327,6 @@ impl Reference {
                 all.len()
             )));
         }
-        let Some(&bad) = panels.iter().find(|p| p.electrode >= volts.len()) else {
-            return Self::solve_fundamental(panels, mirrors, volts);
-        };
-        Err(FieldError::BadDiscretisation(format!(
-            "reference panel of electrode {} but {} voltages",
-            bad.electrode,
-            volts.len()
-        )))
-    }
-
-    fn solve_fundamental(
-        panels: Vec<Panel>,
-        mirrors: &[Mirror],
-        volts: &[f64],
-    ) -> Result<Self, FieldError> {
         let n = panels.len();
         let mut a = Mat::<f64>::zeros(n, n);
         for (j, s) in panels.iter().enumerate() {
@@ -326,19 +337,23 @@ impl Reference {
                 }
             }
         }
-        let rhs = Mat::<f64>::from_fn(n, 1, |i, _| volts[panels[i].electrode]);
+        let rhs = Mat::<f64>::from_fn(n, excitations.len(), |i, k| excitations[k](&panels[i]));
         let q = a.partial_piv_lu().solve(&rhs);
-        let charges: Vec<f64> = (0..n).map(|i| q[(i, 0)]).collect();
-        if charges.iter().any(|c| !c.is_finite()) {
-            return Err(FieldError::Singular(
-                "reference collocation matrix is singular".into(),
-            ));
-        }
-        Ok(Reference {
-            panels,
-            charges,
-            mirrors: mirrors.to_vec(),
-        })
+        (0..excitations.len())
+            .map(|k| {
+                let charges: Vec<f64> = (0..n).map(|i| q[(i, k)]).collect();
+                if charges.iter().any(|c| !c.is_finite()) {
+                    return Err(FieldError::Singular(
+                        "reference collocation matrix is singular".into(),
+                    ));
+                }
+                Ok(Reference {
+                    panels: panels.clone(),
+                    charges,
+                    mirrors: mirrors.to_vec(),
+                })
+            })
+            .collect()
     }
 
     /// The net charge of the whole mesh, every mirror image included: for an isolated box at

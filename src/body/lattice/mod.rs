@@ -656,7 +656,7 @@ fn pattern_field<'a>(
         }
     };
     match field {
-        Some(f @ (DesignField::Csm2d(_) | DesignField::Csm3d(_))) => f
+        Some(f @ (DesignField::Csm2d(_) | DesignField::Csm3d(_) | DesignField::Macro3d(_))) => f
             .with_potentials(potentials)
             .map_err(|e| SimError::Field(e.to_string())),
         _ => Err(SimError::Unsupported(

@@ -33,7 +33,7 @@ fn bernstein_mean(p: u32, k: u32, t0: f64, t1: f64) -> f64 {
 }
 
 /// The n Gauss–Legendre nodes on [−1, 1], ascending (Newton on the Legendre recurrence).
-pub(super) fn gauss_nodes(n: usize) -> Vec<f64> {
+pub(crate) fn gauss_nodes(n: usize) -> Vec<f64> {
     let legendre = |x: f64| -> (f64, f64) {
         // P_n(x) and P_n'(x).
         let (mut p0, mut p1) = (1.0, x);
