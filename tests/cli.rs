@@ -539,3 +539,51 @@ fn mesh_errors_exit_2_for_bad_input_and_1_for_an_unwritable_folder() {
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(stderr(&out).contains("blocked"), "{}", stderr(&out));
 }
+
+/// `designs/beam-uniform.toml` with `extra` appended, written to `dir/bad.toml`; returns its
+/// path and the line `extra` starts on.
+fn beam_with(dir: &Path, extra: &str) -> (String, usize) {
+    let base = std::fs::read_to_string(repo().join("designs/beam-uniform.toml")).unwrap();
+    let line = base.lines().count() + 1;
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, format!("{base}{extra}")).unwrap();
+    (path.display().to_string(), line)
+}
+
+#[test]
+fn a_mold_that_cannot_be_made_is_refused_before_the_simulation() {
+    // `run` simulated, then failed at the mold stage with exit 1 and the simulation's files on
+    // disk; `mold` said nothing of the file's line. Both now refuse the design as it loads.
+    let dir = tempfile::tempdir().unwrap();
+    let (d, line) = beam_with(dir.path(), "[mold]\ntool_radius = 100.0\n");
+    for verb in ["run", "mold", "check"] {
+        let mut args = vec![verb, d.as_str()];
+        if verb != "check" {
+            args.extend(["--out", "o"]);
+        }
+        let o = gelcad(&args, dir.path());
+        assert_bad_input(
+            &o,
+            &format!("bad.toml:{}:15: `mold.tool_radius`", line + 1),
+            &dir.path().join("o"),
+        );
+        assert!(
+            stderr(&o).contains("use a tool of radius below"),
+            "{}",
+            stderr(&o)
+        );
+    }
+    // Every other refusal of the mold stage, from --set: each names its key.
+    let wave = repo().join("designs/wave-plate-c.toml");
+    for (set, key) in [
+        ("mold.surface_resolution=1e-6", "`mold.surface_resolution`"),
+        ("mold.kind=\"spacer\"", "`mold.kind`: a spacer frame"),
+        ("mold.kind=\"open\"", "`mold.kind`: an open mold"),
+    ] {
+        let o = gelcad(
+            &["run", wave.to_str().unwrap(), "--out", "o", "--set", set],
+            dir.path(),
+        );
+        assert_bad_input(&o, key, &dir.path().join("o"));
+    }
+}

@@ -18,6 +18,14 @@ fn inline(toml: &str) -> LoadedDesign {
     design::load_bytes("<test>", toml.as_bytes(), &[]).unwrap()
 }
 
+/// The design error of a design the mold stage cannot make: refused as it loads, at the key.
+fn load_error(path: &str, set: &[&str]) -> String {
+    let ov: Vec<Override> = set.iter().map(|s| Override::parse(s).unwrap()).collect();
+    design::load_file(Path::new(path), &ov)
+        .unwrap_err()
+        .to_string()
+}
+
 fn build(l: &LoadedDesign, kind: Option<MoldKind>) -> MoldSet {
     mold::build(
         l,
@@ -506,40 +514,36 @@ fn swelling_at_or_below_zero_is_rejected_when_the_design_loads() {
 
 #[test]
 fn a_tool_larger_than_every_feature_is_an_error() {
-    // The 4 mm beam is 2.86 mm wide at mold scale: a 1.5 mm cutter fits nowhere.
-    let l = load("designs/width-4.toml", &["mold.tool_radius=1.5"]);
-    let err = mold::build(&l, &Default::default()).unwrap_err();
-    assert!(err.is_bad_input());
-    assert!(
-        err.to_string().contains("larger than every feature"),
-        "{err}"
-    );
-    assert!(err.to_string().contains("radius only 1.429 mm"), "{err}");
+    // The 4 mm beam is 2.86 mm wide at mold scale: a 1.5 mm cutter fits nowhere. The design
+    // is refused as it loads (`gelcad run` simulated first and failed at the mold stage).
+    let err = load_error("designs/width-4.toml", &["mold.tool_radius=1.5"]);
+    assert!(err.contains("`mold.tool_radius`: "), "{err}");
+    assert!(err.contains("larger than every feature"), "{err}");
+    assert!(err.contains("radius only 1.429 mm"), "{err}");
 }
 
 #[test]
 fn a_surface_resolution_too_fine_to_build_is_an_error_not_an_abort() {
     // 1e-9 mm asked for 74 GB of sampling lines and aborted the process (exit 134).
-    let l = load(
+    let msg = load_error(
         "designs/wave-plate-c.toml",
         &["mold.surface_resolution=1e-9"],
     );
-    let err = mold::build(&l, &Default::default()).unwrap_err();
-    assert!(err.is_bad_input(), "{err}");
-    let msg = err.to_string();
     assert!(
         msg.contains("mold.surface_resolution = 0.000000001 mm"),
         "{msg}"
     );
     assert!(msg.contains("increase mold.surface_resolution"), "{msg}");
     // The radial table of the anemone refines both axes; a 10 m plate at the default too.
-    let big = inline(&plate(
+    let big = plate(
         "{ kind = \"square\", side = 9000.0 }",
         "{ kind = \"table\", axis = \"radial\", points = [[0.0, 1.0], [4000.0, 2.0]] }",
         "",
-    ));
-    let err = mold::build(&big, &Default::default()).unwrap_err();
-    assert!(err.to_string().contains("cells (at most 1e6)"), "{err}");
+    );
+    let err = design::load_bytes("<test>", big.as_bytes(), &[])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("cells (at most 1e6)"), "{err}");
 }
 
 #[test]

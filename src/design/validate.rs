@@ -174,7 +174,23 @@ pub fn check(design: &Design) -> Vec<Problem> {
     if let Some(r) = m.printer_resolution {
         c.positive(&["mold.printer_resolution"], r, "mm");
     }
+    // What the model and the mold stage would refuse of a design whose values are each fine:
+    // found here, so that `gelcad run` fails before it simulates, not at its end.
+    if let (Some(_), true) = (&shape, c.problems.is_empty()) {
+        check_mold(&mut c, design);
+    }
     c.problems
+}
+
+/// What the mold stage refuses ([`crate::mold::preflight`]), at the key to change.
+fn check_mold(c: &mut Checker, design: &Design) {
+    if let Err(e) = crate::mold::preflight(design, design.material.resolve().swelling) {
+        let key = match &e {
+            crate::mold::MoldError::Design { key, .. } => key,
+            _ => "mold",
+        };
+        c.fail(p(&[key]), e.to_string());
+    }
 }
 
 fn check_name(c: &mut Checker, name: &str) {

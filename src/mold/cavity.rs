@@ -490,11 +490,14 @@ fn sampling_lines(
     }
     let cells = count[0] * count[1];
     if cells.is_nan() || cells > MAX_CELLS {
-        return Err(MoldError::Input(format!(
-            "mold.surface_resolution = {resolution} mm samples the cavity on {:.0} × {:.0} \
-             lines, {cells:.1e} cells (at most {MAX_CELLS:.0e}): increase mold.surface_resolution",
-            count[0], count[1]
-        )));
+        return Err(MoldError::design(
+            "mold.surface_resolution",
+            format!(
+                "mold.surface_resolution = {} mm samples the cavity on {:.0} × {:.0} lines, \
+                 {cells:.1e} cells (at most {MAX_CELLS:.0e}): increase mold.surface_resolution",
+                resolution, count[0], count[1]
+            ),
+        ));
     }
     let mut out: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
     for k in 0..2 {

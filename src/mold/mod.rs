@@ -22,7 +22,7 @@ mod stl;
 
 use std::path::Path;
 
-use crate::design::{LoadedDesign, MoldKind};
+use crate::design::{Design, LoadedDesign, MoldKind};
 use crate::geometry::{Faces, GelShape, GeometryError};
 use crate::output::Artifacts;
 
@@ -41,9 +41,13 @@ pub const VOLUME_TOLERANCE: f64 = 0.005;
 pub enum MoldError {
     #[error("{0}")]
     Geometry(#[from] GeometryError),
-    /// The design or options ask for a mold that cannot be made.
+    /// The options ask for a mold that cannot be made.
     #[error("{0}")]
     Input(String),
+    /// The design asks for a mold that cannot be made; `key` is the design value to change.
+    /// [`preflight`] finds these when the design loads.
+    #[error("{message}")]
+    Design { key: &'static str, message: String },
     /// A part failed the validity checks (a bug: nothing is written).
     #[error("mold part {part} is not a valid solid: {problems}")]
     Mesh { part: String, problems: String },
@@ -65,7 +69,17 @@ pub enum MoldError {
 impl MoldError {
     /// Bad input (exit 2 at the CLI), as opposed to a failed run (exit 1).
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, MoldError::Input(_) | MoldError::Geometry(_))
+        matches!(
+            self,
+            MoldError::Input(_) | MoldError::Design { .. } | MoldError::Geometry(_)
+        )
+    }
+
+    pub(crate) fn design(key: &'static str, message: impl Into<String>) -> MoldError {
+        MoldError::Design {
+            key,
+            message: message.into(),
+        }
     }
 }
 
@@ -175,16 +189,17 @@ fn choose_kind(shape: &GelShape, asked: MoldKind) -> Result<(MoldKind, bool, Str
                 "both faces shaped: a two-part mold, each half carrying one face".into(),
             )
         }),
-        MoldKind::Open if !(top_flat || bottom_flat) => Err(MoldError::Input(
+        MoldKind::Open if !(top_flat || bottom_flat) => Err(MoldError::design(
+            "mold.kind",
             "an open mold needs one flat face (the pour surface), but both faces of this gel are \
-             shaped; use --kind two-part"
-                .into(),
+             shaped; use kind \"two-part\" (mold.kind or --kind)",
         )),
         MoldKind::Open => Ok((MoldKind::Open, flip, "asked for an open mold".into())),
-        MoldKind::Spacer if !uniform => Err(MoldError::Input(
+        MoldKind::Spacer if !uniform => Err(MoldError::design(
+            "mold.kind",
             "a spacer frame casts flat plates of uniform thickness only, but this gel's faces are \
-             shaped; use --kind two-part (or open, if one face is flat)"
-                .into(),
+             shaped; use kind \"two-part\" (or \"open\", if one face is flat) (mold.kind or \
+             --kind)",
         )),
         MoldKind::Spacer => Ok((MoldKind::Spacer, false, "asked for a spacer frame".into())),
         MoldKind::TwoPart => Ok((MoldKind::TwoPart, false, "asked for a two-part mold".into())),
@@ -201,13 +216,32 @@ pub fn mold_kind_name(k: MoldKind) -> &'static str {
     }
 }
 
-/// Builds and checks the molds of `loaded`. Fails on bad input (a mold that cannot be made) and
-/// on any part that is not a valid closed solid; manufacturability problems are reported in
-/// [`MoldSet::checks`], not raised.
-pub fn build(loaded: &LoadedDesign, options: &MoldBuildOptions) -> Result<MoldSet, MoldError> {
-    let design = &loaded.design;
+/// What [`build`] decides before it makes any solid, each decision a possible refusal.
+struct Plan {
+    shape: GelShape,
+    kind: MoldKind,
+    flip: bool,
+    kind_reason: String,
+    resolution: f64,
+    cav: Cavity,
+    /// A two-part mold's channels, region and parting plane.
+    two_part: Option<parts::TwoPartLayout>,
+}
+
+/// Every refusal of [`build`] that depends on the design alone: the kind against the faces, the
+/// cavity's sampling, the tool against the cavity, a two-part mold's channels and parting plane
+/// — without building a solid. Design validation calls it, so that `gelcad run` refuses a mold
+/// it cannot make before it simulates. Errors are [`MoldError::Design`] naming the key.
+pub fn preflight(design: &Design, swelling: [f64; 3]) -> Result<(), MoldError> {
+    plan(design, swelling, &MoldBuildOptions::default()).map(|_| ())
+}
+
+fn plan(
+    design: &Design,
+    swelling: [f64; 3],
+    options: &MoldBuildOptions,
+) -> Result<Plan, MoldError> {
     let mo = &design.mold;
-    let swelling = loaded.material.swelling;
     let resolution = options.surface_resolution.unwrap_or(mo.surface_resolution);
     let positive = |what: &str, v: f64| {
         if v.is_finite() && v > 0.0 {
@@ -233,13 +267,47 @@ pub fn build(loaded: &LoadedDesign, options: &MoldBuildOptions) -> Result<MoldSe
     // spacer's cut-out) anywhere: no check can pass, so that is an error, not a report.
     let (deep, inscribed) = cav.deepest();
     if mo.tool_radius >= inscribed {
-        return Err(MoldError::Input(format!(
-            "mold.tool_radius = {} mm is larger than every feature of the cavity: its widest \
-             spot (at ({:.2}, {:.2}) mm, mold scale) fits a circle of radius only {:.3} mm, so \
-             the cutter cannot enter it; use a tool of radius below {:.3} mm",
-            mo.tool_radius, deep[0], deep[1], inscribed, inscribed
-        )));
+        return Err(MoldError::design(
+            "mold.tool_radius",
+            format!(
+                "mold.tool_radius = {} mm is larger than every feature of the cavity: its widest \
+                 spot (at ({:.2}, {:.2}) mm, mold scale) fits a circle of radius only {:.3} mm, \
+                 so the cutter cannot enter it; use a tool of radius below {:.3} mm",
+                mo.tool_radius, deep[0], deep[1], inscribed, inscribed
+            ),
+        ));
     }
+    let two_part = match kind {
+        MoldKind::TwoPart | MoldKind::Auto => Some(parts::two_part_layout(&cav)?),
+        MoldKind::Open | MoldKind::Spacer => None,
+    };
+    Ok(Plan {
+        shape,
+        kind,
+        flip,
+        kind_reason,
+        resolution,
+        cav,
+        two_part,
+    })
+}
+
+/// Builds and checks the molds of `loaded`. Fails on bad input (a mold that cannot be made) and
+/// on any part that is not a valid closed solid; manufacturability problems are reported in
+/// [`MoldSet::checks`], not raised.
+pub fn build(loaded: &LoadedDesign, options: &MoldBuildOptions) -> Result<MoldSet, MoldError> {
+    let design = &loaded.design;
+    let mo = &design.mold;
+    let swelling = loaded.material.swelling;
+    let Plan {
+        shape,
+        kind,
+        flip,
+        kind_reason,
+        resolution,
+        cav,
+        two_part,
+    } = plan(design, swelling, options)?;
 
     let features = parts::Features {
         wall: mo.wall,
@@ -249,7 +317,10 @@ pub fn build(loaded: &LoadedDesign, options: &MoldBuildOptions) -> Result<MoldSe
     let built = match kind {
         MoldKind::Open => parts::open(&cav, &features)?,
         MoldKind::Spacer => parts::spacer(&cav, &features)?,
-        MoldKind::TwoPart | MoldKind::Auto => parts::two_part(&cav, &features)?,
+        MoldKind::TwoPart | MoldKind::Auto => match two_part {
+            Some(layout) => parts::two_part(&cav, &features, layout)?,
+            None => parts::two_part(&cav, &features, parts::two_part_layout(&cav)?)?,
+        },
     };
 
     let checked = |name: &str, role: String, mesh: Mesh| -> Result<Part, MoldError> {

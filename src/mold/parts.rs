@@ -327,11 +327,14 @@ fn channels(cav: &Cavity) -> Result<([f64; 2], f64, [f64; 2], f64), MoldError> {
     let (deep, depth) = cav.deepest();
     let pour_r = POUR_RADIUS.min(0.6 * (depth - CHANNEL_MARGIN));
     if pour_r < 0.1 {
-        return Err(MoldError::Input(format!(
-            "the cavity is too narrow for a pour channel: its widest spot is {:.2} mm across at \
-             mold scale; use --kind open or spacer",
-            2.0 * depth
-        )));
+        return Err(MoldError::design(
+            "mold.kind",
+            format!(
+                "the cavity is too narrow for a two-part mold's pour channel: its widest spot is \
+                 {:.2} mm across at mold scale; set mold.kind = \"open\" or \"spacer\"",
+                2.0 * depth
+            ),
+        ));
     }
     let vent_r = VENT_RADIUS.min(pour_r);
     let span = (cav.max[0] - cav.min[0]).max(cav.max[1] - cav.min[1]);
@@ -352,9 +355,10 @@ fn channels(cav: &Cavity) -> Result<([f64; 2], f64, [f64; 2], f64), MoldError> {
         }
     }
     let (vent, _) = best.ok_or_else(|| {
-        MoldError::Input(
-            "the cavity has no room for a vent beside the pour channel; use --kind open or spacer"
-                .into(),
+        MoldError::design(
+            "mold.kind",
+            "the cavity has no room for a two-part mold's vent beside the pour channel; set \
+             mold.kind = \"open\" or \"spacer\"",
         )
     })?;
     Ok((deep, pour_r, vent, vent_r))
@@ -363,25 +367,72 @@ fn channels(cav: &Cavity) -> Result<([f64; 2], f64, [f64; 2], f64), MoldError> {
 /// Two-part mold: the lower half carries the gel's bottom face, the upper half its top face,
 /// parted at a plane between them; pins on the upper half fit holes in the lower one; the pour
 /// channel and the vent run up through the upper half.
-pub fn two_part(cav: &Cavity, f: &Features) -> Result<Built, MoldError> {
+/// What a two-part mold needs before any solid is built: room for the pour channel and the
+/// vent, the region triangulated around them, and a flat parting plane between the faces. Each
+/// failure is the design's (`mold.kind`), so design validation asks for this too.
+pub struct TwoPartLayout {
+    pour: [f64; 2],
+    pour_r: f64,
+    vent: [f64; 2],
+    vent_r: f64,
+    pour_loop: Vec<[f64; 2]>,
+    vent_loop: Vec<[f64; 2]>,
+    region: Planar,
+    /// Lowest bottom, highest bottom, lowest top, highest top, (thinnest, thickest).
+    extremes: (f64, f64, f64, f64, (f64, f64)),
+    /// Height of the parting plane.
+    zp: f64,
+}
+
+pub fn two_part_layout(cav: &Cavity) -> Result<TwoPartLayout, MoldError> {
     let (pour, pour_r, vent, vent_r) = channels(cav)?;
     let pour_loop = circle(pour, pour_r, CIRCLE_SEGMENTS);
     let vent_loop = circle(vent, vent_r, CIRCLE_SEGMENTS);
     let region = region_planar(cav, &[pour_loop.clone(), vent_loop.clone()])?;
-    let cavity_sel = |g: u8| g & REGION != 0;
-    let edges = region.boundary(cavity_sel);
-    let channel_edges = region.boundary(|g| g == REGION | FEATURE);
-    let (bmin, bmax, tmin, tmax, thick) = extremes(cav, &region);
+    let extremes = extremes(cav, &region);
+    let (_, bmax, tmin, _, _) = extremes;
     let zp = if bmax < 0.0 && tmin > 0.0 {
         0.0
     } else if bmax < tmin {
         0.5 * (bmax + tmin)
     } else {
-        return Err(MoldError::Input(format!(
-            "no flat parting plane fits between the faces (bottom reaches {bmax:.3} mm, top \
-             comes down to {tmin:.3} mm at mold scale); a two-part mold needs one"
-        )));
+        return Err(MoldError::design(
+            "mold.kind",
+            format!(
+                "no flat parting plane fits between the faces (bottom reaches {bmax:.3} mm, top \
+                 comes down to {tmin:.3} mm at mold scale); a two-part mold needs one: make the \
+                 faces' ridges and ditches shallower"
+            ),
+        ));
     };
+    Ok(TwoPartLayout {
+        pour,
+        pour_r,
+        vent,
+        vent_r,
+        pour_loop,
+        vent_loop,
+        region,
+        extremes,
+        zp,
+    })
+}
+
+pub fn two_part(cav: &Cavity, f: &Features, layout: TwoPartLayout) -> Result<Built, MoldError> {
+    let TwoPartLayout {
+        pour,
+        pour_r,
+        vent,
+        vent_r,
+        pour_loop,
+        vent_loop,
+        region,
+        extremes: (bmin, _, _, tmax, thick),
+        zp,
+    } = layout;
+    let cavity_sel = |g: u8| g & REGION != 0;
+    let edges = region.boundary(cavity_sel);
+    let channel_edges = region.boundary(|g| g == REGION | FEATURE);
     let (zlo, zhi) = (bmin - f.wall, tmax + f.wall);
     let (min, max) = block(cav, f.wall);
     let band = f.wall;
