@@ -587,3 +587,67 @@ fn a_mold_that_cannot_be_made_is_refused_before_the_simulation() {
         assert_bad_input(&o, key, &dir.path().join("o"));
     }
 }
+
+#[test]
+fn design_errors_of_the_chosen_model_are_found_when_the_design_loads() {
+    // Each ran (or started running) and failed with exit 1: an `until` on a lattice-only
+    // observable in a kinematic scene, a lattice of 1.7e8 cells, an unstable explicit step.
+    let dir = tempfile::tempdir().unwrap();
+    let (d, line) = beam_with(
+        dir.path(),
+        "[[program.step]]\nduration = 5.0\ncurrent_density = 0.0\n\
+         until = { observable = \"floor_contacts\", above = 1.0 }\n",
+    );
+    let o = gelcad(&["run", &d, "--out", "o"], dir.path());
+    assert_bad_input(
+        &o,
+        &format!(
+            "bad.toml:{}:24: `program.step[1].until.observable`",
+            line + 3
+        ),
+        &dir.path().join("o"),
+    );
+    assert!(
+        stderr(&o).contains("set simulate.model = \"lattice\""),
+        "{}",
+        stderr(&o)
+    );
+    let free = repo().join("designs/free-a-minus.toml");
+    let o = gelcad(
+        &[
+            "simulate",
+            free.to_str().unwrap(),
+            "--out",
+            "o",
+            "--set",
+            "simulate.resolution=1e-3",
+        ],
+        dir.path(),
+    );
+    assert_bad_input(
+        &o,
+        "--set simulate.resolution=1e-3: `simulate.resolution`: the lattice would have",
+        &dir.path().join("o"),
+    );
+    let beam = repo().join("designs/beam-uniform.toml");
+    let o = gelcad(
+        &[
+            "simulate",
+            beam.to_str().unwrap(),
+            "--out",
+            "o",
+            "--set",
+            "simulate.integrator=\"explicit\"",
+            "--set",
+            "material.dissociation=0.5",
+            "--set",
+            "simulate.dt=5",
+        ],
+        dir.path(),
+    );
+    assert_bad_input(
+        &o,
+        "`simulate.dt`: the explicit adsorption map is unstable",
+        &dir.path().join("o"),
+    );
+}

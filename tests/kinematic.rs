@@ -16,6 +16,18 @@ fn design(name: &str, sets: &[&str]) -> LoadedDesign {
     load_file(&path, &sets).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
+/// The design error of `name` with `sets`: a design the chosen model refuses, as it loads.
+fn load_error(name: &str, sets: &[&str]) -> String {
+    let sets: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("designs")
+        .join(format!("{name}.toml"));
+    match load_file(&path, &sets) {
+        Ok(_) => panic!("{name} with {sets:?} loads"),
+        Err(e) => e.to_string(),
+    }
+}
+
 fn run(name: &str, sets: &[&str]) -> SimResult {
     simulate(&design(name, sets), &Silent).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
@@ -307,7 +319,21 @@ fn stability_sweep_runs_or_fails_clearly() {
                         "program.step[0].duration=100.0".to_string(),
                     ];
                     let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
-                    match simulate(&design("beam-uniform", &sets), &Silent) {
+                    let loaded = {
+                        let ov: Vec<Override> =
+                            sets.iter().map(|s| Override::parse(s).unwrap()).collect();
+                        let path =
+                            Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/beam-uniform.toml");
+                        load_file(&path, &ov)
+                    };
+                    // An unstable explicit map is refused as the design loads, at simulate.dt.
+                    let outcome = loaded
+                        .map_err(|e| SimError::Numerical {
+                            time: 0.0,
+                            message: e.to_string(),
+                        })
+                        .and_then(|l| simulate(&l, &Silent));
+                    match outcome {
                         Ok(r) => {
                             ran += 1;
                             assert!((r.times.last().unwrap() - 100.0).abs() < 1e-9);
@@ -342,19 +368,15 @@ fn stability_sweep_runs_or_fails_clearly() {
 /// The explicit map at d·dt ≥ 2 is refused before it runs, naming the limit 2/d.
 #[test]
 fn unstable_explicit_map_is_refused_with_the_limit() {
-    let err = simulate(
-        &design(
-            "beam-uniform",
-            &[
-                "material.dissociation=0.5",
-                "simulate.dt=5.0",
-                "simulate.integrator=\"explicit\"",
-            ],
-        ),
-        &Silent,
-    )
-    .unwrap_err();
-    let msg = err.to_string();
+    let msg = load_error(
+        "beam-uniform",
+        &[
+            "material.dissociation=0.5",
+            "simulate.dt=5.0",
+            "simulate.integrator=\"explicit\"",
+        ],
+    );
+    assert!(msg.contains("`simulate.dt`: "), "{msg}");
     assert!(msg.contains("below 4.0000 s"), "{msg}");
 }
 
@@ -463,22 +485,18 @@ fn array_fixed_bends_toward_the_anodes() {
 }
 
 #[test]
-fn a_lattice_only_observable_stops_a_kinematic_run_with_an_error() {
+fn a_lattice_only_observable_in_a_kinematic_scene_is_a_design_error() {
     // `until` may watch the lattice model's observables (`wrap_angle` of curl-m2/m3); the
     // kinematic model does not compute them, and a run that asks for one is refused with the
     // step and the model named — an error, not a panic and not a silent never-ending step.
-    let loaded = design(
+    let text = load_error(
         "tip-swing",
         &["program.step[0].until.observable=wrap_angle"],
     );
-    match simulate(&loaded, &Silent) {
-        Err(e) => {
-            let text = e.to_string();
-            assert!(
-                text.contains("wrap_angle") && text.contains("kinematic"),
-                "{text}"
-            );
-        }
-        Ok(_) => panic!("a kinematic run watching wrap_angle must fail"),
-    }
+    // Refused as the design loads, at the observable (it ran and failed with exit 1).
+    assert!(
+        text.contains("`program.step[0].until.observable`: `wrap_angle`")
+            && text.contains("kinematic"),
+        "{text}"
+    );
 }

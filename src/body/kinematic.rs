@@ -424,6 +424,30 @@ pub struct KinematicScene {
     pub notes: Vec<String>,
 }
 
+/// Why the explicit adsorption map cannot run at `dt` (it diverges from 2/d on), if it cannot.
+fn explicit_unstable(law: AdsorptionLaw, dt: f64) -> Option<String> {
+    let limit = law.explicit_stability_limit();
+    (dt >= limit).then(|| {
+        format!(
+            "the explicit adsorption map is unstable at simulate.dt = {} s with \
+             material.dissociation = {} /s (its decay factor 1 − d·dt = {:.3}); reduce \
+             simulate.dt below {:.4} s (2/d) or set simulate.integrator = \"exact\"",
+            dt,
+            law.dissociation,
+            1.0 - law.dissociation * dt,
+            limit
+        )
+    })
+}
+
+/// [`explicit_unstable`] for a design's material, step and integrator (design validation).
+pub fn unstable_step(material: &Material, dt: f64, integrator: Integrator) -> Option<String> {
+    let law = KinematicParams::from_material(material, integrator).law;
+    (integrator == Integrator::Explicit)
+        .then(|| explicit_unstable(law, dt))
+        .flatten()
+}
+
 impl KinematicScene {
     /// Reads the strip and field out of a design. Fails with [`SimError::Unsupported`] for
     /// scenes the model cannot run (free gels; fields the build has no solver for).
@@ -546,20 +570,8 @@ impl KinematicScene {
             )));
         }
         if self.params.integrator == Integrator::Explicit {
-            let limit = law.explicit_stability_limit();
-            if self.dt >= limit {
-                return Err(SimError::Numerical {
-                    time: 0.0,
-                    message: format!(
-                        "the explicit adsorption map is unstable at simulate.dt = {} s with \
-                         material.dissociation = {} /s (its decay factor 1 − d·dt = {:.3}); reduce \
-                         simulate.dt below {:.4} s (2/d) or set simulate.integrator = \"exact\"",
-                        self.dt,
-                        law.dissociation,
-                        1.0 - law.dissociation * self.dt,
-                        limit
-                    ),
-                });
+            if let Some(message) = explicit_unstable(law, self.dt) {
+                return Err(SimError::Numerical { time: 0.0, message });
             }
             if law.dissociation * self.dt > 1.0 {
                 warnings.push(format!(

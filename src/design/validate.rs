@@ -5,7 +5,8 @@ use super::schema::*;
 use crate::geometry::{Frame, GelShape, GeometryError};
 
 /// Observables a step's `until` may watch: every one either model computes (the kinematic
-/// model has the first six; the run stops with a clear error if the chosen model lacks one).
+/// model has the first six; a scene that resolves to it and watches another is refused in
+/// `check_model`).
 pub const UNTIL_OBSERVABLES: &[&str] = &[
     "tip_x",
     "tip_y",
@@ -176,10 +177,66 @@ pub fn check(design: &Design) -> Vec<Problem> {
     }
     // What the model and the mold stage would refuse of a design whose values are each fine:
     // found here, so that `gelcad run` fails before it simulates, not at its end.
-    if let (Some(_), true) = (&shape, c.problems.is_empty()) {
+    if let (Some(shape), true) = (&shape, c.problems.is_empty()) {
+        check_model(&mut c, design, shape);
         check_mold(&mut c, design);
     }
     c.problems
+}
+
+/// What the model the scene resolves to refuses: a kinematic run's `until` on an observable
+/// only the lattice computes, and an unstable explicit adsorption step; a lattice run's mesh.
+fn check_model(c: &mut Checker, design: &Design, shape: &GelShape) {
+    use crate::body::kinematic;
+    use crate::geometry::mesh::{Mesh, MeshError};
+    let (model, reason) = crate::sim::choose_model(design);
+    match model {
+        crate::sim::Model::Kinematic => {
+            for (k, step) in design.program.step.iter().enumerate() {
+                let Some(u) = &step.until else { continue };
+                if !kinematic::OBSERVABLES.contains(&u.observable.as_str()) {
+                    c.fail(
+                        p(&["program", "step", &k.to_string(), "until", "observable"]),
+                        format!(
+                            "`{}` is computed by the lattice model only, and this scene runs the \
+                             kinematic model ({reason}); watch one of {} or set simulate.model = \
+                             \"lattice\"",
+                            u.observable,
+                            kinematic::OBSERVABLES.join(", ")
+                        ),
+                    );
+                }
+            }
+            let material = design.material.resolve();
+            let dt = design
+                .simulate
+                .dt
+                .unwrap_or(crate::sim::Model::Kinematic.default_dt());
+            if let Some(message) =
+                kinematic::unstable_step(&material, dt, design.simulate.integrator)
+            {
+                c.fail(p(&["simulate.dt"]), message);
+            }
+        }
+        crate::sim::Model::Lattice => {
+            let s = &design.simulate;
+            if let Err(e) = Mesh::build(shape, s.resolution, s.layers) {
+                let key = match e {
+                    MeshError::Layers(_) => "simulate.layers",
+                    // The layers are at fault when the plan alone is a quarter of the limit.
+                    MeshError::TooLarge {
+                        cells,
+                        limit,
+                        layers,
+                        ..
+                    } if cells / (layers - 1).max(1) <= limit / 4 => "simulate.layers",
+                    MeshError::Inverted { .. } => "gel.thickness",
+                    _ => "simulate.resolution",
+                };
+                c.fail(p(&[key]), e.to_string());
+            }
+        }
+    }
 }
 
 /// What the mold stage refuses ([`crate::mold::preflight`]), at the key to change.
