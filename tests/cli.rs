@@ -651,3 +651,40 @@ fn design_errors_of_the_chosen_model_are_found_when_the_design_loads() {
         &dir.path().join("o"),
     );
 }
+
+#[test]
+fn a_write_failing_mid_run_leaves_the_output_folder_as_it_was() {
+    // A folder where series.csv goes: result.json was written before series.csv failed, and
+    // stayed. Now the run's files are staged beside --out and moved in only when all are
+    // written: --out holds what it held, and no temporary is left next to it.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    std::fs::create_dir_all(out.join("series.csv")).unwrap();
+    std::fs::write(out.join("result.json"), b"old").unwrap();
+    let design = repo().join("designs/beam-uniform.toml");
+    for verb in ["simulate", "run"] {
+        let o = gelcad(
+            &[verb, design.to_str().unwrap(), "--out", "o", "-q"],
+            dir.path(),
+        );
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{verb}: {err}");
+        assert!(
+            err.contains("cannot write") && err.contains("series.csv"),
+            "{verb}: {err}"
+        );
+        let mut names: Vec<String> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        assert_eq!(names, ["o"], "{verb}: a temporary was left");
+        let mut inside: Vec<String> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        inside.sort();
+        assert_eq!(inside, ["result.json", "series.csv"], "{verb}");
+        assert_eq!(std::fs::read(out.join("result.json")).unwrap(), b"old");
+    }
+}

@@ -20,7 +20,6 @@
 //! come out in the same order for the same input.
 
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::Path;
 
 use nalgebra::{Point3, Vector3};
@@ -460,6 +459,16 @@ pub fn write_vtk_volume(
     cells: &[[usize; 8]],
     point_scalars: &[(&str, &[f64])],
 ) -> std::io::Result<()> {
+    write_atomic(path, vtk_volume(title, x, cells, point_scalars).as_bytes())
+}
+
+/// The text of [`write_vtk_volume`]'s file.
+pub fn vtk_volume(
+    title: &str,
+    x: &[Point3<f64>],
+    cells: &[[usize; 8]],
+    point_scalars: &[(&str, &[f64])],
+) -> String {
     let mut s = String::new();
     vtk_header(&mut s, title, x);
     s.push_str(&format!("CELLS {} {}\n", cells.len(), cells.len() * 9));
@@ -475,7 +484,7 @@ pub fn write_vtk_volume(
         s.push_str("12\n");
     }
     vtk_point_data(&mut s, x.len(), point_scalars);
-    write_atomic(path, s.as_bytes())
+    s
 }
 
 /// Writes surface quads as legacy ASCII VTK polydata: the face tag (0 top, 1 bottom, 2 side)
@@ -568,24 +577,9 @@ fn scalar_block(s: &mut String, name: &str, values: &[f64]) {
     }
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same folder, so a failed run never
-/// leaves half a file behind.
+/// [`crate::output::write_atomic`] as an I/O result.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty());
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    let tmp = match dir {
-        Some(d) => d.join(format!(".{name}.tmp")),
-        None => Path::new(&format!(".{name}.tmp")).to_path_buf(),
-    };
-    {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-    }
-    std::fs::rename(&tmp, path)
+    crate::output::write_atomic(path, bytes).map_err(std::io::Error::other)
 }
 
 #[cfg(test)]

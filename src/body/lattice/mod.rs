@@ -687,11 +687,6 @@ pub fn write_mesh(loaded: &LoadedDesign, dir: &Path) -> Result<Vec<PathBuf>, Lat
     let mesh = Mesh::build(&shape, design.simulate.resolution, design.simulate.layers)?;
     let frame = Frame::of(&design.gel.placement, &shape).map_err(LatticeError::Placement)?;
     let world: Vec<Point3<f64>> = mesh.nodes.iter().map(|p| frame.to_world(*p)).collect();
-    let io = |path: &Path| {
-        let path = path.display().to_string();
-        move |source| LatticeError::Io { path, source }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
     let title = format!(
         "gelcad lattice of {} ({} particles, {} layers, spacing {:.4} x {:.4} mm)",
         design.name,
@@ -700,16 +695,18 @@ pub fn write_mesh(loaded: &LoadedDesign, dir: &Path) -> Result<Vec<PathBuf>, Lat
         mesh.spacing[0],
         mesh.spacing[1]
     );
-    let volume = dir.join("lattice.vtk");
     let layer: Vec<f64> = (0..mesh.nodes.len())
         .map(|n| (n % mesh.layers) as f64)
         .collect();
-    mesh::write_vtk_volume(&volume, &title, &world, &mesh.cells, &[("layer", &layer)])
-        .map_err(io(&volume))?;
-    let surface = dir.join("surface.vtk");
-    mesh::write_vtk_surface(&surface, &title, &world, &mesh.faces, &[], &[])
-        .map_err(io(&surface))?;
-    Ok(vec![volume, surface])
+    let mut files = crate::output::Artifacts::new();
+    let volume = mesh::vtk_volume(&title, &world, &mesh.cells, &[("layer", &layer)]);
+    files.add("lattice.vtk", volume.into_bytes());
+    let surface = mesh::vtk_surface(&title, &world, &mesh.faces, &[], &[]);
+    files.add("surface.vtk", surface.into_bytes());
+    files.write_to(dir).map_err(|e| LatticeError::Io {
+        path: dir.display().to_string(),
+        source: std::io::Error::other(e.to_string()),
+    })
 }
 
 #[cfg(test)]
