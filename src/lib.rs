@@ -18,6 +18,7 @@ pub mod design;
 pub mod field;
 pub mod geometry;
 pub mod mold;
+pub mod num;
 pub mod output;
 pub mod pipeline;
 pub mod report;

@@ -1012,3 +1012,49 @@ fn unitless_bounds_have_no_stray_space() {
     let msg = error_with(BASE, &["simulate.dt=0"]);
     assert_has(&msg, &["must be > 0 s, got 0"]);
 }
+
+#[test]
+fn extreme_numbers_are_printed_readably() {
+    // `{}` spelled 1e300 out in 301 digits ("got 1000…000"); every message now prints numbers
+    // beyond 1e6 or below 1e-4 in exponent form, through one helper (gelcad::num::num).
+    let cases: &[(&str, &[&str])] = &[
+        (
+            "gel.thickness.value=1e300",
+            &["1e300 mm is larger than any tank"],
+        ),
+        ("gel.thickness.value=-1e300", &["got -1e300"]),
+        ("gel.outline.width=1e-300", &[]),
+        (
+            "gel.placement.origin=[1e300, 0.0, 0.0]",
+            &["1e300 mm is outside any tank"],
+        ),
+        ("material.adsorption=1e300", &["got 1e300"]),
+        ("material.poisson_ratio=-1e300", &["got -1e300"]),
+        ("material.dissociation=1e300", &["got 1e300"]),
+        ("material.curvature_normalisation=-1e300", &["got -1e300"]),
+        ("material.swelling=-1e300", &["got -1e300"]),
+        ("material.swelling=1e300", &["got 1e300"]),
+        ("simulate.dt=1e-300", &["at dt = 1e-300 s"]),
+        ("simulate.link_length=1e300", &[]),
+        ("electrodes.gap=1e300", &[]),
+        ("program.step[0].duration=-1e300", &["got -1e300"]),
+        ("program.repeat=1e300", &["floating point `1e300`"]),
+        ("mold.wall=-1e300", &["got -1e300"]),
+    ];
+    // The lattice's resolution (BASE is kinematic; the mold's is in tests/mold.rs).
+    let lattice: &[(&str, &[&str])] = &[("simulate.resolution=1e-300", &["now 1e-300 mm"])];
+    let all = cases
+        .iter()
+        .map(|c| (BASE, c))
+        .chain(lattice.iter().map(|c| (FLOOR, c)));
+    for (base, (set, parts)) in all {
+        let msg = error_with(base, &[set]);
+        let longest = msg
+            .split(|c: char| !c.is_ascii_digit())
+            .map(str::len)
+            .max()
+            .unwrap_or(0);
+        assert!(longest < 20, "{set}: a {longest}-digit number in:\n{msg}");
+        assert_has(&msg, parts);
+    }
+}

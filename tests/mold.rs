@@ -529,10 +529,7 @@ fn a_surface_resolution_too_fine_to_build_is_an_error_not_an_abort() {
         "designs/wave-plate-c.toml",
         &["mold.surface_resolution=1e-9"],
     );
-    assert!(
-        msg.contains("mold.surface_resolution = 0.000000001 mm"),
-        "{msg}"
-    );
+    assert!(msg.contains("mold.surface_resolution = 1e-9 mm"), "{msg}");
     assert!(msg.contains("increase mold.surface_resolution"), "{msg}");
     // The radial table of the anemone refines both axes; a 10 m plate at the default too.
     let big = plate(

@@ -432,8 +432,8 @@ fn explicit_unstable(law: AdsorptionLaw, dt: f64) -> Option<String> {
             "the explicit adsorption map is unstable at simulate.dt = {} s with \
              material.dissociation = {} /s (its decay factor 1 − d·dt = {:.3}); reduce \
              simulate.dt below {:.4} s (2/d) or set simulate.integrator = \"exact\"",
-            dt,
-            law.dissociation,
+            crate::num::num(dt),
+            crate::num::num(law.dissociation),
             1.0 - law.dissociation * dt,
             limit
         )

@@ -24,6 +24,7 @@ use crate::body::kinematic::KinematicScene;
 use crate::control::ProgramRunner;
 use crate::design::LoadedDesign;
 use crate::design::validate::MAX_DURATION;
+use crate::num::num;
 use crate::sim::{Silent, SimError, SimResult};
 
 /// What was observed at each time.
@@ -140,13 +141,17 @@ impl Observations {
                 if vals[0] <= last {
                     return Err(err(
                         line,
-                        format!("times must increase: t = {} after t = {last}", vals[0]),
+                        format!(
+                            "times must increase: t = {} after t = {}",
+                            num(vals[0]),
+                            num(last)
+                        ),
                     ));
                 }
             } else if vals[0] < 0.0 {
                 return Err(err(
                     line,
-                    format!("t = {} s is before the program starts (0 s)", vals[0]),
+                    format!("t = {} s is before the program starts (0 s)", num(vals[0])),
                 ));
             }
             if vals[0] > MAX_DURATION {
@@ -648,8 +653,8 @@ pub fn fit_one_point(point: OnePoint, design: &LoadedDesign) -> Result<FitReport
         return Err(FitError::OnePoint(format!(
             "{} = {} at {} s is out of reach: for a in 1e-3…0.3 the model gives {lo:.3}…{hi:.3}",
             point.coordinate.series(),
-            point.value,
-            point.time
+            num(point.value),
+            num(point.time)
         )));
     }
     let preset = design.material.adsorption;

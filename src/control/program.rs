@@ -113,7 +113,10 @@ impl ProgramRunner {
             if !(step.duration.is_finite() && step.duration > 0.0) {
                 return Err(ProgramError::Step {
                     step: k,
-                    message: format!("duration must be > 0 s, got {}", step.duration),
+                    message: format!(
+                        "duration must be > 0 s, got {}",
+                        crate::num::num(step.duration)
+                    ),
                 });
             }
             steps.push(ResolvedStep {

@@ -288,7 +288,7 @@ pub fn from_serde(index: &SpanIndex<'_>, outer_path: &str, message: &str) -> Dia
     let (inner, message) = split_path(message);
     path.extend(inner);
     // toml's own messages end with a location we replace by ours.
-    let message = message.trim().to_string();
+    let message = readable_float(message.trim());
     if let Some((field, expected)) = parse_unknown(&message, "unknown field `") {
         if path.last() != Some(&field) {
             path.push(field.clone());
@@ -317,6 +317,27 @@ pub fn from_serde(index: &SpanIndex<'_>, outer_path: &str, message: &str) -> Dia
         return index.at_path(&path, format!("missing required key `{field}`{tail}"));
     }
     index.at_path(&path, message)
+}
+
+/// serde spells a float given for an integer out in full (`floating point `1000…000``, 301
+/// digits for 1e300): print it as [`crate::num::num`] does.
+fn readable_float(message: &str) -> String {
+    const AT: &str = "floating point `";
+    let Some(start) = message.find(AT).map(|k| k + AT.len()) else {
+        return message.to_string();
+    };
+    let Some(len) = message[start..].find('`') else {
+        return message.to_string();
+    };
+    match message[start..start + len].parse::<f64>() {
+        Ok(x) => format!(
+            "{}{}{}",
+            &message[..start],
+            crate::num::num(x),
+            &message[start + len..]
+        ),
+        Err(_) => message.to_string(),
+    }
 }
 
 /// `unknown field `x`, expected one of `a`, `b`` → ("x", ["`a`", "`b`"]).

@@ -3,6 +3,7 @@
 
 use super::schema::*;
 use crate::geometry::{Frame, GelShape, GeometryError};
+use crate::num::num;
 
 /// Observables a step's `until` may watch: every one either model computes (the kinematic
 /// model has the first six; a scene that resolves to it and watches another is refused in
@@ -30,6 +31,9 @@ pub const MAX_LENGTH: f64 = 1.0e4;
 
 /// Longest simulated time accepted, s (a month).
 pub const MAX_DURATION: f64 = 2.6e6;
+/// Swelling factors accepted (gel length over mold length, per axis).
+pub const MIN_SWELLING: f64 = 0.1;
+pub const MAX_SWELLING: f64 = 10.0;
 /// Most links the kinematic model cuts a strip into.
 pub const MAX_LINKS: f64 = 1e5;
 
@@ -74,7 +78,7 @@ impl Checker {
         if v.is_finite() {
             true
         } else {
-            self.fail(p(path), format!("must be a finite number, got {v}"));
+            self.fail(p(path), format!("must be a finite number, got {}", num(v)));
             false
         }
     }
@@ -82,7 +86,10 @@ impl Checker {
     /// v > 0.
     fn positive(&mut self, path: &[&str], v: f64, unit: &str) {
         if self.finite(path, v) && v <= 0.0 {
-            self.fail(p(path), format!("must be > 0{}, got {v}", spaced(unit)));
+            self.fail(
+                p(path),
+                format!("must be > 0{}, got {}", spaced(unit), num(v)),
+            );
         }
     }
 
@@ -92,7 +99,10 @@ impl Checker {
         if v.is_finite() && v > MAX_LENGTH {
             self.fail(
                 p(path),
-                format!("{v} mm is larger than any tank gelcad models (at most {MAX_LENGTH} mm)"),
+                format!(
+                    "{} mm is larger than any tank gelcad models (at most {MAX_LENGTH} mm)",
+                    num(v)
+                ),
             );
         }
     }
@@ -110,7 +120,10 @@ impl Checker {
     /// v ≥ 0.
     fn non_negative(&mut self, path: &[&str], v: f64, unit: &str) {
         if self.finite(path, v) && v < 0.0 {
-            self.fail(p(path), format!("must be ≥ 0{}, got {v}", spaced(unit)));
+            self.fail(
+                p(path),
+                format!("must be ≥ 0{}, got {}", spaced(unit), num(v)),
+            );
         }
     }
 
@@ -120,7 +133,10 @@ impl Checker {
         if v.is_finite() && v > MAX_DURATION {
             self.fail(
                 p(path),
-                format!("{v} s is longer than the {MAX_DURATION} s gelcad simulates"),
+                format!(
+                    "{} s is longer than the {MAX_DURATION} s gelcad simulates",
+                    num(v)
+                ),
             );
         }
     }
@@ -129,7 +145,12 @@ impl Checker {
         if self.finite(path, v) && !(lo..=hi).contains(&v) {
             self.fail(
                 p(path),
-                format!("must be between {lo} and {hi} ({why}), got {v}"),
+                format!(
+                    "must be between {} and {} ({why}), got {}",
+                    num(lo),
+                    num(hi),
+                    num(v)
+                ),
             );
         }
     }
@@ -143,7 +164,10 @@ impl Checker {
             if self.finite(&full, *x) && x.abs() > MAX_LENGTH {
                 self.fail(
                     p(&full),
-                    format!("{x} mm is outside any tank (|coordinate| ≤ {MAX_LENGTH} mm)"),
+                    format!(
+                        "{} mm is outside any tank (|coordinate| ≤ {MAX_LENGTH} mm)",
+                        num(*x)
+                    ),
                 );
             }
         }
@@ -229,7 +253,9 @@ fn check_model(c: &mut Checker, design: &Design, shape: &GelShape) {
                         limit,
                         layers,
                         ..
-                    } if cells / (layers - 1).max(1) <= limit / 4 => "simulate.layers",
+                    } if cells / (layers - 1).max(1) as f64 <= limit as f64 / 4.0 => {
+                        "simulate.layers"
+                    }
                     MeshError::Inverted { .. } => "gel.thickness",
                     _ => "simulate.resolution",
                 };
@@ -275,7 +301,7 @@ fn check_material(c: &mut Checker, m: &super::MaterialSpec) {
         if v <= -1.0 || v > 0.5 {
             c.fail(
                 p(&path("poisson_ratio")),
-                format!("must be in (-1, 0.5] (0.5: incompressible), got {v}"),
+                format!("must be in (-1, 0.5] (0.5: incompressible), got {}", num(v)),
             );
         }
     }
@@ -316,7 +342,19 @@ fn check_material(c: &mut Checker, m: &super::MaterialSpec) {
                 c.fail(
                     p(&full),
                     format!(
-                        "swelling factor must be > 0 (the gel is 1.4× its mold by default), got {f}"
+                        "swelling factor must be > 0 (the gel is 1.4× its mold by default), got {}",
+                        num(*f)
+                    ),
+                );
+            } else if f.is_finite() && !(MIN_SWELLING..=MAX_SWELLING).contains(f) {
+                c.fail(
+                    p(&full),
+                    format!(
+                        "swelling factor must be between {MIN_SWELLING} and {MAX_SWELLING} (the \
+                         gel's length over its mold's along one axis: 1.4 by default; a gel \
+                         swelling tenfold per axis takes up a thousand times its volume of \
+                         water), got {}",
+                        num(*f)
                     ),
                 );
             }
@@ -370,7 +408,8 @@ fn check_shape(c: &mut Checker, path: &str, shape: &Shape) {
                     p(&[&at("outer_radius")]),
                     format!(
                         "must be larger than inner_radius = {} mm (the rays reach from inner to outer), got {}",
-                        s.inner_radius, s.outer_radius
+                        num(s.inner_radius),
+                        num(s.outer_radius)
                     ),
                 );
             }
@@ -379,7 +418,8 @@ fn check_shape(c: &mut Checker, path: &str, shape: &Shape) {
                     p(&[&at("tip_width")]),
                     format!(
                         "must not exceed root_width = {} mm, got {}",
-                        s.root_width, s.tip_width
+                        num(s.root_width),
+                        num(s.tip_width)
                     ),
                 );
             }
@@ -400,7 +440,10 @@ fn check_shape(c: &mut Checker, path: &str, shape: &Shape) {
                     if v.abs() > MAX_LENGTH {
                         c.fail(
                             p(&[&at("points"), &k.to_string(), &a.to_string()]),
-                            format!("{v} mm is outside any tank (|coordinate| ≤ {MAX_LENGTH} mm)"),
+                            format!(
+                                "{} mm is outside any tank (|coordinate| ≤ {MAX_LENGTH} mm)",
+                                num(*v)
+                            ),
                         );
                     }
                 }
@@ -480,7 +523,7 @@ fn check_gel(c: &mut Checker, gel: &Gel) -> Option<GelShape> {
                 if pt[1] <= 0.0 {
                     c.fail(
                         p(&["gel.thickness.points", &idx, "1"]),
-                        format!("thickness must be > 0 mm, got {}", pt[1]),
+                        format!("thickness must be > 0 mm, got {}", num(pt[1])),
                     );
                 }
                 if k > 0 && pt[0] <= t.points[k - 1][0] {
@@ -511,8 +554,9 @@ fn check_gel(c: &mut Checker, gel: &Gel) -> Option<GelShape> {
                 c.fail(
                     p(&["gel.thickness"]),
                     format!(
-                        "the ditches ({inward} mm deep in all) cut through the {} mm plate: thickness must stay > 0",
-                        w.mean
+                        "the ditches ({} mm deep in all) cut through the {} mm plate: thickness must stay > 0",
+                        num(inward),
+                        num(w.mean)
                     ),
                 );
             }
@@ -544,8 +588,9 @@ fn check_gel(c: &mut Checker, gel: &Gel) -> Option<GelShape> {
             c.fail(
                 p(&["gel.fixture.length"]),
                 format!(
-                    "the clamp ({} mm) is as long as or longer than the gel ({extent:.3} mm along that axis): nothing would be free",
-                    cl.length
+                    "the clamp ({} mm) is as long as or longer than the gel ({:.3} mm along that axis): nothing would be free",
+                    num(cl.length),
+                    num(extent)
                 ),
             );
         }
@@ -580,7 +625,8 @@ fn check_electrodes(c: &mut Checker, e: &Electrodes) {
                     p(&["electrodes.gap"]),
                     format!(
                         "the plates ({} mm thick) touch across a {} mm gap",
-                        pp.thickness, pp.gap
+                        num(pp.thickness),
+                        num(pp.gap)
                     ),
                 );
             }
@@ -621,7 +667,7 @@ fn check_electrodes(c: &mut Checker, e: &Electrodes) {
                         p(&["electrodes.cylinder", &idx, "base", "2"]),
                         format!(
                             "the cylinder's base must be at or above the floor (z = 0), got z = {} mm",
-                            cy.base[2]
+                            num(cy.base[2])
                         ),
                     );
                 }
@@ -720,7 +766,10 @@ fn check_program(c: &mut Checker, design: &Design) {
     if total.is_finite() && total > MAX_DURATION {
         c.fail(
             p(&["program.repeat"]),
-            format!("the program lasts {total} s, more than the {MAX_DURATION} s gelcad simulates"),
+            format!(
+                "the program lasts {} s, more than the {MAX_DURATION} s gelcad simulates",
+                num(total)
+            ),
         );
     }
     let uniform = matches!(design.electrodes, Electrodes::Uniform(_));
@@ -805,7 +854,7 @@ fn check_program(c: &mut Checker, design: &Design) {
             if !(w.duty > 0.0 && w.duty < 1.0) {
                 c.fail(
                     p(&[&at("waveform").join("."), "duty"]),
-                    format!("must be strictly between 0 and 1, got {}", w.duty),
+                    format!("must be strictly between 0 and 1, got {}", num(w.duty)),
                 );
             }
         }
@@ -838,9 +887,10 @@ fn check_field(c: &mut Checker, design: &Design) {
                 c.fail(
                     p(&["field.spacing"]),
                     format!(
-                        "a {s} mm spacing gives at least {lower:.1e} contour points on the \
+                        "a {} mm spacing gives at least {lower:.1e} contour points on the \
                          strips, more than the 2-D solver accepts ({MAX_UNKNOWNS_2D}); use a \
-                         larger spacing"
+                         larger spacing",
+                        num(s)
                     ),
                 );
             }
@@ -936,8 +986,9 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
             c.fail(
                 p(&["field.patch_size"]),
                 format!(
-                    "a {s} mm patch is larger than every electrode plate (largest side \
-                     {largest} mm); give at most {largest} mm"
+                    "a {} mm patch is larger than every electrode plate (largest side \
+                     {largest} mm); give at most {largest} mm",
+                    num(s)
                 ),
             );
             return;
@@ -1014,7 +1065,7 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
             format!(
                 "{} mm patches give at least {lower:.1e} unknowns on these plates, more than \
                  the 3-D solver accepts{how} ({max}); use larger patches",
-                disc.patch_size
+                num(disc.patch_size)
             ),
         );
         return;
@@ -1041,7 +1092,10 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
                 "patch_size {} mm, edge_levels {}, rim_layers {}, patch_order {} give \
                  {unknowns} unknowns on these plates, more than the 3-D solver accepts{how} \
                  ({max}); use larger patches, fewer levels or a lower order",
-                disc.patch_size, disc.edge_levels, disc.rim_layers, disc.patch_order
+                num(disc.patch_size),
+                disc.edge_levels,
+                disc.rim_layers,
+                disc.patch_order
             ),
         );
     }
@@ -1108,7 +1162,9 @@ fn check_simulate(c: &mut Checker, design: &Design, shape: Option<&GelShape>) {
             c.fail(
                 p(&["simulate.dt"]),
                 format!(
-                    "{d} s at dt = {dt} s is {:.0e} steps, more than 1e8: increase simulate.dt",
+                    "{} s at dt = {} s is {:.0e} steps, more than 1e8: increase simulate.dt",
+                    num(d),
+                    num(dt),
                     d / dt
                 ),
             );
@@ -1122,8 +1178,10 @@ fn check_simulate(c: &mut Checker, design: &Design, shape: Option<&GelShape>) {
         c.fail(
             p(&["simulate.snapshot_interval"]),
             format!(
-                "{simulated} s at one snapshot every {interval} s is {:.0e} snapshots, more than \
+                "{} s at one snapshot every {} s is {:.0e} snapshots, more than \
                  1e8: increase simulate.snapshot_interval",
+                num(simulated),
+                num(interval),
                 simulated / interval
             ),
         );
@@ -1154,8 +1212,9 @@ fn check_simulate(c: &mut Checker, design: &Design, shape: Option<&GelShape>) {
             c.fail(
                 p(&["simulate.link_length"]),
                 format!(
-                    "a {} mm link is longer than the free length of the strip ({free:.3} mm)",
-                    s.link_length
+                    "a {} mm link is longer than the free length of the strip ({:.3} mm)",
+                    num(s.link_length),
+                    num(free)
                 ),
             );
         }
@@ -1163,9 +1222,10 @@ fn check_simulate(c: &mut Checker, design: &Design, shape: Option<&GelShape>) {
             c.fail(
                 p(&["simulate.link_length"]),
                 format!(
-                    "{} mm links cut the {free:.3} mm free length into {:.0e} links, more than \
+                    "{} mm links cut the {:.3} mm free length into {:.0e} links, more than \
                      {MAX_LINKS:.0e}: increase simulate.link_length",
-                    s.link_length,
+                    num(s.link_length),
+                    num(free),
                     free / s.link_length
                 ),
             );

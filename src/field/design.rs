@@ -87,8 +87,9 @@ pub fn pattern_from_step(design: &Design, index: usize) -> Result<Vec<Potential>
             .map_err(|m| design_err(format!("program.step[{}].voltages.{key}: {m}", index + 1)))?;
         if !v.is_finite() {
             return Err(design_err(format!(
-                "program.step[{}].voltages.{key}: voltage must be finite, got {v}",
-                index + 1
+                "program.step[{}].voltages.{key}: voltage must be finite, got {}",
+                index + 1,
+                crate::num::num(*v)
             )));
         }
         pattern[i] = Potential::Fixed(*v);

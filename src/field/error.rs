@@ -11,7 +11,7 @@ pub enum FieldError {
     Overlap { a: String, b: String },
     #[error("layout has no electrodes")]
     EmptyLayout,
-    #[error("conductivity must be positive and finite, got {0} S/mm")]
+    #[error("conductivity must be positive and finite, got {} S/mm", crate::num::num(*.0))]
     BadConductivity(f64),
     #[error("bad discretisation: {0}")]
     BadDiscretisation(String),

@@ -29,18 +29,21 @@ use super::GelShape;
 /// Why a lattice cannot be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MeshError {
-    #[error("simulate.resolution must be a positive number of mm, got {0}")]
+    #[error("simulate.resolution must be a positive number of mm, got {}", crate::num::num(*.0))]
     Resolution(f64),
     #[error(
         "simulate.layers must be at least 2 (a body needs two particle layers to bend), got {0}"
     )]
     Layers(u32),
     #[error(
-        "the lattice would have {cells} cells (more than {limit}); increase simulate.resolution \
-         (now {resolution} mm) or reduce simulate.layers (now {layers})"
+        "the lattice would have {} cells (more than {limit}); increase simulate.resolution \
+         (now {} mm) or reduce simulate.layers (now {layers})",
+        crate::num::num(*.cells),
+        crate::num::num(*.resolution)
     )]
     TooLarge {
-        cells: usize,
+        /// Counted in f64: 1e-300 mm would overflow any integer.
+        cells: f64,
         limit: usize,
         resolution: f64,
         layers: usize,
@@ -145,10 +148,9 @@ impl Mesh {
         let layers = layers as usize;
         let (lo, hi) = shape.bounds();
         let span = [hi[0] - lo[0], hi[1] - lo[1]];
-        let count = |s: f64| ((s / resolution).round() as usize).max(1);
-        let (nx, ny) = (count(span[0]), count(span[1]));
-        let estimate = nx.saturating_mul(ny).saturating_mul(layers - 1);
-        if estimate > MAX_CELLS {
+        let count = |s: f64| (s / resolution).round().max(1.0);
+        let estimate = count(span[0]) * count(span[1]) * (layers - 1) as f64;
+        if estimate > MAX_CELLS as f64 {
             return Err(MeshError::TooLarge {
                 cells: estimate,
                 limit: MAX_CELLS,
@@ -156,6 +158,7 @@ impl Mesh {
                 layers,
             });
         }
+        let (nx, ny) = (count(span[0]) as usize, count(span[1]) as usize);
         let (dx, dy) = (span[0] / nx as f64, span[1] / ny as f64);
         let grid = |i: usize, j: usize| [lo[0] + i as f64 * dx, lo[1] + j as f64 * dy];
 

@@ -5,6 +5,7 @@
 //! face with n ditches has period L/n along its axis.
 
 use crate::design::{Axis, WaveFace};
+use crate::num::num;
 
 /// One half period, from a ridge top (u = 0) to a ditch bottom (u = period/2).
 #[derive(Debug, Clone, PartialEq)]
@@ -38,10 +39,10 @@ impl WaveProfile {
             return Err(format!(
                 "ditch_radius + ridge_radius = {:.3} mm is too large for ditches {:.3} mm apart \
                  with depth {} and height {} mm: the arcs overlap; use smaller radii or fewer ditches",
-                rr + rd,
-                period,
-                face.ditch_depth,
-                face.ridge_height
+                num(rr + rd),
+                num(period),
+                num(face.ditch_depth),
+                num(face.ridge_height)
             ));
         }
         // Internal common tangent: unit normal n with n·delta = rr + rd, pointing up from the
@@ -57,7 +58,10 @@ impl WaveProfile {
         let ditch_start = [c2[0] - rd * n[0], c2[1] - rd * n[1]];
         if ridge_end[0] > half || ditch_start[0] < 0.0 {
             return Err(format!(
-                "ditch and ridge radii ({rd} and {rr} mm) do not fit a half period of {half:.3} mm"
+                "ditch and ridge radii ({} and {} mm) do not fit a half period of {:.3} mm",
+                num(rd),
+                num(rr),
+                num(half)
             ));
         }
         Ok(WaveProfile {

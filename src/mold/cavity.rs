@@ -67,13 +67,15 @@ impl Cavity {
         for (k, s) in swelling.iter().enumerate() {
             if !(s.is_finite() && *s > 0.0) {
                 return Err(MoldError::Input(format!(
-                    "swelling factor {k} must be a positive number, got {s}"
+                    "swelling factor {k} must be a positive number, got {}",
+                    crate::num::num(*s)
                 )));
             }
         }
         if !(resolution.is_finite() && resolution > 0.0) {
             return Err(MoldError::Input(format!(
-                "surface_resolution must be positive, got {resolution}"
+                "surface_resolution must be positive, got {}",
+                crate::num::num(resolution)
             )));
         }
         let ysign = if flipped { -1.0 } else { 1.0 };
@@ -234,7 +236,11 @@ impl Cavity {
     /// the largest circle that fits), searched on a lattice of about 0.1 mm.
     pub fn deepest(&self) -> ([f64; 2], f64) {
         let span = (self.max[0] - self.min[0]).max(self.max[1] - self.min[1]);
-        let h = (span / 400.0).clamp(0.02, 0.1);
+        // At most 1000 steps across: a 10 m plate is searched on a 10 mm lattice, not 0.1 mm.
+        let h = (span / 400.0).clamp(0.02, 0.1).max(span / 1000.0);
+        if self.rings.is_empty() || !(h.is_finite() && h > 0.0) {
+            return ([0.0, 0.0], 0.0);
+        }
         let segs: Vec<Vec<[f64; 2]>> = self.rings.clone();
         let grid = SegmentGrid::new(&segs, self.min, 4.0 * h);
         let mut best = (self.rings[0][0], 0.0);
@@ -495,7 +501,9 @@ fn sampling_lines(
             format!(
                 "mold.surface_resolution = {} mm samples the cavity on {:.0} × {:.0} lines, \
                  {cells:.1e} cells (at most {MAX_CELLS:.0e}): increase mold.surface_resolution",
-                resolution, count[0], count[1]
+                crate::num::num(resolution),
+                crate::num::num(count[0]),
+                crate::num::num(count[1])
             ),
         ));
     }

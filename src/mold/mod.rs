@@ -248,7 +248,8 @@ fn plan(
             Ok(())
         } else {
             Err(MoldError::Input(format!(
-                "{what} must be a positive length in mm, got {v}"
+                "{what} must be a positive length in mm, got {}",
+                crate::num::num(v)
             )))
         }
     };
@@ -273,7 +274,11 @@ fn plan(
                 "mold.tool_radius = {} mm is larger than every feature of the cavity: its widest \
                  spot (at ({:.2}, {:.2}) mm, mold scale) fits a circle of radius only {:.3} mm, \
                  so the cutter cannot enter it; use a tool of radius below {:.3} mm",
-                mo.tool_radius, deep[0], deep[1], inscribed, inscribed
+                crate::num::num(mo.tool_radius),
+                deep[0],
+                deep[1],
+                inscribed,
+                inscribed
             ),
         ));
     }

@@ -338,7 +338,7 @@ fn channels(cav: &Cavity) -> Result<([f64; 2], f64, [f64; 2], f64), MoldError> {
     }
     let vent_r = VENT_RADIUS.min(pour_r);
     let span = (cav.max[0] - cav.min[0]).max(cav.max[1] - cav.min[1]);
-    let h = (span / 200.0).clamp(0.02, 0.1);
+    let h = (span / 200.0).clamp(0.02, 0.1).max(span / 1000.0);
     let nx = ((cav.max[0] - cav.min[0]) / h).ceil() as usize;
     let ny = ((cav.max[1] - cav.min[1]) / h).ceil() as usize;
     let mut best: Option<([f64; 2], f64)> = None;

@@ -221,8 +221,8 @@ pub fn calibrate(
             "{} = {} at {} s is out of reach: for {parameter} from {:.3e} to {:.3e} the model \
              gives {:.4} … {:.4}{failures}",
             target.observable,
-            target.value,
-            target.time,
+            crate::num::num(target.value),
+            crate::num::num(target.time),
             map[0].0,
             map[map.len() - 1].0,
             lo + target.value,
@@ -272,8 +272,8 @@ pub fn calibrate(
         "{} = {} at {} s is crossed only by jumps of the observable (events such as a \
          collapse), not smoothly: {}",
         target.observable,
-        target.value,
-        target.time,
+        crate::num::num(target.value),
+        crate::num::num(target.time),
         jumps.join(", ")
     )))
 }
