@@ -688,3 +688,37 @@ fn a_write_failing_mid_run_leaves_the_output_folder_as_it_was() {
         assert_eq!(std::fs::read(out.join("result.json")).unwrap(), b"old");
     }
 }
+
+#[test]
+fn a_fit_the_observations_do_not_determine_fails_and_says_why() {
+    // With the field off nothing depends on a or d: the fit reported a = 1e-4 ± 0, exit 0, and
+    // wrote a material.toml. Now it fails (exit 1), names the parameters and writes nothing.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("obs.csv"),
+        "t,tip_angle\n10,0.1\n20,0.2\n30,0.3\n",
+    )
+    .unwrap();
+    let design = repo().join("designs/beam-identify.toml");
+    let o = gelcad(
+        &[
+            "fit",
+            "obs.csv",
+            "--design",
+            design.to_str().unwrap(),
+            "--set",
+            "program.step[0].current_density=0",
+            "--out",
+            "f",
+        ],
+        dir.path(),
+    );
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("the fit did not succeed: neither a nor d is determined")
+            && err.contains("does not depend on them"),
+        "{err}"
+    );
+    assert!(!dir.path().join("f").exists());
+}

@@ -69,6 +69,10 @@ pub enum FitError {
     Sim(#[from] SimError),
     #[error("{0}")]
     Data(String),
+    /// The fit ran but the observations do not determine the parameters (message: which and
+    /// why).
+    #[error("the fit did not succeed: {0}")]
+    NotIdentifiable(String),
 }
 
 impl Observations {
@@ -488,12 +492,18 @@ pub fn fit(
     let dof = (n as f64 - 2.0).max(1.0);
     let s2 = cost / dof;
     let (jtj, _) = normal_equations(&jac, &vec![0.0; n]);
+    if let Some(why) = unidentifiable(&jac, p, n) {
+        return Err(FitError::NotIdentifiable(why));
+    }
     let (sa, sd) = match invert2(jtj) {
         Some(inv) => ((s2 * inv[0][0]).sqrt(), (s2 * inv[1][1]).sqrt()),
         None => {
-            notes
-                .push("the observations do not determine a and d separately (singular fit)".into());
-            (f64::NAN, f64::NAN)
+            return Err(FitError::NotIdentifiable(
+                "the observations do not determine a and d separately (the fit's normal \
+                 matrix is singular); observe the rise with the field on and the relaxation \
+                 after it, or fit a alone with --one-point"
+                    .into(),
+            ));
         }
     };
     let (sa, sd) = (finite_or(sa, 0.0), finite_or(sd, 0.0));
@@ -513,6 +523,67 @@ pub fn fit(
         material_snippet: snippet(p[0], sa, p[1], Some(sd), &obs.source),
         notes,
     })
+}
+
+/// Why the fitted (a, d) are not determined by the observations, if they are not: the RMS
+/// change of the observed series per 1 % change of each parameter (the Jacobian's columns at
+/// the fit, `jac[k]` per unit of parameter `k`, over `n` samples), and the angle between them.
+fn unidentifiable(jac: &[Vec<f64>], p: [f64; 2], n: usize) -> Option<String> {
+    const NAMES: [&str; 2] = ["a (material.adsorption)", "d (material.dissociation)"];
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let per_percent: Vec<f64> = (0..2)
+        .map(|k| {
+            jac.get(k).map_or(0.0, |c| {
+                0.01 * p[k].abs() * norm(c) / (n.max(1) as f64).sqrt()
+            })
+        })
+        .collect();
+    let largest = per_percent[0].max(per_percent[1]);
+    let moves = |k: usize| {
+        format!(
+            "a 1 % change of {} moves the observed series by {:.1e} RMS",
+            NAMES[k].split(' ').next().unwrap_or(""),
+            per_percent[k]
+        )
+    };
+    // Below 1e-12 (rad or mm) nothing depends on the parameter: the observations end before
+    // the field acts, or the field never acts.
+    if largest.is_nan() || largest <= 1e-12 {
+        return Some(format!(
+            "neither a nor d is determined: the observed series does not depend on them ({}; \
+             {}). Are the observations taken while the design's program drives the gel (the \
+             field on before the last sample)?",
+            moves(0),
+            moves(1)
+        ));
+    }
+    for k in 0..2 {
+        if per_percent[k].is_nan() || per_percent[k] <= 1e-8 * largest {
+            let hint = if k == 1 {
+                "observe the relaxation after the field is switched off, or fit a alone with \
+                 --one-point (d held at the design's value)"
+            } else {
+                "observe the rise while the field is on"
+            };
+            return Some(format!(
+                "{} is not determined: the observed series does not depend on it ({}, against \
+                 {:.1e} for the other); {hint}",
+                NAMES[k],
+                moves(k),
+                largest
+            ));
+        }
+    }
+    let (a, d) = (&jac[0], &jac[1]);
+    let cos = a.iter().zip(d).map(|(x, y)| x * y).sum::<f64>() / (norm(a) * norm(d));
+    if 1.0 - cos.abs() < 1e-10 {
+        return Some(format!(
+            "a and d are not determined separately: they change the observed series the same \
+             way (correlation {cos:.12}), so only a combination of them is; observe both the \
+             rise with the field on and the relaxation after it, or fit a alone with --one-point"
+        ));
+    }
+    None
 }
 
 fn finite_or(x: f64, y: f64) -> f64 {
