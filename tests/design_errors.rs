@@ -1058,3 +1058,67 @@ fn extreme_numbers_are_printed_readably() {
         assert_has(&msg, parts);
     }
 }
+
+#[test]
+fn implausible_currents_voltages_gravity_and_viscosity_are_rejected() {
+    // No upper bound: 1e6 mA/mm², 1e5 V, 1e9 mm/s² and 1e9 Pa·s loaded and ran.
+    let msg = error(&replaced(
+        BASE,
+        "current_density = 0.1",
+        "current_density = 100.0",
+    ));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:18:19",
+            "`program.step[0].current_density`: must be within ±10 mA/mm²",
+            "got 100",
+        ],
+    );
+    let msg = error(&replaced(FLOOR, "8 = -10.0", "8 = -5000.0"));
+    assert_has(
+        &msg,
+        &[
+            "bad.toml:16:18",
+            "`program.step[0].voltages.8`: must be within ±1000 V",
+            "electrolyses",
+        ],
+    );
+    let uniform_voltage = replaced(BASE, "current_density = 0.1", "voltage = 2000.0");
+    assert_has(
+        &error(&uniform_voltage),
+        &["`program.step[0].voltage`: must be within ±1000 V"],
+    );
+    for (set, expected) in [
+        (
+            "environment.gravity=1e9",
+            "`environment.gravity`: must be at most 1e6 mm/s² (about 100 g",
+        ),
+        (
+            "environment.gravity_scale=1000",
+            "`environment.gravity_scale`: must be at most 100 (times Earth's gravity",
+        ),
+        (
+            "solution.viscosity=1e9",
+            "`solution.viscosity`: must be at most 1000 Pa·s (a million times water's",
+        ),
+        (
+            "program.step[0].default=-2000",
+            "`program.step[0].default`: must be within ±1000 V",
+        ),
+    ] {
+        let base = if set.contains("default") { FLOOR } else { BASE };
+        assert_has(&error_with(base, &[set]), &[expected]);
+    }
+    // The bounds leave every value the book uses, and 32× it (a calibration's widest map).
+    design::load_bytes(
+        "ok.toml",
+        BASE.as_bytes(),
+        &[
+            Override::parse("environment.gravity=313920").unwrap(),
+            Override::parse("solution.viscosity=0.03").unwrap(),
+            Override::parse("program.step[0].current_density=4.8").unwrap(),
+        ],
+    )
+    .unwrap();
+}

@@ -31,6 +31,20 @@ pub const MAX_LENGTH: f64 = 1.0e4;
 
 /// Longest simulated time accepted, s (a month).
 pub const MAX_DURATION: f64 = 2.6e6;
+/// Plausibility bounds of the scene's physics, each far beyond the book's experiments (and
+/// beyond the 32× a calibration's wide map reaches from them).
+/// |voltage| of an electrode or a uniform field's step, V.
+pub const MAX_VOLTAGE: f64 = 1000.0;
+const VOLTAGE_WHY: &str = "100 times the book's 10 V; water electrolyses from 1.23 V and gel \
+                           robots run at 20 V at most";
+/// |current density| of a uniform field's step, mA/mm².
+pub const MAX_CURRENT_DENSITY: f64 = 10.0;
+/// Gravity, mm/s², and its multiplier.
+pub const MAX_GRAVITY: f64 = 1.0e6;
+pub const MAX_GRAVITY_SCALE: f64 = 100.0;
+/// The solution's dynamic viscosity, Pa·s.
+pub const MAX_VISCOSITY: f64 = 1.0e3;
+
 /// Swelling factors accepted (gel length over mold length, per axis).
 pub const MIN_SWELLING: f64 = 0.1;
 pub const MAX_SWELLING: f64 = 10.0;
@@ -155,6 +169,37 @@ impl Checker {
         }
     }
 
+    /// v ≤ hi: a plausibility bound (`why` says what lies beyond it). Non-finite values are
+    /// reported by the lower-bound check that comes first.
+    fn at_most(&mut self, path: &[&str], v: f64, hi: f64, unit: &str, why: &str) {
+        if v.is_finite() && v > hi {
+            self.fail(
+                p(path),
+                format!(
+                    "must be at most {}{} ({why}), got {}",
+                    num(hi),
+                    spaced(unit),
+                    num(v)
+                ),
+            );
+        }
+    }
+
+    /// |v| ≤ hi for a signed value, as [`at_most`](Self::at_most).
+    fn magnitude_at_most(&mut self, path: &[&str], v: f64, hi: f64, unit: &str, why: &str) {
+        if v.is_finite() && v.abs() > hi {
+            self.fail(
+                p(path),
+                format!(
+                    "must be within ±{}{} ({why}), got {}",
+                    num(hi),
+                    spaced(unit),
+                    num(v)
+                ),
+            );
+        }
+    }
+
     /// A position: finite and inside the largest tank.
     fn vec(&mut self, path: &[&str], v: &[f64]) {
         for (k, x) in v.iter().enumerate() {
@@ -183,6 +228,13 @@ pub fn check(design: &Design) -> Vec<Problem> {
     c.positive(&["solution.conductivity"], s.conductivity, "S/m");
     c.positive(&["solution.density"], s.density, "mg/mm³");
     c.non_negative(&["solution.viscosity"], s.viscosity, "Pa·s");
+    c.at_most(
+        &["solution.viscosity"],
+        s.viscosity,
+        MAX_VISCOSITY,
+        "Pa·s",
+        "a million times water's 8.9e-4 Pa·s; glycerol is 1.4, honey about 10",
+    );
     let shape = check_gel(&mut c, &design.gel);
     check_electrodes(&mut c, &design.electrodes);
     if let Some(shape) = &shape {
@@ -780,21 +832,36 @@ fn check_program(c: &mut Checker, design: &Design) {
         for (key, v) in &step.voltages {
             let mut path = at("voltages");
             path.push(key);
-            c.finite(&path, *v);
+            if c.finite(&path, *v) {
+                c.magnitude_at_most(&path, *v, MAX_VOLTAGE, "V", VOLTAGE_WHY);
+            }
             if let Err(e) = design.electrodes.index_of(key) {
                 c.fail(p(&path), e);
             }
         }
         if let Level::Volts(v) = step.default {
-            c.finite(&at("default"), v);
+            if c.finite(&at("default"), v) {
+                c.magnitude_at_most(&at("default"), v, MAX_VOLTAGE, "V", VOLTAGE_WHY);
+            }
         }
         if uniform {
             match (step.current_density, step.voltage) {
                 (Some(i), None) => {
-                    c.finite(&at("current_density"), i);
+                    if c.finite(&at("current_density"), i) {
+                        c.magnitude_at_most(
+                            &at("current_density"),
+                            i,
+                            MAX_CURRENT_DENSITY,
+                            "mA/mm²",
+                            "100 times the book's 0.1 mA/mm²; at 10 mA/mm² the solution heats by \
+                             about 40 K/s and electrolyses",
+                        );
+                    }
                 }
                 (None, Some(v)) => {
-                    c.finite(&at("voltage"), v);
+                    if c.finite(&at("voltage"), v) {
+                        c.magnitude_at_most(&at("voltage"), v, MAX_VOLTAGE, "V", VOLTAGE_WHY);
+                    }
                     if let Electrodes::Uniform(UniformElectrodes { gap: None, .. }) =
                         design.electrodes
                     {
@@ -1103,7 +1170,21 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
 
 fn check_environment(c: &mut Checker, e: &Environment) {
     c.non_negative(&["environment.gravity_scale"], e.gravity_scale, "");
+    c.at_most(
+        &["environment.gravity_scale"],
+        e.gravity_scale,
+        MAX_GRAVITY_SCALE,
+        "",
+        "times Earth's gravity; a centrifuge's worth",
+    );
     c.non_negative(&["environment.gravity"], e.gravity, "mm/s²");
+    c.at_most(
+        &["environment.gravity"],
+        e.gravity,
+        MAX_GRAVITY,
+        "mm/s²",
+        "about 100 g; Earth's is 9810 mm/s²",
+    );
     c.non_negative(&["environment.friction"], e.friction, "");
     for (k, o) in e.obstacles.iter().enumerate() {
         let idx = k.to_string();
