@@ -539,3 +539,186 @@ fn mesh_errors_exit_2_for_bad_input_and_1_for_an_unwritable_folder() {
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(stderr(&out).contains("blocked"), "{}", stderr(&out));
 }
+
+/// `designs/beam-uniform.toml` with `extra` appended, written to `dir/bad.toml`; returns its
+/// path and the line `extra` starts on.
+fn beam_with(dir: &Path, extra: &str) -> (String, usize) {
+    let base = std::fs::read_to_string(repo().join("designs/beam-uniform.toml")).unwrap();
+    let line = base.lines().count() + 1;
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, format!("{base}{extra}")).unwrap();
+    (path.display().to_string(), line)
+}
+
+#[test]
+fn a_mold_that_cannot_be_made_is_refused_before_the_simulation() {
+    // `run` simulated, then failed at the mold stage with exit 1 and the simulation's files on
+    // disk; `mold` said nothing of the file's line. Both now refuse the design as it loads.
+    let dir = tempfile::tempdir().unwrap();
+    let (d, line) = beam_with(dir.path(), "[mold]\ntool_radius = 100.0\n");
+    for verb in ["run", "mold", "check"] {
+        let mut args = vec![verb, d.as_str()];
+        if verb != "check" {
+            args.extend(["--out", "o"]);
+        }
+        let o = gelcad(&args, dir.path());
+        assert_bad_input(
+            &o,
+            &format!("bad.toml:{}:15: `mold.tool_radius`", line + 1),
+            &dir.path().join("o"),
+        );
+        assert!(
+            stderr(&o).contains("use a tool of radius below"),
+            "{}",
+            stderr(&o)
+        );
+    }
+    // Every other refusal of the mold stage, from --set: each names its key.
+    let wave = repo().join("designs/wave-plate-c.toml");
+    for (set, key) in [
+        ("mold.surface_resolution=1e-6", "`mold.surface_resolution`"),
+        ("mold.kind=\"spacer\"", "`mold.kind`: a spacer frame"),
+        ("mold.kind=\"open\"", "`mold.kind`: an open mold"),
+    ] {
+        let o = gelcad(
+            &["run", wave.to_str().unwrap(), "--out", "o", "--set", set],
+            dir.path(),
+        );
+        assert_bad_input(&o, key, &dir.path().join("o"));
+    }
+}
+
+#[test]
+fn design_errors_of_the_chosen_model_are_found_when_the_design_loads() {
+    // Each ran (or started running) and failed with exit 1: an `until` on a lattice-only
+    // observable in a kinematic scene, a lattice of 1.7e8 cells, an unstable explicit step.
+    let dir = tempfile::tempdir().unwrap();
+    let (d, line) = beam_with(
+        dir.path(),
+        "[[program.step]]\nduration = 5.0\ncurrent_density = 0.0\n\
+         until = { observable = \"floor_contacts\", above = 1.0 }\n",
+    );
+    let o = gelcad(&["run", &d, "--out", "o"], dir.path());
+    assert_bad_input(
+        &o,
+        &format!(
+            "bad.toml:{}:24: `program.step[1].until.observable`",
+            line + 3
+        ),
+        &dir.path().join("o"),
+    );
+    assert!(
+        stderr(&o).contains("set simulate.model = \"lattice\""),
+        "{}",
+        stderr(&o)
+    );
+    let free = repo().join("designs/free-a-minus.toml");
+    let o = gelcad(
+        &[
+            "simulate",
+            free.to_str().unwrap(),
+            "--out",
+            "o",
+            "--set",
+            "simulate.resolution=1e-3",
+        ],
+        dir.path(),
+    );
+    assert_bad_input(
+        &o,
+        "--set simulate.resolution=1e-3: `simulate.resolution`: the lattice would have",
+        &dir.path().join("o"),
+    );
+    let beam = repo().join("designs/beam-uniform.toml");
+    let o = gelcad(
+        &[
+            "simulate",
+            beam.to_str().unwrap(),
+            "--out",
+            "o",
+            "--set",
+            "simulate.integrator=\"explicit\"",
+            "--set",
+            "material.dissociation=0.5",
+            "--set",
+            "simulate.dt=5",
+        ],
+        dir.path(),
+    );
+    assert_bad_input(
+        &o,
+        "`simulate.dt`: the explicit adsorption map is unstable",
+        &dir.path().join("o"),
+    );
+}
+
+#[test]
+fn a_write_failing_mid_run_leaves_the_output_folder_as_it_was() {
+    // A folder where series.csv goes: result.json was written before series.csv failed, and
+    // stayed. Now the run's files are staged beside --out and moved in only when all are
+    // written: --out holds what it held, and no temporary is left next to it.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    std::fs::create_dir_all(out.join("series.csv")).unwrap();
+    std::fs::write(out.join("result.json"), b"old").unwrap();
+    let design = repo().join("designs/beam-uniform.toml");
+    for verb in ["simulate", "run"] {
+        let o = gelcad(
+            &[verb, design.to_str().unwrap(), "--out", "o", "-q"],
+            dir.path(),
+        );
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{verb}: {err}");
+        assert!(
+            err.contains("cannot write") && err.contains("series.csv"),
+            "{verb}: {err}"
+        );
+        let mut names: Vec<String> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        assert_eq!(names, ["o"], "{verb}: a temporary was left");
+        let mut inside: Vec<String> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        inside.sort();
+        assert_eq!(inside, ["result.json", "series.csv"], "{verb}");
+        assert_eq!(std::fs::read(out.join("result.json")).unwrap(), b"old");
+    }
+}
+
+#[test]
+fn a_fit_the_observations_do_not_determine_fails_and_says_why() {
+    // With the field off nothing depends on a or d: the fit reported a = 1e-4 ± 0, exit 0, and
+    // wrote a material.toml. Now it fails (exit 1), names the parameters and writes nothing.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("obs.csv"),
+        "t,tip_angle\n10,0.1\n20,0.2\n30,0.3\n",
+    )
+    .unwrap();
+    let design = repo().join("designs/beam-identify.toml");
+    let o = gelcad(
+        &[
+            "fit",
+            "obs.csv",
+            "--design",
+            design.to_str().unwrap(),
+            "--set",
+            "program.step[0].current_density=0",
+            "--out",
+            "f",
+        ],
+        dir.path(),
+    );
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("the fit did not succeed: neither a nor d is determined")
+            && err.contains("does not depend on them"),
+        "{err}"
+    );
+    assert!(!dir.path().join("f").exists());
+}

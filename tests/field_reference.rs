@@ -165,16 +165,19 @@ fn default_field_at_the_gel_against_the_reference() {
     )
     .unwrap();
     let pattern: Vec<Potential> = volts.iter().map(|&v| Potential::Fixed(v)).collect();
-    let f = sys.with_pattern(&pattern).unwrap();
-    let j = |pts: &[Point3<f64>]| -> Vec<Vector3<f64>> {
-        pts.iter()
-            .map(|p| f.try_current_density(p).unwrap())
-            .collect()
+    // max |Δi| / max |i| of a solved field against the reference, on the floor and 5 mm below.
+    let against = |f: &dyn FieldSolver| {
+        let j = |pts: &[Point3<f64>]| -> Vec<Vector3<f64>> {
+            pts.iter()
+                .map(|p| f.try_current_density(p).unwrap())
+                .collect()
+        };
+        (
+            cases::max_relative_difference(&j(&floor), &ra),
+            cases::max_relative_difference(&j(&below), &rb),
+        )
     };
-    let (ea, eb) = (
-        cases::max_relative_difference(&j(&floor), &ra),
-        cases::max_relative_difference(&j(&below), &rb),
-    );
+    let (ea, eb) = against(&sys.with_pattern(&pattern).unwrap());
     assert!(
         ea < 0.01 && eb < 0.01,
         "default at the gel: {ea:.4} (z = 0) / {eb:.4} (z = 10 mm)"
@@ -183,16 +186,7 @@ fn default_field_at_the_gel_against_the_reference() {
     // N = 12 reference (VALIDATION.md, "3-D macro basis"); bound 0.3 %, within the reference's
     // own 5e-4 and the far form's TOL.
     let sys = Macro3d::macro_plates(layout, ImagePlanes::none()).unwrap();
-    let f = sys.with_pattern(&pattern).unwrap();
-    let j = |pts: &[Point3<f64>]| -> Vec<Vector3<f64>> {
-        pts.iter()
-            .map(|p| f.try_current_density(p).unwrap())
-            .collect()
-    };
-    let (ma, mb) = (
-        cases::max_relative_difference(&j(&floor), &ra),
-        cases::max_relative_difference(&j(&below), &rb),
-    );
+    let (ma, mb) = against(&sys.with_pattern(&pattern).unwrap());
     assert!(
         ma < 3e-3 && mb < 3e-3,
         "macro basis at the gel: {ma:.5} (z = 0) / {mb:.5} (z = 10 mm)"

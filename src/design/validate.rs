@@ -3,9 +3,11 @@
 
 use super::schema::*;
 use crate::geometry::{Frame, GelShape, GeometryError};
+use crate::num::num;
 
 /// Observables a step's `until` may watch: every one either model computes (the kinematic
-/// model has the first six; the run stops with a clear error if the chosen model lacks one).
+/// model has the first six; a scene that resolves to it and watches another is refused in
+/// `check_model`).
 pub const UNTIL_OBSERVABLES: &[&str] = &[
     "tip_x",
     "tip_y",
@@ -29,6 +31,23 @@ pub const MAX_LENGTH: f64 = 1.0e4;
 
 /// Longest simulated time accepted, s (a month).
 pub const MAX_DURATION: f64 = 2.6e6;
+/// Plausibility bounds of the scene's physics, each far beyond the book's experiments (and
+/// beyond the 32× a calibration's wide map reaches from them).
+/// |voltage| of an electrode or a uniform field's step, V.
+pub const MAX_VOLTAGE: f64 = 1000.0;
+const VOLTAGE_WHY: &str = "100 times the book's 10 V; water electrolyses from 1.23 V and gel \
+                           robots run at 20 V at most";
+/// |current density| of a uniform field's step, mA/mm².
+pub const MAX_CURRENT_DENSITY: f64 = 10.0;
+/// Gravity, mm/s², and its multiplier.
+pub const MAX_GRAVITY: f64 = 1.0e6;
+pub const MAX_GRAVITY_SCALE: f64 = 100.0;
+/// The solution's dynamic viscosity, Pa·s.
+pub const MAX_VISCOSITY: f64 = 1.0e3;
+
+/// Swelling factors accepted (gel length over mold length, per axis).
+pub const MIN_SWELLING: f64 = 0.1;
+pub const MAX_SWELLING: f64 = 10.0;
 /// Most links the kinematic model cuts a strip into.
 pub const MAX_LINKS: f64 = 1e5;
 
@@ -73,7 +92,7 @@ impl Checker {
         if v.is_finite() {
             true
         } else {
-            self.fail(p(path), format!("must be a finite number, got {v}"));
+            self.fail(p(path), format!("must be a finite number, got {}", num(v)));
             false
         }
     }
@@ -81,7 +100,10 @@ impl Checker {
     /// v > 0.
     fn positive(&mut self, path: &[&str], v: f64, unit: &str) {
         if self.finite(path, v) && v <= 0.0 {
-            self.fail(p(path), format!("must be > 0{}, got {v}", spaced(unit)));
+            self.fail(
+                p(path),
+                format!("must be > 0{}, got {}", spaced(unit), num(v)),
+            );
         }
     }
 
@@ -91,7 +113,10 @@ impl Checker {
         if v.is_finite() && v > MAX_LENGTH {
             self.fail(
                 p(path),
-                format!("{v} mm is larger than any tank gelcad models (at most {MAX_LENGTH} mm)"),
+                format!(
+                    "{} mm is larger than any tank gelcad models (at most {MAX_LENGTH} mm)",
+                    num(v)
+                ),
             );
         }
     }
@@ -109,7 +134,10 @@ impl Checker {
     /// v ≥ 0.
     fn non_negative(&mut self, path: &[&str], v: f64, unit: &str) {
         if self.finite(path, v) && v < 0.0 {
-            self.fail(p(path), format!("must be ≥ 0{}, got {v}", spaced(unit)));
+            self.fail(
+                p(path),
+                format!("must be ≥ 0{}, got {}", spaced(unit), num(v)),
+            );
         }
     }
 
@@ -119,7 +147,10 @@ impl Checker {
         if v.is_finite() && v > MAX_DURATION {
             self.fail(
                 p(path),
-                format!("{v} s is longer than the {MAX_DURATION} s gelcad simulates"),
+                format!(
+                    "{} s is longer than the {MAX_DURATION} s gelcad simulates",
+                    num(v)
+                ),
             );
         }
     }
@@ -128,7 +159,43 @@ impl Checker {
         if self.finite(path, v) && !(lo..=hi).contains(&v) {
             self.fail(
                 p(path),
-                format!("must be between {lo} and {hi} ({why}), got {v}"),
+                format!(
+                    "must be between {} and {} ({why}), got {}",
+                    num(lo),
+                    num(hi),
+                    num(v)
+                ),
+            );
+        }
+    }
+
+    /// v ≤ hi: a plausibility bound (`why` says what lies beyond it). Non-finite values are
+    /// reported by the lower-bound check that comes first.
+    fn at_most(&mut self, path: &[&str], v: f64, hi: f64, unit: &str, why: &str) {
+        if v.is_finite() && v > hi {
+            self.fail(
+                p(path),
+                format!(
+                    "must be at most {}{} ({why}), got {}",
+                    num(hi),
+                    spaced(unit),
+                    num(v)
+                ),
+            );
+        }
+    }
+
+    /// |v| ≤ hi for a signed value, as [`at_most`](Self::at_most).
+    fn magnitude_at_most(&mut self, path: &[&str], v: f64, hi: f64, unit: &str, why: &str) {
+        if v.is_finite() && v.abs() > hi {
+            self.fail(
+                p(path),
+                format!(
+                    "must be within ±{}{} ({why}), got {}",
+                    num(hi),
+                    spaced(unit),
+                    num(v)
+                ),
             );
         }
     }
@@ -142,7 +209,10 @@ impl Checker {
             if self.finite(&full, *x) && x.abs() > MAX_LENGTH {
                 self.fail(
                     p(&full),
-                    format!("{x} mm is outside any tank (|coordinate| ≤ {MAX_LENGTH} mm)"),
+                    format!(
+                        "{} mm is outside any tank (|coordinate| ≤ {MAX_LENGTH} mm)",
+                        num(*x)
+                    ),
                 );
             }
         }
@@ -158,6 +228,13 @@ pub fn check(design: &Design) -> Vec<Problem> {
     c.positive(&["solution.conductivity"], s.conductivity, "S/m");
     c.positive(&["solution.density"], s.density, "mg/mm³");
     c.non_negative(&["solution.viscosity"], s.viscosity, "Pa·s");
+    c.at_most(
+        &["solution.viscosity"],
+        s.viscosity,
+        MAX_VISCOSITY,
+        "Pa·s",
+        "a million times water's 8.9e-4 Pa·s; glycerol is 1.4, honey about 10",
+    );
     let shape = check_gel(&mut c, &design.gel);
     check_electrodes(&mut c, &design.electrodes);
     if let Some(shape) = &shape {
@@ -174,7 +251,81 @@ pub fn check(design: &Design) -> Vec<Problem> {
     if let Some(r) = m.printer_resolution {
         c.positive(&["mold.printer_resolution"], r, "mm");
     }
+    // What the model and the mold stage would refuse of a design whose values are each fine:
+    // found here, so that `gelcad run` fails before it simulates, not at its end.
+    if let (Some(shape), true) = (&shape, c.problems.is_empty()) {
+        check_model(&mut c, design, shape);
+        check_mold(&mut c, design);
+    }
     c.problems
+}
+
+/// What the model the scene resolves to refuses: a kinematic run's `until` on an observable
+/// only the lattice computes, and an unstable explicit adsorption step; a lattice run's mesh.
+fn check_model(c: &mut Checker, design: &Design, shape: &GelShape) {
+    use crate::body::kinematic;
+    use crate::geometry::mesh::{Mesh, MeshError};
+    let (model, reason) = crate::sim::choose_model(design);
+    match model {
+        crate::sim::Model::Kinematic => {
+            for (k, step) in design.program.step.iter().enumerate() {
+                let Some(u) = &step.until else { continue };
+                if !kinematic::OBSERVABLES.contains(&u.observable.as_str()) {
+                    c.fail(
+                        p(&["program", "step", &k.to_string(), "until", "observable"]),
+                        format!(
+                            "`{}` is computed by the lattice model only, and this scene runs the \
+                             kinematic model ({reason}); watch one of {} or set simulate.model = \
+                             \"lattice\"",
+                            u.observable,
+                            kinematic::OBSERVABLES.join(", ")
+                        ),
+                    );
+                }
+            }
+            let material = design.material.resolve();
+            let dt = design
+                .simulate
+                .dt
+                .unwrap_or(crate::sim::Model::Kinematic.default_dt());
+            if let Some(message) =
+                kinematic::unstable_step(&material, dt, design.simulate.integrator)
+            {
+                c.fail(p(&["simulate.dt"]), message);
+            }
+        }
+        crate::sim::Model::Lattice => {
+            let s = &design.simulate;
+            if let Err(e) = Mesh::build(shape, s.resolution, s.layers) {
+                let key = match e {
+                    MeshError::Layers(_) => "simulate.layers",
+                    // The layers are at fault when the plan alone is a quarter of the limit.
+                    MeshError::TooLarge {
+                        cells,
+                        limit,
+                        layers,
+                        ..
+                    } if cells / (layers - 1).max(1) as f64 <= limit as f64 / 4.0 => {
+                        "simulate.layers"
+                    }
+                    MeshError::Inverted { .. } => "gel.thickness",
+                    _ => "simulate.resolution",
+                };
+                c.fail(p(&[key]), e.to_string());
+            }
+        }
+    }
+}
+
+/// What the mold stage refuses ([`crate::mold::preflight`]), at the key to change.
+fn check_mold(c: &mut Checker, design: &Design) {
+    if let Err(e) = crate::mold::preflight(design, design.material.resolve().swelling) {
+        let key = match &e {
+            crate::mold::MoldError::Design { key, .. } => key,
+            _ => "mold",
+        };
+        c.fail(p(&[key]), e.to_string());
+    }
 }
 
 fn check_name(c: &mut Checker, name: &str) {
@@ -202,7 +353,7 @@ fn check_material(c: &mut Checker, m: &super::MaterialSpec) {
         if v <= -1.0 || v > 0.5 {
             c.fail(
                 p(&path("poisson_ratio")),
-                format!("must be in (-1, 0.5] (0.5: incompressible), got {v}"),
+                format!("must be in (-1, 0.5] (0.5: incompressible), got {}", num(v)),
             );
         }
     }
@@ -243,7 +394,19 @@ fn check_material(c: &mut Checker, m: &super::MaterialSpec) {
                 c.fail(
                     p(&full),
                     format!(
-                        "swelling factor must be > 0 (the gel is 1.4× its mold by default), got {f}"
+                        "swelling factor must be > 0 (the gel is 1.4× its mold by default), got {}",
+                        num(*f)
+                    ),
+                );
+            } else if f.is_finite() && !(MIN_SWELLING..=MAX_SWELLING).contains(f) {
+                c.fail(
+                    p(&full),
+                    format!(
+                        "swelling factor must be between {MIN_SWELLING} and {MAX_SWELLING} (the \
+                         gel's length over its mold's along one axis: 1.4 by default; a gel \
+                         swelling tenfold per axis takes up a thousand times its volume of \
+                         water), got {}",
+                        num(*f)
                     ),
                 );
             }
@@ -297,7 +460,8 @@ fn check_shape(c: &mut Checker, path: &str, shape: &Shape) {
                     p(&[&at("outer_radius")]),
                     format!(
                         "must be larger than inner_radius = {} mm (the rays reach from inner to outer), got {}",
-                        s.inner_radius, s.outer_radius
+                        num(s.inner_radius),
+                        num(s.outer_radius)
                     ),
                 );
             }
@@ -306,7 +470,8 @@ fn check_shape(c: &mut Checker, path: &str, shape: &Shape) {
                     p(&[&at("tip_width")]),
                     format!(
                         "must not exceed root_width = {} mm, got {}",
-                        s.root_width, s.tip_width
+                        num(s.root_width),
+                        num(s.tip_width)
                     ),
                 );
             }
@@ -327,7 +492,10 @@ fn check_shape(c: &mut Checker, path: &str, shape: &Shape) {
                     if v.abs() > MAX_LENGTH {
                         c.fail(
                             p(&[&at("points"), &k.to_string(), &a.to_string()]),
-                            format!("{v} mm is outside any tank (|coordinate| ≤ {MAX_LENGTH} mm)"),
+                            format!(
+                                "{} mm is outside any tank (|coordinate| ≤ {MAX_LENGTH} mm)",
+                                num(*v)
+                            ),
                         );
                     }
                 }
@@ -407,7 +575,7 @@ fn check_gel(c: &mut Checker, gel: &Gel) -> Option<GelShape> {
                 if pt[1] <= 0.0 {
                     c.fail(
                         p(&["gel.thickness.points", &idx, "1"]),
-                        format!("thickness must be > 0 mm, got {}", pt[1]),
+                        format!("thickness must be > 0 mm, got {}", num(pt[1])),
                     );
                 }
                 if k > 0 && pt[0] <= t.points[k - 1][0] {
@@ -438,8 +606,9 @@ fn check_gel(c: &mut Checker, gel: &Gel) -> Option<GelShape> {
                 c.fail(
                     p(&["gel.thickness"]),
                     format!(
-                        "the ditches ({inward} mm deep in all) cut through the {} mm plate: thickness must stay > 0",
-                        w.mean
+                        "the ditches ({} mm deep in all) cut through the {} mm plate: thickness must stay > 0",
+                        num(inward),
+                        num(w.mean)
                     ),
                 );
             }
@@ -471,8 +640,9 @@ fn check_gel(c: &mut Checker, gel: &Gel) -> Option<GelShape> {
             c.fail(
                 p(&["gel.fixture.length"]),
                 format!(
-                    "the clamp ({} mm) is as long as or longer than the gel ({extent:.3} mm along that axis): nothing would be free",
-                    cl.length
+                    "the clamp ({} mm) is as long as or longer than the gel ({:.3} mm along that axis): nothing would be free",
+                    num(cl.length),
+                    num(extent)
                 ),
             );
         }
@@ -507,7 +677,8 @@ fn check_electrodes(c: &mut Checker, e: &Electrodes) {
                     p(&["electrodes.gap"]),
                     format!(
                         "the plates ({} mm thick) touch across a {} mm gap",
-                        pp.thickness, pp.gap
+                        num(pp.thickness),
+                        num(pp.gap)
                     ),
                 );
             }
@@ -548,7 +719,7 @@ fn check_electrodes(c: &mut Checker, e: &Electrodes) {
                         p(&["electrodes.cylinder", &idx, "base", "2"]),
                         format!(
                             "the cylinder's base must be at or above the floor (z = 0), got z = {} mm",
-                            cy.base[2]
+                            num(cy.base[2])
                         ),
                     );
                 }
@@ -647,7 +818,10 @@ fn check_program(c: &mut Checker, design: &Design) {
     if total.is_finite() && total > MAX_DURATION {
         c.fail(
             p(&["program.repeat"]),
-            format!("the program lasts {total} s, more than the {MAX_DURATION} s gelcad simulates"),
+            format!(
+                "the program lasts {} s, more than the {MAX_DURATION} s gelcad simulates",
+                num(total)
+            ),
         );
     }
     let uniform = matches!(design.electrodes, Electrodes::Uniform(_));
@@ -658,21 +832,36 @@ fn check_program(c: &mut Checker, design: &Design) {
         for (key, v) in &step.voltages {
             let mut path = at("voltages");
             path.push(key);
-            c.finite(&path, *v);
+            if c.finite(&path, *v) {
+                c.magnitude_at_most(&path, *v, MAX_VOLTAGE, "V", VOLTAGE_WHY);
+            }
             if let Err(e) = design.electrodes.index_of(key) {
                 c.fail(p(&path), e);
             }
         }
         if let Level::Volts(v) = step.default {
-            c.finite(&at("default"), v);
+            if c.finite(&at("default"), v) {
+                c.magnitude_at_most(&at("default"), v, MAX_VOLTAGE, "V", VOLTAGE_WHY);
+            }
         }
         if uniform {
             match (step.current_density, step.voltage) {
                 (Some(i), None) => {
-                    c.finite(&at("current_density"), i);
+                    if c.finite(&at("current_density"), i) {
+                        c.magnitude_at_most(
+                            &at("current_density"),
+                            i,
+                            MAX_CURRENT_DENSITY,
+                            "mA/mm²",
+                            "100 times the book's 0.1 mA/mm²; at 10 mA/mm² the solution heats by \
+                             about 40 K/s and electrolyses",
+                        );
+                    }
                 }
                 (None, Some(v)) => {
-                    c.finite(&at("voltage"), v);
+                    if c.finite(&at("voltage"), v) {
+                        c.magnitude_at_most(&at("voltage"), v, MAX_VOLTAGE, "V", VOLTAGE_WHY);
+                    }
                     if let Electrodes::Uniform(UniformElectrodes { gap: None, .. }) =
                         design.electrodes
                     {
@@ -732,7 +921,7 @@ fn check_program(c: &mut Checker, design: &Design) {
             if !(w.duty > 0.0 && w.duty < 1.0) {
                 c.fail(
                     p(&[&at("waveform").join("."), "duty"]),
-                    format!("must be strictly between 0 and 1, got {}", w.duty),
+                    format!("must be strictly between 0 and 1, got {}", num(w.duty)),
                 );
             }
         }
@@ -765,9 +954,10 @@ fn check_field(c: &mut Checker, design: &Design) {
                 c.fail(
                     p(&["field.spacing"]),
                     format!(
-                        "a {s} mm spacing gives at least {lower:.1e} contour points on the \
+                        "a {} mm spacing gives at least {lower:.1e} contour points on the \
                          strips, more than the 2-D solver accepts ({MAX_UNKNOWNS_2D}); use a \
-                         larger spacing"
+                         larger spacing",
+                        num(s)
                     ),
                 );
             }
@@ -863,8 +1053,9 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
             c.fail(
                 p(&["field.patch_size"]),
                 format!(
-                    "a {s} mm patch is larger than every electrode plate (largest side \
-                     {largest} mm); give at most {largest} mm"
+                    "a {} mm patch is larger than every electrode plate (largest side \
+                     {largest} mm); give at most {largest} mm",
+                    num(s)
                 ),
             );
             return;
@@ -972,7 +1163,7 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
             format!(
                 "{} mm patches give at least {lower:.1e} unknowns on these plates, more than \
                  the 3-D solver accepts{how} ({max}); use larger patches",
-                disc.patch_size
+                num(disc.patch_size)
             ),
         );
         return;
@@ -999,7 +1190,10 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
                 "patch_size {} mm, edge_levels {}, rim_layers {}, patch_order {} give \
                  {unknowns} unknowns on these plates, more than the 3-D solver accepts{how} \
                  ({max}); use larger patches, fewer levels or a lower order",
-                disc.patch_size, disc.edge_levels, disc.rim_layers, disc.patch_order
+                num(disc.patch_size),
+                disc.edge_levels,
+                disc.rim_layers,
+                disc.patch_order
             ),
         );
     }
@@ -1007,7 +1201,21 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
 
 fn check_environment(c: &mut Checker, e: &Environment) {
     c.non_negative(&["environment.gravity_scale"], e.gravity_scale, "");
+    c.at_most(
+        &["environment.gravity_scale"],
+        e.gravity_scale,
+        MAX_GRAVITY_SCALE,
+        "",
+        "times Earth's gravity; a centrifuge's worth",
+    );
     c.non_negative(&["environment.gravity"], e.gravity, "mm/s²");
+    c.at_most(
+        &["environment.gravity"],
+        e.gravity,
+        MAX_GRAVITY,
+        "mm/s²",
+        "about 100 g; Earth's is 9810 mm/s²",
+    );
     c.non_negative(&["environment.friction"], e.friction, "");
     for (k, o) in e.obstacles.iter().enumerate() {
         let idx = k.to_string();
@@ -1066,7 +1274,9 @@ fn check_simulate(c: &mut Checker, design: &Design, shape: Option<&GelShape>) {
             c.fail(
                 p(&["simulate.dt"]),
                 format!(
-                    "{d} s at dt = {dt} s is {:.0e} steps, more than 1e8: increase simulate.dt",
+                    "{} s at dt = {} s is {:.0e} steps, more than 1e8: increase simulate.dt",
+                    num(d),
+                    num(dt),
                     d / dt
                 ),
             );
@@ -1080,8 +1290,10 @@ fn check_simulate(c: &mut Checker, design: &Design, shape: Option<&GelShape>) {
         c.fail(
             p(&["simulate.snapshot_interval"]),
             format!(
-                "{simulated} s at one snapshot every {interval} s is {:.0e} snapshots, more than \
+                "{} s at one snapshot every {} s is {:.0e} snapshots, more than \
                  1e8: increase simulate.snapshot_interval",
+                num(simulated),
+                num(interval),
                 simulated / interval
             ),
         );
@@ -1112,8 +1324,9 @@ fn check_simulate(c: &mut Checker, design: &Design, shape: Option<&GelShape>) {
             c.fail(
                 p(&["simulate.link_length"]),
                 format!(
-                    "a {} mm link is longer than the free length of the strip ({free:.3} mm)",
-                    s.link_length
+                    "a {} mm link is longer than the free length of the strip ({:.3} mm)",
+                    num(s.link_length),
+                    num(free)
                 ),
             );
         }
@@ -1121,9 +1334,10 @@ fn check_simulate(c: &mut Checker, design: &Design, shape: Option<&GelShape>) {
             c.fail(
                 p(&["simulate.link_length"]),
                 format!(
-                    "{} mm links cut the {free:.3} mm free length into {:.0e} links, more than \
+                    "{} mm links cut the {:.3} mm free length into {:.0e} links, more than \
                      {MAX_LINKS:.0e}: increase simulate.link_length",
-                    s.link_length,
+                    num(s.link_length),
+                    num(free),
                     free / s.link_length
                 ),
             );

@@ -20,7 +20,6 @@
 //! come out in the same order for the same input.
 
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::Path;
 
 use nalgebra::{Point3, Vector3};
@@ -30,18 +29,21 @@ use super::GelShape;
 /// Why a lattice cannot be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MeshError {
-    #[error("simulate.resolution must be a positive number of mm, got {0}")]
+    #[error("simulate.resolution must be a positive number of mm, got {}", crate::num::num(*.0))]
     Resolution(f64),
     #[error(
         "simulate.layers must be at least 2 (a body needs two particle layers to bend), got {0}"
     )]
     Layers(u32),
     #[error(
-        "the lattice would have {cells} cells (more than {limit}); increase simulate.resolution \
-         (now {resolution} mm) or reduce simulate.layers (now {layers})"
+        "the lattice would have {} cells (more than {limit}); increase simulate.resolution \
+         (now {} mm) or reduce simulate.layers (now {layers})",
+        crate::num::num(*.cells),
+        crate::num::num(*.resolution)
     )]
     TooLarge {
-        cells: usize,
+        /// Counted in f64: 1e-300 mm would overflow any integer.
+        cells: f64,
         limit: usize,
         resolution: f64,
         layers: usize,
@@ -146,10 +148,9 @@ impl Mesh {
         let layers = layers as usize;
         let (lo, hi) = shape.bounds();
         let span = [hi[0] - lo[0], hi[1] - lo[1]];
-        let count = |s: f64| ((s / resolution).round() as usize).max(1);
-        let (nx, ny) = (count(span[0]), count(span[1]));
-        let estimate = nx.saturating_mul(ny).saturating_mul(layers - 1);
-        if estimate > MAX_CELLS {
+        let count = |s: f64| (s / resolution).round().max(1.0);
+        let estimate = count(span[0]) * count(span[1]) * (layers - 1) as f64;
+        if estimate > MAX_CELLS as f64 {
             return Err(MeshError::TooLarge {
                 cells: estimate,
                 limit: MAX_CELLS,
@@ -157,6 +158,7 @@ impl Mesh {
                 layers,
             });
         }
+        let (nx, ny) = (count(span[0]) as usize, count(span[1]) as usize);
         let (dx, dy) = (span[0] / nx as f64, span[1] / ny as f64);
         let grid = |i: usize, j: usize| [lo[0] + i as f64 * dx, lo[1] + j as f64 * dy];
 
@@ -460,6 +462,16 @@ pub fn write_vtk_volume(
     cells: &[[usize; 8]],
     point_scalars: &[(&str, &[f64])],
 ) -> std::io::Result<()> {
+    write_atomic(path, vtk_volume(title, x, cells, point_scalars).as_bytes())
+}
+
+/// The text of [`write_vtk_volume`]'s file.
+pub fn vtk_volume(
+    title: &str,
+    x: &[Point3<f64>],
+    cells: &[[usize; 8]],
+    point_scalars: &[(&str, &[f64])],
+) -> String {
     let mut s = String::new();
     vtk_header(&mut s, title, x);
     s.push_str(&format!("CELLS {} {}\n", cells.len(), cells.len() * 9));
@@ -475,7 +487,7 @@ pub fn write_vtk_volume(
         s.push_str("12\n");
     }
     vtk_point_data(&mut s, x.len(), point_scalars);
-    write_atomic(path, s.as_bytes())
+    s
 }
 
 /// Writes surface quads as legacy ASCII VTK polydata: the face tag (0 top, 1 bottom, 2 side)
@@ -568,24 +580,9 @@ fn scalar_block(s: &mut String, name: &str, values: &[f64]) {
     }
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same folder, so a failed run never
-/// leaves half a file behind.
+/// [`crate::output::write_atomic`] as an I/O result.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty());
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    let tmp = match dir {
-        Some(d) => d.join(format!(".{name}.tmp")),
-        None => Path::new(&format!(".{name}.tmp")).to_path_buf(),
-    };
-    {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-    }
-    std::fs::rename(&tmp, path)
+    crate::output::write_atomic(path, bytes).map_err(std::io::Error::other)
 }
 
 #[cfg(test)]
