@@ -352,10 +352,11 @@ fn patch_order_1_at_default_mesh() {
     assert_eq!(f.sources_evaluated(), 256);
 }
 
-/// The issue's boundary condition in 3-D at the default discretisation (edge-wrap basis, 256
-/// unknowns). Reference: φ = V on every plate of the 4 × 4 checkerboard (±10 V), at the corners
-/// and mid-edges of every patch. The issue asks for 1 % of max |V| at every test point; that is
-/// met on the face interiors only. This test asserts what is achieved, with a margin over
+/// The boundary condition in 3-D on the patches' default discretisation (edge-wrap basis, 256
+/// unknowns; the default for 3-D layouts other than matrices, which take the macro basis and
+/// meet the issue's 1 % everywhere: tests/field_macro.rs). Reference: φ = V on every plate of
+/// the 4 × 4 checkerboard (±10 V), at the corners and mid-edges of every patch. The issue asks
+/// for 1 % of max |V| at every test point; the patches meet it on the face interiors only. This test asserts what is achieved, with a margin over
 /// VALIDATION.md's measurement (0.9 % interior, 2.3 % edge lines, 3.2 % rim, 3.2 % plate
 /// corners): interior ≤ 1.2 %, edge lines ≤ 3 %, rim and corners ≤ 4 %; and that the edge wrap
 /// beats the edge-profile basis it replaced (worst 10.3 %) at every class but the corners
