@@ -5,7 +5,7 @@
 //! collocation; 3.34 mm and 2.5 mm patches with the corner cut-off (480 and 768
 //! unknowns); the default mesh with `patch_order = 1` (768 unknowns); and the sea anemone's layout (two plates and the cylinder electrode's point
 //! charges, 1,485 unknowns).
-//! The macro basis, the design default for matrices, comes first (`_macro`).
+//! The macro basis, the design default for layouts of plates, comes first (`_macro`).
 //! `cargo bench --bench field`; numbers in docs/PERFORMANCE.md.
 
 use std::hint::black_box;
@@ -15,7 +15,7 @@ use gelcad::field::*;
 use nalgebra::Point3;
 
 fn bench(c: &mut Criterion) {
-    // The macro basis, the design default for electrode matrices (VALIDATION.md, "3-D macro
+    // The macro basis, the design default for layouts of plates (VALIDATION.md, "3-D macro
     // basis"): 21 responses per plate, 336 unknowns, its isolated plate solved in the set-up.
     bench_system(c, "_macro", |l| {
         Macro3d::macro_plates(l, ImagePlanes::none()).unwrap()

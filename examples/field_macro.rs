@@ -3,17 +3,120 @@
 //! gel against the converged reference, and the time of a new pattern at 1,000 points.
 //!
 //! cargo run --release --example field_macro [-- cells=12 rim=3 degree=5] [noref] [speed]
-//! (`noref` skips the reference, `speed` the boundary check and times set-up best of 10)
+//! (`noref` skips the reference, `speed` the boundary check and times set-up best of 10);
+//! `-- pair`: the sea butterfly's facing pair instead (boundary error, macro against patches);
+//! `-- array`: the 16-strip array in 3-D, likewise
 
 use std::time::Instant;
 
 use gelcad::field::macro_basis::{MacroMesh, PlateResponse};
 use gelcad::field::reference::{BoxElectrode, Grading, Mirror, Panel, Reference, box_panels};
+use gelcad::field::{Csm3d, Discretisation, Electrode, Layout, Plate, Potential};
 use gelcad::field::{FieldSolver, ImagePlanes, MILLIAMPS_PER_AMP, Macro3d, cases};
 use nalgebra::{Point3, Vector3};
 
+/// The sea butterfly's facing pair turned to face along z (40 × 25 mm plates, 0.2 mm thick,
+/// 65 mm apart, 10 V / 0 V): the boundary error by class on one plate (the other mirrors
+/// it), macro basis against the edge-wrap patches.
+fn pair() {
+    let plate = |l: &str, z: f64| {
+        Electrode::plate(
+            l,
+            Plate::axis_aligned(Point3::new(0.0, 0.0, z), [40.0, 25.0], 2),
+        )
+    };
+    let layout = Layout::new(vec![plate("a", 32.5), plate("b", -32.5)]);
+    let pattern = [Potential::Fixed(10.0), Potential::Fixed(0.0)];
+    let patches = Csm3d::plates(
+        layout.clone(),
+        &Discretisation::default(),
+        ImagePlanes::none(),
+    )
+    .unwrap();
+    let macro_basis = Macro3d::macro_plates(layout, ImagePlanes::none()).unwrap();
+    let report = |name: &str, f: &dyn FieldSolver, v: &[f64]| {
+        let mut worst = [0.0f64; 4];
+        for (p, class) in
+            cases::plate_surface_points(Point3::new(0.0, 0.0, 32.5), [20.0, 12.5, 0.1], 12)
+        {
+            let e = (f.potential(&p) - v[0]).abs() / 10.0;
+            worst[class as usize] = worst[class as usize].max(e);
+        }
+        println!(
+            "{name}: boundary error % of 10 V (interior / edge lines / rim / corners): {}",
+            worst
+                .iter()
+                .map(|w| format!("{:.3}", 100.0 * w))
+                .collect::<Vec<_>>()
+                .join(" / ")
+        );
+    };
+    let f = patches.with_pattern(&pattern).unwrap();
+    report("edge-wrap patches", &f, f.electrode_potentials());
+    let g = macro_basis.with_pattern(&pattern).unwrap();
+    report("macro basis", &g, g.electrode_potentials());
+}
+
+/// The 16-strip array in 3-D (4 × 20 mm strips, 2 mm gaps, 10 mm up), strip 8 at −10 V and
+/// the rest at 0 V (the free gels' pattern): the boundary error by class over strips 7–9
+/// (the driven one and its neighbours) and 0 (an end), macro basis against the patches.
+fn array() {
+    let strips: Vec<Electrode> = (0..16)
+        .map(|k| {
+            let x = (k as f64 - 7.5) * 6.0;
+            Electrode::plate(
+                format!("{k}"),
+                Plate::axis_aligned(Point3::new(x, 0.0, 10.0), [4.0, 20.0], 2),
+            )
+        })
+        .collect();
+    let layout = Layout::new(strips);
+    let pattern: Vec<Potential> = (0..16)
+        .map(|k| Potential::Fixed(if k == 8 { -10.0 } else { 0.0 }))
+        .collect();
+    let patches = Csm3d::plates(
+        layout.clone(),
+        &Discretisation::default(),
+        ImagePlanes::none(),
+    )
+    .unwrap();
+    let t = Instant::now();
+    let macro_basis = Macro3d::macro_plates(layout.clone(), ImagePlanes::none()).unwrap();
+    println!("macro set-up {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+    let report = |name: &str, f: &dyn FieldSolver, v: &[f64]| {
+        let mut worst = [0.0f64; 4];
+        for k in [0usize, 7, 8, 9] {
+            let c = layout.electrodes[k].as_plate().unwrap().center;
+            for (p, class) in cases::plate_surface_points(c, [2.0, 10.0, 0.1], 12) {
+                let e = (f.potential(&p) - v[k]).abs() / 10.0;
+                worst[class as usize] = worst[class as usize].max(e);
+            }
+        }
+        println!(
+            "{name}: boundary error % of 10 V (interior / edge lines / rim / corners): {}",
+            worst
+                .iter()
+                .map(|w| format!("{:.3}", 100.0 * w))
+                .collect::<Vec<_>>()
+                .join(" / ")
+        );
+    };
+    let f = patches.with_pattern(&pattern).unwrap();
+    report("edge-wrap patches", &f, f.electrode_potentials());
+    let g = macro_basis.with_pattern(&pattern).unwrap();
+    report("macro basis", &g, g.electrode_potentials());
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.iter().any(|a| a == "pair") {
+        pair();
+        return;
+    }
+    if args.iter().any(|a| a == "array") {
+        array();
+        return;
+    }
     let noref = args.iter().any(|a| a == "noref");
     let speed = args.iter().any(|a| a == "speed");
     let mut mesh = MacroMesh::default();

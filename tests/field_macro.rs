@@ -1,5 +1,5 @@
 //! The 3-D macro basis (`gelcad::field::macro_basis`, docs/VALIDATION.md "3-D macro basis"):
-//! the boundary condition on the book's 4 × 4 matrix, the design default for matrices, the
+//! the boundary condition on the book's 4 × 4 matrix, the design default for layouts of plates, the
 //! insulating floor, linearity and neutrality, and its bad input.
 
 use gelcad::design::Design;
@@ -43,22 +43,30 @@ fn boundary_condition_3d_macro_within_1_percent() {
     assert!(worst[Class::Corner as usize] > worst[Class::FaceInterior as usize]);
 }
 
-/// The design path picks the macro basis for an electrode matrix (the default design's
-/// starfish), and the patches when the design sets a patch option or asks for them.
+/// The design path picks the macro basis for every 3-D layout of plates (a matrix: the
+/// default design's starfish; the sea butterfly's facing pair), and the patches when the
+/// design sets a patch option or asks for them, or has a cylinder (the sea anemone's rod).
 #[test]
-fn matrices_default_to_the_macro_basis() {
-    let base = std::fs::read_to_string("designs/starfish-checkerboard.toml").unwrap();
-    assert!(!base.contains("[field]"));
-    let name = |extra: &str| {
-        let text = format!("{base}\n[field]\n{extra}\n");
+fn plate_layouts_default_to_the_macro_basis() {
+    let name = |design: &str, extra: &str| {
+        let base = std::fs::read_to_string(design).unwrap();
+        let text = if extra.is_empty() {
+            base
+        } else {
+            assert!(!base.contains("[field]"), "{design} has a [field] table");
+            format!("{base}\n[field]\n{extra}\n")
+        };
         let d: Design = gelcad::design::load_bytes("t.toml", text.as_bytes(), &[])
             .unwrap()
             .design;
         DesignField::from_design(&d).unwrap().name()
     };
-    assert_eq!(name(""), "csm3d-macro");
-    assert_eq!(name("patch_size = 2.5"), "csm3d");
-    assert_eq!(name("basis = \"edge-wrap\""), "csm3d");
+    let starfish = "designs/starfish-checkerboard.toml";
+    assert_eq!(name(starfish, ""), "csm3d-macro");
+    assert_eq!(name(starfish, "patch_size = 2.5"), "csm3d");
+    assert_eq!(name(starfish, "basis = \"edge-wrap\""), "csm3d");
+    assert_eq!(name("designs/sea-butterfly.toml", ""), "csm3d-macro");
+    assert_eq!(name("designs/sea-anemone.toml", ""), "csm3d");
 }
 
 /// The insulating floor by images (issue [field] item 4: normal current zero to 1e-6

@@ -182,7 +182,7 @@ fn default_field_at_the_gel_against_the_reference() {
         ea < 0.01 && eb < 0.01,
         "default at the gel: {ea:.4} (z = 0) / {eb:.4} (z = 10 mm)"
     );
-    // The macro basis, the design default for matrices: measured 0.09 / 0.12 % against the
+    // The macro basis, the design default for layouts of plates: measured 0.09 / 0.12 % against the
     // N = 12 reference (VALIDATION.md, "3-D macro basis"); bound 0.3 %, within the reference's
     // own 5e-4 and the far form's TOL.
     let sys = Macro3d::macro_plates(layout, ImagePlanes::none()).unwrap();

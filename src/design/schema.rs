@@ -734,10 +734,11 @@ impl Default for FieldOptions {
 pub enum FieldBasis {
     /// Plates only: each plate's charge is a combination of one finely meshed isolated
     /// plate's responses to polynomial excitations (`field::macro_basis`); the default for
-    /// electrode matrices.
+    /// 3-D layouts of plates.
     Macro,
     /// Patches along the plate edges take their shape from a 2-D cross-section of the plate,
-    /// plate corners a corner factor (the default for other 3-D layouts).
+    /// plate corners a corner factor (the default with a cylinder electrode or a patch
+    /// option).
     EdgeWrap,
     /// Patches along the plate edges follow analytic edge singularities.
     EdgeProfile,

@@ -360,11 +360,11 @@ impl DesignField {
     }
 }
 
-/// Whether the 3-D field takes the macro basis: when `[field] basis = "macro"`, and for an
-/// electrode matrix (identical plates, the book's 4 × 4) unless the design sets a patch
-/// option. There it meets the boundary condition to 1 % of |V| everywhere on the plates
-/// (VALIDATION.md, "3-D macro basis"); other layouts keep the patches, whose behaviour on
-/// long strips, cylinders and facing pairs is the measured one.
+/// Whether the 3-D field takes the macro basis: when `[field] basis = "macro"`, and for any
+/// layout of plates unless the design asks for the patches (a patch basis or a patch option).
+/// It meets the boundary condition to 1 % of |V| everywhere on the plates where the patches
+/// leave 2–20 % (VALIDATION.md, "3-D macro basis": the 4 × 4 matrix, the sea butterfly's
+/// facing pair, the 16-strip array in 3-D); cylinders have no macro basis and keep the patches.
 fn macro_basis(design: &Design, e: &Electrodes) -> bool {
     let f = &design.field;
     let patch_options = f.patch_size.is_some()
@@ -374,10 +374,11 @@ fn macro_basis(design: &Design, e: &Electrodes) -> bool {
         || f.corner_cutoff.is_some()
         || f.rim_corner_reach.is_some()
         || f.patch_order.is_some();
+    let cylinders = matches!(e, Electrodes::Custom(c) if !c.cylinder.is_empty());
     match f.basis {
         Some(FieldBasis::Macro) => true,
         Some(_) => false,
-        None => matches!(e, Electrodes::Matrix(_)) && !patch_options,
+        None => !cylinders && !patch_options,
     }
 }
 

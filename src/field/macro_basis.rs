@@ -46,9 +46,9 @@ pub struct MacroMesh {
     pub degree: u32,
 }
 
-/// The default: the smallest mesh and degree that meet 1 % of |V| on the 4 × 4 matrix with a
-/// margin (VALIDATION.md, "3-D macro basis": 12 cells reach 0.83 % at the plate corners, 10
-/// cells 1.01 %; degree 4 leaves the neighbours' potential unfollowed to 0.95 % at 12 cells).
+/// The default: the coarsest isolated mesh that meets 1 % of |V| on the 4 × 4 matrix, and the
+/// degree that does best on it (VALIDATION.md, "3-D macro basis": 12 cells reach 0.83 % at
+/// the plate corners, 10 cells 1.06 %; at 12 cells degree 4 gives 0.89 %, degree 6 0.88 %).
 impl Default for MacroMesh {
     fn default() -> Self {
         MacroMesh {
@@ -66,8 +66,8 @@ pub const Z_DEGREE: u32 = 2;
 /// Gauss points per in-plane axis where each plate's potential is fitted.
 pub const SAMPLES: usize = 8;
 /// Within this many panel diagonals the isolated solve takes a panel's closed form; beyond,
-/// its point charge and quadrupole (the reference's 4 costs 4× the set-up, for nothing
-/// measurable: VALIDATION.md).
+/// its point charge and quadrupole (the reference's 4 took about 3× as long for the image
+/// interactions and moved the boundary error by 0.01 %: VALIDATION.md).
 pub const NEAR_DIAGONALS: f64 = 2.0;
 /// Most Chebyshev nodes per axis before the fine panels are summed instead.
 pub const MAX_NODES: usize = 8;
