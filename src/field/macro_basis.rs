@@ -19,8 +19,10 @@
 //! ([`Kernel::merge`]). Off the plate, its charge is replaced by equivalent point charges at
 //! n × n Chebyshev nodes (the charge integrated against the nodes' Lagrange polynomials), n
 //! chosen per point from the Bernstein ellipse of the kernel's nearest complex singularity so
-//! the interpolation error stays below [`TOL`]; close to the plate (n > [`MAX_NODES`]) the
-//! fine panels themselves, with their closed forms.
+//! the interpolation error stays below [`TOL`]. Closer to the plate (n > [`MAX_NODES`]) its
+//! quarters take over, each with its own nodes, down a quadtree whose leaves are at most
+//! [`LEAF_HALF`] across; only the nearest leaves' fine panels are summed, with their closed
+//! forms.
 
 use std::collections::HashMap;
 use std::sync::{Arc, OnceLock};
@@ -87,11 +89,37 @@ pub struct PlateResponse {
     charges: Vec<Vec<f64>>,
     /// Net charge of each response (zero for the odd ones, to rounding).
     total: Vec<f64>,
-    /// levels[m][n − 1]: response m's equivalent charges at n × n × `nz` Chebyshev nodes.
-    levels: Vec<Vec<Vec<f64>>>,
-    /// Chebyshev nodes per level along x, y (n each) and z (one at the mid-plane, or two
-    /// with the z-odd responses).
+    /// The plate cut into a quadtree of rectangles, the root (the whole plate) first.
+    cells: Vec<Cell>,
+    /// levels[m][cell][n − 1]: response m's equivalent charges in the cell at its n × n × nz
+    /// Chebyshev nodes.
+    levels: Vec<Vec<Vec<Vec<f64>>>>,
+}
+
+/// A rectangle of the plate: its panels, their bounding box, and its Chebyshev nodes. Near a
+/// big plate the whole plate's nodes do not converge, but a small cell's still do: a point
+/// takes the largest cells that are far enough, and the fine panels of the nearest leaves.
+#[derive(Debug)]
+struct Cell {
+    /// Bounding box of the cell's panels (local frame): centre and half extents.
+    center: [f64; 3],
+    half: [f64; 3],
+    panels: Vec<usize>,
+    children: Vec<usize>,
+    /// Per level (n = 1..=MAX_NODES) the nodes along x, y (n each) and z (one at the
+    /// mid-plane, or two with the z-odd responses), in the plate's frame.
     nodes: Vec<[Vec<f64>; 3]>,
+}
+
+/// Leaves of the quadtree are at most this half side (mm): near a leaf the fine sum visits its
+/// panels only.
+const LEAF_HALF: f64 = 2.5;
+
+/// How one cell contributes at a point: through its nodes at n per axis, or its panels.
+#[derive(Debug, Clone, Copy)]
+enum Term {
+    Nodes(usize, usize),
+    Panels(usize),
 }
 
 /// The excitation (x/a)^i (y/b)^j (z/c)^k at local point `x`.
@@ -253,74 +281,82 @@ impl PlateResponse {
                 })
             })
             .collect();
-        let nodes: Vec<[Vec<f64>; 3]> = (1..=MAX_NODES)
-            .map(|l| {
-                let z = if z_odd {
-                    chebyshev(2, half[2])
-                } else {
-                    vec![0.0]
-                };
-                [chebyshev(l, half[0]), chebyshev(l, half[1]), z]
-            })
-            .collect();
-        // Equivalent charges: W = L·C, L[(node, panel)] the panel's mean of the node's
-        // Lagrange polynomial (a product over the axes), C[(panel, response)] the charges.
-        // The panels' spans along an axis repeat (a tensor mesh), so their means are cached.
-        let nz = nodes[0][2].len();
-        let rows: usize = (1..=MAX_NODES).map(|l| l * l * nz).sum();
-        let mut lmat = Mat::<f64>::zeros(rows, panels.len());
-        let mut cache: HashMap<(usize, usize, u64, u64), Vec<f64>> = HashMap::new();
-        let mut means = |level: usize, k: usize, x0: f64, x1: f64| -> Vec<f64> {
-            cache
-                .entry((level, k, x0.to_bits(), x1.to_bits()))
-                .or_insert_with(|| lagrange_means(&nodes[level][k], x0, x1))
-                .clone()
-        };
-        for (p, s) in panels.iter().enumerate() {
-            let (u, vv) = s.axes();
-            let span = |k: usize| {
-                let h = if k == u {
-                    s.half[0]
-                } else if k == vv {
-                    s.half[1]
-                } else {
-                    0.0
-                };
-                (s.center[k] - h, s.center[k] + h)
+        let span = |s: &Panel, k: usize| {
+            let (u, v) = s.axes();
+            let h = if k == u {
+                s.half[0]
+            } else if k == v {
+                s.half[1]
+            } else {
+                0.0
             };
-            let mut row = 0;
-            for level in 0..MAX_NODES {
-                let lm: Vec<Vec<f64>> = (0..3)
-                    .map(|k| {
-                        let (x0, x1) = span(k);
-                        means(level, k, x0, x1)
-                    })
-                    .collect();
-                for lx in &lm[0] {
-                    for ly in &lm[1] {
-                        for lz in &lm[2] {
-                            lmat[(row, p)] = lx * ly * lz;
-                            row += 1;
+            (s.center[k] - h, s.center[k] + h)
+        };
+        let depth = (half[0].max(half[1]) / LEAF_HALF)
+            .log2()
+            .ceil()
+            .clamp(0.0, 4.0) as usize;
+        let mut cells = Vec::new();
+        let all: Vec<usize> = (0..panels.len()).collect();
+        build_cell(
+            &mut cells,
+            &panels,
+            all,
+            [-half[0], half[0], -half[1], half[1]],
+            depth,
+            &|s, k| span(s, k),
+            z_odd,
+        );
+        // Equivalent charges per cell: W = L·C, L[(node, panel)] the panel's mean of the
+        // node's Lagrange polynomial (a product over the axes), C[(panel, response)] the
+        // charges. The panels' spans along an axis repeat (a tensor mesh), so their means
+        // are cached.
+        let nz = if z_odd { 2 } else { 1 };
+        let rows: usize = (1..=MAX_NODES).map(|l| l * l * nz).sum();
+        let mut levels = vec![Vec::with_capacity(cells.len()); exps.len()];
+        for cell in &cells {
+            let mut lmat = Mat::<f64>::zeros(rows, cell.panels.len());
+            let mut cache: HashMap<(usize, usize, u64, u64), Vec<f64>> = HashMap::new();
+            for (col, &p) in cell.panels.iter().enumerate() {
+                let mut row = 0;
+                for (level, ns) in cell.nodes.iter().enumerate() {
+                    let lm: Vec<Vec<f64>> = (0..3)
+                        .map(|k| {
+                            let (x0, x1) = span(&panels[p], k);
+                            cache
+                                .entry((level, k, x0.to_bits(), x1.to_bits()))
+                                .or_insert_with(|| lagrange_means(&ns[k], x0, x1))
+                                .clone()
+                        })
+                        .collect();
+                    for lx in &lm[0] {
+                        for ly in &lm[1] {
+                            for lz in &lm[2] {
+                                lmat[(row, col)] = lx * ly * lz;
+                                row += 1;
+                            }
                         }
                     }
                 }
             }
-        }
-        let cmat = Mat::<f64>::from_fn(panels.len(), exps.len(), |p, m| charges[m][p]);
-        let wmat = &lmat * &cmat;
-        let levels: Vec<Vec<Vec<f64>>> = (0..exps.len())
-            .map(|m| {
+            let cmat = Mat::<f64>::from_fn(cell.panels.len(), exps.len(), |i, m| {
+                charges[m][cell.panels[i]]
+            });
+            let wmat = &lmat * &cmat;
+            for (m, lv) in levels.iter_mut().enumerate() {
                 let mut row = 0;
-                (1..=MAX_NODES)
-                    .map(|l| {
-                        let len = l * l * nz;
-                        let v = (row..row + len).map(|r| wmat[(r, m)]).collect();
-                        row += len;
-                        v
-                    })
-                    .collect()
-            })
-            .collect();
+                lv.push(
+                    (1..=MAX_NODES)
+                        .map(|l| {
+                            let len = l * l * nz;
+                            let v = (row..row + len).map(|r| wmat[(r, m)]).collect();
+                            row += len;
+                            v
+                        })
+                        .collect(),
+                );
+            }
+        }
         let total = charges.iter().map(|c| c.iter().sum()).collect();
         Ok(PlateResponse {
             half,
@@ -328,8 +364,8 @@ impl PlateResponse {
             total,
             exps,
             charges,
+            cells,
             levels,
-            nodes,
         })
     }
 
@@ -347,9 +383,11 @@ impl PlateResponse {
     /// (tests), faster than the interpolation's ρ^(−n), as for a quadrature of the smooth
     /// kernel against the charge. n is the least with s ≥ `S_MIN[n − 1]`.
     #[inline]
-    fn nodes_for(&self, x: &[f64; 3]) -> Option<usize> {
-        let [a, b, c] = self.half;
-        let (ax, ay) = (x[0].abs(), x[1].abs());
+    fn nodes_for(&self, cell: usize, x: &[f64; 3]) -> Option<usize> {
+        let cl = &self.cells[cell];
+        let [a, b, c] = cl.half;
+        let (ax, ay) = ((x[0] - cl.center[0]).abs(), (x[1] - cl.center[1]).abs());
+        let x = [0.0, 0.0, x[2] - cl.center[2]];
         let out = |v: f64, h: f64| (v - h).max(0.0);
         let (ox, oy, oz) = (out(ax, a), out(ay, b), out(x[2].abs(), c));
         let semi = |re: f64, im2: f64, h: f64| {
@@ -359,6 +397,95 @@ impl PlateResponse {
         let s = semi(ax, oy * oy + oz * oz, a).min(semi(ay, ox * ox + oz * oz, b));
         S_MIN.iter().position(|&m| s >= m).map(|i| i + 1)
     }
+
+    /// The cells that make up the plate's charge at local point `x`, into `out`: a cell far
+    /// enough for its nodes, else its children, else (a leaf) its panels.
+    fn terms(&self, cell: usize, x: &[f64; 3], out: &mut Vec<Term>) {
+        match self.nodes_for(cell, x) {
+            Some(n) => out.push(Term::Nodes(cell, n)),
+            None if self.cells[cell].children.is_empty() => out.push(Term::Panels(cell)),
+            None => {
+                for &c in &self.cells[cell].children {
+                    self.terms(c, x, out);
+                }
+            }
+        }
+    }
+}
+
+/// Adds the cell of `idx` (panels inside the nominal rectangle `r` = [x0, x1, y0, y1]) and,
+/// `depth` times over, its four quarters; returns its index.
+fn build_cell(
+    cells: &mut Vec<Cell>,
+    panels: &[Panel],
+    idx: Vec<usize>,
+    r: [f64; 4],
+    depth: usize,
+    span: &dyn Fn(&Panel, usize) -> (f64, f64),
+    z_odd: bool,
+) -> usize {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for &p in &idx {
+        for k in 0..3 {
+            let (a, b) = span(&panels[p], k);
+            lo[k] = lo[k].min(a);
+            hi[k] = hi[k].max(b);
+        }
+    }
+    let center: [f64; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
+    let half: [f64; 3] = std::array::from_fn(|k| 0.5 * (hi[k] - lo[k]));
+    let nodes = (1..=MAX_NODES)
+        .map(|l| {
+            let z = if z_odd {
+                chebyshev(2, half[2])
+            } else {
+                vec![0.0]
+            };
+            let shift = |v: Vec<f64>, c: f64| v.into_iter().map(|x| x + c).collect();
+            [
+                shift(chebyshev(l, half[0]), center[0]),
+                shift(chebyshev(l, half[1]), center[1]),
+                shift(z, center[2]),
+            ]
+        })
+        .collect();
+    let me = cells.len();
+    cells.push(Cell {
+        center,
+        half,
+        panels: idx.clone(),
+        children: Vec::new(),
+        nodes,
+    });
+    if depth > 0 {
+        let (mx, my) = (0.5 * (r[0] + r[1]), 0.5 * (r[2] + r[3]));
+        let mut kids = Vec::new();
+        for (qx, x0, x1) in [(false, r[0], mx), (true, mx, r[1])] {
+            for (qy, y0, y1) in [(false, r[2], my), (true, my, r[3])] {
+                let sub: Vec<usize> = idx
+                    .iter()
+                    .copied()
+                    .filter(|&p| {
+                        (panels[p].center.x >= mx) == qx && (panels[p].center.y >= my) == qy
+                    })
+                    .collect();
+                if !sub.is_empty() {
+                    kids.push(build_cell(
+                        cells,
+                        panels,
+                        sub,
+                        [x0, x1, y0, y1],
+                        depth - 1,
+                        span,
+                        z_odd,
+                    ));
+                }
+            }
+        }
+        cells[me].children = kids;
+    }
+    me
 }
 
 /// S_MIN[n − 1]: the least Bernstein semi-major axis (ρ + 1/ρ)/2 at which n nodes per axis
@@ -381,7 +508,8 @@ enum Weights {
 #[derive(Debug)]
 struct Combined {
     parts: Vec<(usize, f64)>,
-    levels: Vec<Vec<f64>>,
+    /// Per cell, its levels' equivalent charges, combined when first needed.
+    levels: Vec<OnceLock<Vec<Vec<f64>>>>,
     fine: OnceLock<Vec<f64>>,
 }
 
@@ -450,10 +578,23 @@ impl MacroSource {
         Arc::ptr_eq(&self.plate, &o.plate) && self.axes == o.axes && self.image == o.image
     }
 
-    fn level(&self, n: usize) -> &[f64] {
+    fn level(&self, cell: usize, n: usize) -> &[f64] {
         match &self.weights {
-            Weights::Response(m) => &self.plate.levels[*m][n - 1],
-            Weights::Combined(c) => &c.levels[n - 1],
+            Weights::Response(m) => &self.plate.levels[*m][cell][n - 1],
+            Weights::Combined(c) => &c.levels[cell].get_or_init(|| {
+                let r = &self.plate;
+                (0..MAX_NODES)
+                    .map(|l| {
+                        let mut w = vec![0.0; r.levels[0][cell][l].len()];
+                        for &(m, q) in &c.parts {
+                            for (x, y) in w.iter_mut().zip(&r.levels[m][cell][l]) {
+                                *x += q * y;
+                            }
+                        }
+                        w
+                    })
+                    .collect()
+            })[n - 1],
         }
     }
 
@@ -474,19 +615,35 @@ impl MacroSource {
 
     /// φ and the local E at local point `x`.
     fn evaluate(&self, x: &[f64; 3]) -> (f64, [f64; 3]) {
-        let r = &self.plate;
-        let xp = Point3::new(x[0], x[1], x[2]);
-        let Some(n) = r.nodes_for(x) else {
-            let (mut phi, mut e) = (0.0, Vector3::zeros());
-            for (s, q) in r.panels.iter().zip(self.fine()) {
-                phi += q * s.unit_potential(&s.center, &xp);
-                e += s.unit_field(&s.center, &xp) * *q;
-            }
-            return (phi, [e.x, e.y, e.z]);
-        };
-        let [nx, ny, nz] = &r.nodes[n - 1];
-        let w = self.level(n);
         let (mut phi, mut e) = (0.0, [0.0; 3]);
+        self.evaluate_cell(0, x, &mut phi, &mut e);
+        (phi, e)
+    }
+
+    fn evaluate_cell(&self, cell: usize, x: &[f64; 3], phi: &mut f64, e: &mut [f64; 3]) {
+        let r = &self.plate;
+        let Some(n) = r.nodes_for(cell, x) else {
+            let cl = &r.cells[cell];
+            if !cl.children.is_empty() {
+                for &c in &cl.children {
+                    self.evaluate_cell(c, x, phi, e);
+                }
+                return;
+            }
+            let xp = Point3::new(x[0], x[1], x[2]);
+            let fine = self.fine();
+            for &p in &cl.panels {
+                let (s, q) = (&r.panels[p], fine[p]);
+                *phi += q * s.unit_potential(&s.center, &xp);
+                let f = s.unit_field(&s.center, &xp) * q;
+                e[0] += f.x;
+                e[1] += f.y;
+                e[2] += f.z;
+            }
+            return;
+        };
+        let [nx, ny, nz] = &r.cells[cell].nodes[n - 1];
+        let w = self.level(cell, n);
         let mut k = 0;
         for &ax in nx {
             for &ay in ny {
@@ -495,7 +652,7 @@ impl MacroSource {
                     let inv = 1.0 / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
                     let wi = w[k] * inv;
                     let wi3 = wi * inv * inv;
-                    phi += wi;
+                    *phi += wi;
                     e[0] += wi3 * d[0];
                     e[1] += wi3 * d[1];
                     e[2] += wi3 * d[2];
@@ -503,7 +660,6 @@ impl MacroSource {
                 }
             }
         }
-        (phi, e)
     }
 }
 
@@ -533,6 +689,7 @@ impl Kernel for MacroKernel {
         let r = &first.plate;
         let np = pts.len();
         let mut kern: Vec<f64> = Vec::new();
+        let mut terms: Vec<Term> = Vec::new();
         for (i, p) in pts.iter().enumerate() {
             let x = first.local(p);
             if first.image.is_none() && r.on_plate(&x) {
@@ -545,31 +702,49 @@ impl Kernel for MacroKernel {
                 }
                 continue;
             }
-            kern.clear();
-            let level = r.nodes_for(&x);
-            match level {
-                Some(n) => {
-                    let [nx, ny, nz] = &r.nodes[n - 1];
-                    for &ax in nx {
-                        for &ay in ny {
-                            for &az in nz {
-                                let d = [x[0] - ax, x[1] - ay, x[2] - az];
-                                kern.push(1.0 / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt());
+            terms.clear();
+            r.terms(0, &x, &mut terms);
+            for &t in &terms {
+                kern.clear();
+                match t {
+                    Term::Nodes(cell, n) => {
+                        let [nx, ny, nz] = &r.cells[cell].nodes[n - 1];
+                        for &ax in nx {
+                            for &ay in ny {
+                                for &az in nz {
+                                    let d = [x[0] - ax, x[1] - ay, x[2] - az];
+                                    kern.push(
+                                        1.0 / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt(),
+                                    );
+                                }
                             }
                         }
                     }
+                    Term::Panels(cell) => {
+                        let xp = Point3::new(x[0], x[1], x[2]);
+                        kern.extend(r.cells[cell].panels.iter().map(|&p| {
+                            let s = &r.panels[p];
+                            s.unit_potential(&s.center, &xp)
+                        }));
+                    }
                 }
-                None => {
-                    let xp = Point3::new(x[0], x[1], x[2]);
-                    kern.extend(r.panels.iter().map(|s| s.unit_potential(&s.center, &xp)));
+                for (k, s) in group.iter().enumerate() {
+                    let v: f64 = match t {
+                        Term::Nodes(cell, n) => {
+                            s.level(cell, n).iter().zip(&kern).map(|(a, b)| a * b).sum()
+                        }
+                        Term::Panels(cell) => {
+                            let fine = s.fine();
+                            r.cells[cell]
+                                .panels
+                                .iter()
+                                .zip(&kern)
+                                .map(|(&p, b)| fine[p] * b)
+                                .sum()
+                        }
+                    };
+                    out[k * np + i] += v;
                 }
-            }
-            for (k, s) in group.iter().enumerate() {
-                let w = match level {
-                    Some(n) => s.level(n),
-                    None => s.fine(),
-                };
-                out[k * np + i] += w.iter().zip(&kern).map(|(a, b)| a * b).sum::<f64>();
             }
         }
     }
@@ -625,17 +800,8 @@ impl Kernel for MacroKernel {
                 Weights::Combined(_) => return None,
             }
         }
-        let r = &first.plate;
-        let levels = (0..MAX_NODES)
-            .map(|l| {
-                let mut w = vec![0.0; r.levels[0][l].len()];
-                for &(m, q) in &combined {
-                    for (x, y) in w.iter_mut().zip(&r.levels[m][l]) {
-                        *x += q * y;
-                    }
-                }
-                w
-            })
+        let levels = (0..first.plate.cells.len())
+            .map(|_| OnceLock::new())
             .collect();
         Some((
             MacroSource {
@@ -797,7 +963,7 @@ mod tests {
                 [7.0, 7.0, 2.0],
                 [1.0, -2.0, 14.0],
             ] {
-                let Some(n) = r.nodes_for(&p) else {
+                let Some(n) = r.nodes_for(0, &p) else {
                     panic!("{p:?} is too close for the nodes");
                 };
                 let (phi, e) = s.evaluate(&p);
