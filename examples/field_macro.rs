@@ -26,35 +26,7 @@ fn pair() {
         )
     };
     let layout = Layout::new(vec![plate("a", 32.5), plate("b", -32.5)]);
-    let pattern = [Potential::Fixed(10.0), Potential::Fixed(0.0)];
-    let patches = Csm3d::plates(
-        layout.clone(),
-        &Discretisation::default(),
-        ImagePlanes::none(),
-    )
-    .unwrap();
-    let macro_basis = Macro3d::macro_plates(layout, ImagePlanes::none()).unwrap();
-    let report = |name: &str, f: &dyn FieldSolver, v: &[f64]| {
-        let mut worst = [0.0f64; 4];
-        for (p, class) in
-            cases::plate_surface_points(Point3::new(0.0, 0.0, 32.5), [20.0, 12.5, 0.1], 12)
-        {
-            let e = (f.potential(&p) - v[0]).abs() / 10.0;
-            worst[class as usize] = worst[class as usize].max(e);
-        }
-        println!(
-            "{name}: boundary error % of 10 V (interior / edge lines / rim / corners): {}",
-            worst
-                .iter()
-                .map(|w| format!("{:.3}", 100.0 * w))
-                .collect::<Vec<_>>()
-                .join(" / ")
-        );
-    };
-    let f = patches.with_pattern(&pattern).unwrap();
-    report("edge-wrap patches", &f, f.electrode_potentials());
-    let g = macro_basis.with_pattern(&pattern).unwrap();
-    report("macro basis", &g, g.electrode_potentials());
+    compare(layout, &[10.0, 0.0], &[0], [20.0, 12.5, 0.1]);
 }
 
 /// The 16-strip array in 3-D (4 × 20 mm strips, 2 mm gaps, 10 mm up), strip 8 at −10 V and
@@ -70,10 +42,14 @@ fn array() {
             )
         })
         .collect();
-    let layout = Layout::new(strips);
-    let pattern: Vec<Potential> = (0..16)
-        .map(|k| Potential::Fixed(if k == 8 { -10.0 } else { 0.0 }))
-        .collect();
+    let volts: Vec<f64> = (0..16).map(|k| if k == 8 { -10.0 } else { 0.0 }).collect();
+    compare(Layout::new(strips), &volts, &[0, 7, 8, 9], [2.0, 10.0, 0.1]);
+}
+
+/// The macro set-up time, and the worst |φ − V| / 10 V by class over the plates `checked`
+/// (all of half extents `half`), with the edge-wrap patches and the macro basis.
+fn compare(layout: Layout, volts: &[f64], checked: &[usize], half: [f64; 3]) {
+    let pattern: Vec<Potential> = volts.iter().map(|&v| Potential::Fixed(v)).collect();
     let patches = Csm3d::plates(
         layout.clone(),
         &Discretisation::default(),
@@ -85,9 +61,9 @@ fn array() {
     println!("macro set-up {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
     let report = |name: &str, f: &dyn FieldSolver, v: &[f64]| {
         let mut worst = [0.0f64; 4];
-        for k in [0usize, 7, 8, 9] {
+        for &k in checked {
             let c = layout.electrodes[k].as_plate().unwrap().center;
-            for (p, class) in cases::plate_surface_points(c, [2.0, 10.0, 0.1], 12) {
+            for (p, class) in cases::plate_surface_points(c, half, 12) {
                 let e = (f.potential(&p) - v[k]).abs() / 10.0;
                 worst[class as usize] = worst[class as usize].max(e);
             }
