@@ -73,6 +73,11 @@ fn plate_half(normal: WorldAxis, size: [f64; 2], thickness: f64) -> Vec3 {
 }
 
 impl Electrodes {
+    /// Whether any electrode is a cylinder (only custom layouts have them).
+    pub fn has_cylinder(&self) -> bool {
+        matches!(self, Electrodes::Custom(c) if !c.cylinder.is_empty())
+    }
+
     /// Every physical plate (none for an ideal uniform field), numbered as the book does.
     pub fn plates(&self) -> Vec<PlateBox> {
         match self {

@@ -728,6 +728,24 @@ impl Default for FieldOptions {
     }
 }
 
+impl FieldOptions {
+    /// The first option set that shapes the 3-D patches (its key), if any: setting one
+    /// selects a patch basis, and the macro basis refuses them.
+    pub fn patch_option(&self) -> Option<&'static str> {
+        [
+            ("patch_size", self.patch_size.is_some()),
+            ("edge_levels", self.edge_levels.is_some()),
+            ("rim_layers", self.rim_layers.is_some()),
+            ("collocation", self.collocation.is_some()),
+            ("corner_cutoff", self.corner_cutoff.is_some()),
+            ("rim_corner_reach", self.rim_corner_reach.is_some()),
+            ("patch_order", self.patch_order.is_some()),
+        ]
+        .into_iter()
+        .find_map(|(key, set)| set.then_some(key))
+    }
+}
+
 /// The 3-D solver's charge basis on each patch.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]

@@ -1079,9 +1079,7 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
         return;
     }
     if f.basis == Some(FieldBasis::Macro) {
-        if let Electrodes::Custom(cu) = &design.electrodes
-            && !cu.cylinder.is_empty()
-        {
+        if design.electrodes.has_cylinder() {
             c.fail(
                 p(&["field.basis"]),
                 "the macro basis is built from isolated plates and takes plates only; this \
@@ -1089,16 +1087,7 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
             );
             return;
         }
-        let patch_keys = [
-            ("patch_size", f.patch_size.is_some()),
-            ("edge_levels", f.edge_levels.is_some()),
-            ("rim_layers", f.rim_layers.is_some()),
-            ("collocation", f.collocation.is_some()),
-            ("corner_cutoff", f.corner_cutoff.is_some()),
-            ("rim_corner_reach", f.rim_corner_reach.is_some()),
-            ("patch_order", f.patch_order.is_some()),
-        ];
-        if let Some((key, _)) = patch_keys.iter().find(|k| k.1) {
+        if let Some(key) = f.patch_option() {
             c.fail(
                 p(&["field", key]),
                 format!(

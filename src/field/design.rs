@@ -367,18 +367,10 @@ impl DesignField {
 /// facing pair, the 16-strip array in 3-D); cylinders have no macro basis and keep the patches.
 fn macro_basis(design: &Design, e: &Electrodes) -> bool {
     let f = &design.field;
-    let patch_options = f.patch_size.is_some()
-        || f.edge_levels.is_some()
-        || f.rim_layers.is_some()
-        || f.collocation.is_some()
-        || f.corner_cutoff.is_some()
-        || f.rim_corner_reach.is_some()
-        || f.patch_order.is_some();
-    let cylinders = matches!(e, Electrodes::Custom(c) if !c.cylinder.is_empty());
     match f.basis {
         Some(FieldBasis::Macro) => true,
         Some(_) => false,
-        None => !cylinders && !patch_options,
+        None => !e.has_cylinder() && f.patch_option().is_none(),
     }
 }
 
