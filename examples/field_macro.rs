@@ -60,27 +60,25 @@ fn compare(layout: Layout, volts: &[f64], checked: &[usize], half: [f64; 3]) {
     let macro_basis = Macro3d::macro_plates(layout.clone(), ImagePlanes::none()).unwrap();
     println!("macro set-up {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
     let report = |name: &str, f: &dyn FieldSolver, v: &[f64]| {
-        let mut worst = [0.0f64; 4];
-        for &k in checked {
-            let c = layout.electrodes[k].as_plate().unwrap().center;
-            for (p, class) in cases::plate_surface_points(c, half, 12) {
-                let e = (f.potential(&p) - v[k]).abs() / 10.0;
-                worst[class as usize] = worst[class as usize].max(e);
-            }
-        }
+        let worst = cases::plate_boundary_error(f, &layout, v, checked, half, 10.0);
         println!(
             "{name}: boundary error % of 10 V (interior / edge lines / rim / corners): {}",
-            worst
-                .iter()
-                .map(|w| format!("{:.3}", 100.0 * w))
-                .collect::<Vec<_>>()
-                .join(" / ")
+            percent(&worst)
         );
     };
     let f = patches.with_pattern(&pattern).unwrap();
     report("edge-wrap patches", &f, f.electrode_potentials());
     let g = macro_basis.with_pattern(&pattern).unwrap();
     report("macro basis", &g, g.electrode_potentials());
+}
+
+/// Boundary errors by class as "a / b / c / d" in %.
+fn percent(worst: &[f64; 4]) -> String {
+    worst
+        .iter()
+        .map(|w| format!("{:.3}", 100.0 * w))
+        .collect::<Vec<_>>()
+        .join(" / ")
 }
 
 fn main() {
@@ -127,25 +125,11 @@ fn main() {
     println!("set-up {best:.1} ms (best), {} unknowns", sys.unknowns());
     let f = sys.with_pattern(&cases::checkerboard()).unwrap();
     let t1 = Instant::now();
-    let mut worst = [0.0f64; 4];
-    for &k in if speed {
-        &[][..]
-    } else {
-        &[0usize, 1, 4, 5][..]
-    } {
-        let c = layout.electrodes[k].as_plate().unwrap().center;
-        for (p, class) in cases::plate_surface_points(c, [5.0, 5.0, 0.1], 12) {
-            let e = (f.potential(&p) - volts[k]).abs() / 10.0;
-            worst[class as usize] = worst[class as usize].max(e);
-        }
-    }
+    let checked: &[usize] = if speed { &[] } else { &[0, 1, 4, 5] };
+    let worst = cases::plate_boundary_error(&f, &layout, &volts, checked, [5.0, 5.0, 0.1], 10.0);
     println!(
         "boundary error % of 10 V (interior / edge lines / rim / corners): {} ({:.1} s)",
-        worst
-            .iter()
-            .map(|w| format!("{:.3}", 100.0 * w))
-            .collect::<Vec<_>>()
-            .join(" / "),
+        percent(&worst),
         t1.elapsed().as_secs_f64()
     );
     let points: Vec<Point3<f64>> = (0..40)

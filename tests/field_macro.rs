@@ -25,14 +25,14 @@ fn boundary_condition_3d_macro_within_1_percent() {
     let sys = checkerboard_system();
     let f = sys.with_pattern(&cases::checkerboard()).unwrap();
     let volts = cases::checkerboard_volts();
-    let mut worst = [0.0f64; 4];
-    for k in [0usize, 1, 4, 5] {
-        let c = sys.layout().electrodes[k].as_plate().unwrap().center;
-        for (p, class) in cases::plate_surface_points(c, [5.0, 5.0, 0.1], 12) {
-            let e = (f.potential(&p) - volts[k]).abs() / 10.0;
-            worst[class as usize] = worst[class as usize].max(e);
-        }
-    }
+    let worst = cases::plate_boundary_error(
+        &f,
+        sys.layout(),
+        &volts,
+        &[0, 1, 4, 5],
+        [5.0, 5.0, 0.1],
+        10.0,
+    );
     for (name, w) in ["face interior", "edge lines", "rims", "plate corners"]
         .iter()
         .zip(worst)

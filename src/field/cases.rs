@@ -5,6 +5,7 @@
 
 use nalgebra::{Point3, Vector3};
 
+use super::FieldSolver;
 use super::layout::{Electrode, Layout, Plate, Potential};
 use super::reference::{BoxElectrode, Class, Panel, classify, graded_axis};
 
@@ -123,4 +124,28 @@ pub fn plate_surface_points(
             (p, classify(&b, on, &p))
         })
         .collect()
+}
+
+/// Worst |φ − V| / `scale` by class (face interior / edge lines / rims / plate corners) at the
+/// [`plate_surface_points`] (N = 12 cuts) of the plates `checked` of `layout`, each normal to
+/// z with half extents `half`; V is the electrode's entry in `volts`.
+pub fn plate_boundary_error(
+    f: &dyn FieldSolver,
+    layout: &Layout,
+    volts: &[f64],
+    checked: &[usize],
+    half: [f64; 3],
+    scale: f64,
+) -> [f64; 4] {
+    let mut worst = [0.0f64; 4];
+    for &k in checked {
+        let Some(plate) = layout.electrodes[k].as_plate() else {
+            continue;
+        };
+        for (p, class) in plate_surface_points(plate.center, half, 12) {
+            let e = (f.potential(&p) - volts[k]).abs() / scale;
+            worst[class as usize] = worst[class as usize].max(e);
+        }
+    }
+    worst
 }
