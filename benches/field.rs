@@ -8,6 +8,9 @@
 //! The macro basis, the design default for layouts of plates, comes first (`_macro`).
 //! `cargo bench --bench field`; numbers in docs/PERFORMANCE.md.
 
+#[path = "../tests/support/cases.rs"]
+mod cases;
+
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};

@@ -38,9 +38,9 @@ fn model_only(c: &mut Criterion) {
     // The full `simulate` of designs/wave-formation.toml: program runner, result series and
     // snapshots included (what `gelcad simulate` spends outside file writing).
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/wave-formation.toml");
-    let loaded = gelcad::design::load_file(&path, &[]).expect("wave-formation loads");
+    let loaded = gelcad::pipeline::load_file(&path, &[]).expect("wave-formation loads");
     group.bench_function("wave-formation design (simulate)", |b| {
-        b.iter(|| black_box(simulate(black_box(&loaded), &Silent).expect("runs")))
+        b.iter(|| black_box(simulate(black_box(&loaded), None, &Silent).expect("runs")))
     });
     group.finish();
 }

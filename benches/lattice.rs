@@ -3,8 +3,9 @@
 //! Numbers and machine in docs/PERFORMANCE.md. Run: `cargo bench --bench lattice`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use gelcad::body::lattice::simulate;
-use gelcad::design::{LoadedDesign, load_bytes};
+use gelcad::sim::simulate;
+use gelcad::design::{LoadedDesign};
+use gelcad::pipeline::{load_bytes};
 use gelcad::sim::Silent;
 
 fn design(outline: &str, current: f64, duration: f64) -> LoadedDesign {
@@ -38,7 +39,7 @@ fn bench(c: &mut Criterion) {
         70.0,
     );
     g.bench_function("free-strip-70s", |b| {
-        b.iter(|| simulate(&strip, "bench".into(), &Silent).unwrap())
+        b.iter(|| simulate(&strip, None, &Silent).unwrap())
     });
     // Stand-in for starfish-turnover (60 s): the 25 mm starfish (10 mm rays, 5 mm at the root).
     let star = design(
@@ -47,16 +48,16 @@ fn bench(c: &mut Criterion) {
         60.0,
     );
     g.bench_function("starfish-25mm-60s", |b| {
-        b.iter(|| simulate(&star, "bench".into(), &Silent).unwrap())
+        b.iter(|| simulate(&star, None, &Silent).unwrap())
     });
     // The shipped scenes themselves, with the charge-simulation field (issue targets: free-a-minus
     // ≤ 1 s, starfish-turnover ≤ 5 s). The field's factorisation is part of each run.
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("designs");
     for name in ["free-a-minus", "starfish-turnover"] {
-        let loaded = gelcad::design::load_file(&root.join(format!("{name}.toml")), &[])
+        let loaded = gelcad::pipeline::load_file(&root.join(format!("{name}.toml")), &[])
             .expect("shipped design");
         g.bench_function(name, |b| {
-            b.iter(|| simulate(&loaded, "bench".into(), &Silent).unwrap())
+            b.iter(|| simulate(&loaded, None, &Silent).unwrap())
         });
     }
     g.finish();

@@ -5,7 +5,7 @@
 //!     cargo bench --bench mold
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use gelcad::design::{self, LoadedDesign, MoldKind};
+use gelcad::design::{LoadedDesign, MoldKind};
 use gelcad::mold::{self, MoldBuildOptions};
 
 const STARFISH: &str = r#"
@@ -27,7 +27,7 @@ duration = 1.0
 
 fn starfish(thickness: &str) -> LoadedDesign {
     let text = STARFISH.replace(r#"{ kind = "uniform", value = 1.0 }"#, thickness);
-    design::load_bytes("<starfish>", text.as_bytes(), &[]).expect("starfish design")
+    gelcad::pipeline::load_bytes("<starfish>", text.as_bytes(), &[]).expect("starfish design")
 }
 
 fn full(l: &LoadedDesign, kind: Option<MoldKind>) -> usize {
@@ -60,7 +60,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| full(&tapered, None))
     });
     for name in ["wave-plate-b", "wave-plate-c", "wave-plate-d"] {
-        let l = design::load_file(std::path::Path::new(&format!("designs/{name}.toml")), &[])
+        let l = gelcad::pipeline::load_file(std::path::Path::new(&format!("designs/{name}.toml")), &[])
             .expect("design");
         let set = mold::build(&l, &MoldBuildOptions::default()).expect("mold");
         let (files, _) = mold::artifacts(&set, false);

@@ -2,6 +2,9 @@
 //! `cargo run --release --example field_convergence [order]` (`order`: only the 3-D references
 //! and the `patch_order` rows).
 
+#[path = "../tests/support/cases.rs"]
+mod cases;
+
 use std::time::Instant;
 
 use gelcad::field::*;

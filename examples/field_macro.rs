@@ -7,12 +7,15 @@
 //! `-- pair`: the sea butterfly's facing pair instead (boundary error, macro against patches);
 //! `-- array`: the 16-strip array in 3-D, likewise
 
+#[path = "../tests/support/cases.rs"]
+mod cases;
+
 use std::time::Instant;
 
 use gelcad::field::macro_basis::{MacroMesh, PlateResponse};
 use gelcad::field::reference::{BoxElectrode, Grading, Mirror, Panel, Reference, box_panels};
 use gelcad::field::{Csm3d, Discretisation, Electrode, Layout, Plate, Potential};
-use gelcad::field::{FieldSolver, ImagePlanes, MILLIAMPS_PER_AMP, Macro3d, cases};
+use gelcad::field::{FieldSolver, ImagePlanes, MILLIAMPS_PER_AMP, Macro3d};
 use nalgebra::{Point3, Vector3};
 
 /// The sea butterfly's facing pair turned to face along z (40 × 25 mm plates, 0.2 mm thick,

@@ -8,6 +8,9 @@
 //! `rimreach=R` the corner cut-off and rim reach. Check points at a collocation or fit point
 //! (the patch centre at order 0) are skipped.
 
+#[path = "../tests/support/cases.rs"]
+mod cases;
+
 use std::time::Instant;
 
 use gelcad::field::*;

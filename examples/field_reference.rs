@@ -16,6 +16,9 @@
 //! N is the number of graded cells per half side (rim cells per half thickness: `rim=M`,
 //! default N/4 rounded up); `p=P` the grading power (default 4).
 
+#[path = "../tests/support/cases.rs"]
+mod cases;
+
 use std::time::Instant;
 
 use gelcad::field::csm::Discretised;

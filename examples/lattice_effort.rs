@@ -4,8 +4,10 @@
 //! `cargo run --release --example lattice_effort [dt]`; criterion's `benches/lattice.rs`
 //! measures the same runs' wall time properly.
 
-use gelcad::body::lattice::{Scene, simulate};
-use gelcad::design::{LoadedDesign, load_bytes};
+use gelcad::body::lattice::Scene;
+use gelcad::sim::simulate;
+use gelcad::design::{LoadedDesign};
+use gelcad::pipeline::{load_bytes};
 use gelcad::sim::Silent;
 
 /// A uniform-current stand-in for a benchmark scene (the array/matrix field is not needed to
@@ -52,7 +54,7 @@ fn main() {
         let loaded = design(outline, -0.02, duration, dt);
         let scene = Scene::new(&loaded).expect("scene");
         let start = std::time::Instant::now();
-        let r = simulate(&loaded, "effort".into(), &Silent).expect("run");
+        let r = simulate(&loaded, None, &Silent).expect("run");
         let wall = start.elapsed().as_secs_f64();
         println!(
             "{label}: dt {dt} s, {} particles, {} unknowns, {} factor entries, {} Newton \

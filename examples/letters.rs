@@ -8,13 +8,15 @@
 //!
 //! Symbols: 0 = upper plate anodic (the strip bends up, θ grows), 1 = the other polarity.
 
+#[path = "../tests/support/shape.rs"]
+mod shape;
+
 use std::path::Path;
 
-use gelcad::body::kinematic::KinematicScene;
-use gelcad::control::ProgramRunner;
-use gelcad::control::shape::{Letter, symbol_string, symbols};
-use gelcad::design::{LoadedDesign, Step, load_file};
-use gelcad::sim::Silent;
+use shape::{Letter, symbol_string, symbols};
+use gelcad::design::{LoadedDesign, Step};
+use gelcad::pipeline::{load_file};
+use gelcad::sim::{Silent, simulate};
 
 const CURRENT: f64 = 0.10;
 const SYMBOLS: u32 = 8;
@@ -37,12 +39,9 @@ fn program(base: &LoadedDesign, code: u32, interval: f64) -> LoadedDesign {
 }
 
 /// Final tangent angles of every link after running `code` at `interval`.
-fn final_angles(base: &LoadedDesign, scene: &KinematicScene, code: u32, interval: f64) -> Vec<f64> {
+fn final_angles(base: &LoadedDesign, code: u32, interval: f64) -> Vec<f64> {
     let l = program(base, code, interval);
-    let runner = ProgramRunner::new(&l.design).expect("program");
-    let r = scene
-        .run(&l, "letters".into(), runner, &Silent)
-        .expect("letter run");
+    let r = simulate(&l, None, &Silent).expect("letter run");
     r.snapshots.last().expect("snapshot").values["tangent_angle"].clone()
 }
 
@@ -58,11 +57,10 @@ fn main() {
     };
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let base = load_file(&root.join("designs/wave-formation.toml"), &[]).expect("wave-formation");
-    let scene = KinematicScene::from_design(&base).expect("scene");
     let mut best: Vec<(f64, u32, f64)> = vec![(f64::NEG_INFINITY, 0, 0.0); Letter::ALL.len()];
     for &interval in &intervals {
         for code in 0..(1u32 << SYMBOLS) {
-            let theta = final_angles(&base, &scene, code, interval);
+            let theta = final_angles(&base, code, interval);
             for (k, letter) in Letter::ALL.iter().enumerate() {
                 let f = letter.score(&theta);
                 // Strictly greater: ties keep the first found (shortest interval, lowest code),
@@ -82,7 +80,7 @@ fn main() {
         let s = symbol_string(&symbols(code, SYMBOLS));
         println!("{:6}  {f:8.4}  {s}  {interval:6.0} s", letter.name());
         if write {
-            let theta = final_angles(&base, &scene, code, interval);
+            let theta = final_angles(&base, code, interval);
             let text = design_text(*letter, &s, interval, f, &theta, &intervals);
             let path = root.join(format!(
                 "designs/letter-{}.toml",
@@ -143,9 +141,9 @@ fn design_text(
          axis = \"z\"\n\
          gap = 40.0\n",
         L = letter.name(),
-        t0 = gelcad::control::shape::angle_at(theta, 0.0),
-        th = gelcad::control::shape::angle_at(theta, 0.5),
-        t1 = gelcad::control::shape::angle_at(theta, 1.0),
+        t0 = shape::angle_at(theta, 0.0),
+        th = shape::angle_at(theta, 0.5),
+        t1 = shape::angle_at(theta, 1.0),
         book = match letter {
             Letter::C | Letter::S | Letter::E => {
                 "The book formed this letter on real 16 mm gels, switching on the tip angle."

@@ -6,7 +6,7 @@ fn main() {
         .collect();
     paths.sort();
     for p in paths {
-        let loaded = gelcad::design::load_file(&p, &[]).unwrap();
+        let loaded = gelcad::pipeline::load_file(&p, &[]).unwrap();
         let t = std::time::Instant::now();
         match gelcad::mold::build(&loaded, &Default::default()) {
             Ok(set) => {

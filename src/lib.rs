@@ -1,21 +1,29 @@
 //! gelcad: design, simulate and mould electroactive polymer gel robots.
 //!
-//! The pipeline, one module per arrow (see ARCHITECTURE.md):
+//! The pipeline, one module per stage, imports running one way — a module uses only those
+//! above it in this list (docs/ARCHITECTURE.md):
 //!
 //! ```text
-//! design file ─► design::Design ─► sim::Scene
-//!                                    ├─ field:  voltages → current density at surface points
-//!                                    ├─ chem:   current density → adsorption α per surface element
-//!                                    ├─ body:   α (+ gravity, buoyancy, drag, contact) → shape
-//!                                    └─ control: observations → next voltages
-//!                                  ─► sim::SimResult ─► report (JSON, CSV, PNG, VTK)
-//! design::Design ─► mold ─► STL + manufacturability report
+//! design    the file format: schema, presets, --set overrides, value checks, errors at keys
+//! geometry  outlines, cuts, thickness laws, placement, the body's lattice mesh
+//! field     voltages → potential and current density anywhere in the solution
+//! chem      current density → adsorption α (the law and its integrators)
+//! control   the program: which drive is applied when, `until` events
+//! body      α (+ gravity, buoyancy, drag, contact) → shape: the kinematic chain, the lattice
+//! sim       the one time loop: model choice, field once per run, SimResult
+//! fit       identification and calibration from observations (runs sim)
+//! mold      the design's gel → mold parts, checks, STL
+//! report    every picture and file format: result.json, CSV, plots, field figures, VTK
+//! pipeline  loading with every stage's pre-flight; `gelcad run`'s stages
 //! ```
+//!
+//! `num` (numbers in messages) and `output` (atomic files) serve them all.
 pub mod body;
 pub mod chem;
 pub mod control;
 pub mod design;
 pub mod field;
+pub mod fit;
 pub mod geometry;
 pub mod mold;
 pub mod num;

@@ -277,8 +277,8 @@ fn overrides(set: &SetArgs) -> Result<Vec<Override>, Failure> {
 fn load(path: Option<&Path>, set: &SetArgs) -> Result<LoadedDesign, Failure> {
     let ov = overrides(set)?;
     let loaded = match path {
-        Some(p) => design::load_file(p, &ov),
-        None => design::load_default(&ov),
+        Some(p) => pipeline::load_file(p, &ov),
+        None => pipeline::load_default(&ov),
     };
     loaded.map_err(|e| Failure::Input(e.to_string()))
 }
@@ -303,6 +303,16 @@ fn write(files: &Artifacts, dir: &Path, quiet: bool) -> CmdResult {
 /// a calibration of 25 simulations should not find an unwritable `--out` at its end.
 fn writable(dir: &Path) -> CmdResult {
     gelcad::output::check_writable(dir).map_err(|e| Failure::Run(format!("error: {e}")))
+}
+
+/// A simulation and its result files (`simulate`, `compare` and `sweep` write the same).
+fn simulate(
+    loaded: &LoadedDesign,
+    progress: &dyn Progress,
+) -> Result<(gelcad::sim::SimResult, Artifacts), String> {
+    let result = gelcad::sim::simulate(loaded, None, progress).map_err(|e| e.to_string())?;
+    let files = gelcad::report::result_files(loaded, &result).map_err(|e| e.to_string())?;
+    Ok((result, files))
 }
 
 fn progress(quiet: bool) -> Box<dyn Progress> {
@@ -398,7 +408,7 @@ fn cmd_check(paths: &[PathBuf], set: &SetArgs, quiet: bool) -> CmdResult {
     let ov = overrides(set)?;
     let mut failures = Vec::new();
     for p in paths {
-        match design::load_file(p, &ov) {
+        match pipeline::load_file(p, &ov) {
             Ok(l) => {
                 if !quiet {
                     let (model, reason) = gelcad::sim::choose_model(&l.design);
@@ -420,7 +430,7 @@ fn cmd_simulate(path: &Path, out: Option<PathBuf>, set: &SetArgs, quiet: bool) -
     let dir = default_out(out, &loaded);
     writable(&dir)?;
     let bar = progress(quiet);
-    let (result, files) = pipeline::simulate(&loaded, bar.as_ref())
+    let (result, files) = simulate(&loaded, bar.as_ref())
         .map_err(|e| Failure::Run(format!("error: {}: {e}", loaded.source)))?;
     if !quiet {
         eprintln!(
@@ -445,7 +455,6 @@ fn cmd_run(path: Option<&Path>, out: Option<PathBuf>, set: &SetArgs, quiet: bool
             let tag = match s.status {
                 StageStatus::Done => "done",
                 StageStatus::Skipped => "skipped",
-                StageStatus::Missing => "MISSING",
                 StageStatus::Failed => "FAILED",
             };
             eprintln!("  {:<9} {:<8} {}", s.name, tag, s.detail);
@@ -467,18 +476,10 @@ fn cmd_run(path: Option<&Path>, out: Option<PathBuf>, set: &SetArgs, quiet: bool
 /// loads but cannot be meshed (e.g. a resolution coarser than a feature) is bad input, exit 2;
 /// a folder that cannot be written is a failed run, exit 1.
 fn cmd_mesh(path: &Path, out: &Path, set: &SetArgs, quiet: bool) -> CmdResult {
-    use gelcad::body::lattice::{LatticeError, write_mesh};
     let loaded = load(Some(path), set)?;
-    let files = write_mesh(&loaded, out).map_err(|e| match e {
-        LatticeError::Io { .. } => Failure::Run(format!("error: {e}")),
-        _ => Failure::Input(format!("error: {}: {e}", loaded.source)),
-    })?;
-    if !quiet {
-        for p in files {
-            eprintln!("  wrote {}", p.display());
-        }
-    }
-    Ok(())
+    let files = gelcad::report::mesh_files(&loaded)
+        .map_err(|e| Failure::Input(format!("error: {}: {e}", loaded.source)))?;
+    write(&files, out, quiet)
 }
 
 /// `gelcad fit`: identifies a and d (or a alone, --one-point) and writes fit.json and
@@ -491,7 +492,7 @@ fn cmd_fit(
     set: &SetArgs,
     quiet: bool,
 ) -> CmdResult {
-    use gelcad::chem::identify::{self, FitError, FitOptions, Observations, OnePoint};
+    use gelcad::fit::identify::{self, FitError, FitOptions, Observations, OnePoint};
     let loaded = match design {
         Some(p) => Some(load(Some(p), set)?),
         None if !set.set.is_empty() => {
@@ -615,7 +616,7 @@ fn cmd_compare(paths: &[PathBuf], out: &Path, set: &SetArgs, quiet: bool) -> Cmd
     let mut rows = Vec::new();
     for l in &loaded {
         let bar = progress(quiet);
-        let (result, sim_files) = pipeline::simulate(l, bar.as_ref())
+        let (result, sim_files) = simulate(l, bar.as_ref())
             .map_err(|e| Failure::Run(format!("error: {}: {e}", l.source)))?;
         for name in sim_files.names() {
             files.add(
@@ -657,7 +658,7 @@ fn cmd_sweep(
     let mut rows = Vec::new();
     for (v, l) in values.iter().zip(&variants) {
         let bar = progress(quiet);
-        let (result, sim_files) = pipeline::simulate(l, bar.as_ref())
+        let (result, sim_files) = simulate(l, bar.as_ref())
             .map_err(|e| Failure::Run(format!("error: {} with {param}={v}: {e}", l.source)))?;
         let label = format!("{param}={v}");
         for name in sim_files.names() {
@@ -684,13 +685,13 @@ fn cmd_calibrate(
     set: &SetArgs,
     quiet: bool,
 ) -> CmdResult {
-    use gelcad::sim::calibrate::{self, CalibrationError, Target};
+    use gelcad::fit::calibrate::{self, CalibrationError, Target};
     let target =
         Target::parse(observe).map_err(|e| Failure::Input(format!("error: --observe {e}")))?;
     let base = overrides(set)?;
     let load = |extra: &[design::Override]| -> Result<LoadedDesign, String> {
         let all: Vec<design::Override> = base.iter().chain(extra).cloned().collect();
-        design::load_file(path, &all).map_err(|e| e.to_string())
+        pipeline::load_file(path, &all).map_err(|e| e.to_string())
     };
     load(&[]).map_err(Failure::Input)?;
     writable(out)?;

@@ -1,17 +1,55 @@
-//! The main job, stage by stage: simulate the design, report it, and emit its molds.
+//! The main job, stage by stage: load and check the design, draw its field, simulate it, report
+//! it, and emit its molds.
 //!
-//! Each stage either runs for real or says it is missing; nothing is faked. The files of all
-//! stages are gathered in memory and written together by the caller.
-
-use std::rc::Rc;
+//! Loading here adds every stage's pre-flight check to the design's own value checks
+//! ([`preflight`]), so a design the geometry, the field solver, the model or the mold stage
+//! would refuse fails when it loads, at its key, not part-way through a run. Each stage either
+//! runs for real or says it is missing; nothing is faked. The files of all stages are gathered
+//! in memory and written together by the caller.
 
 use serde::Serialize;
 
-use crate::design::LoadedDesign;
+use std::path::Path;
+
+use crate::design::{self, Checker, Design, DesignError, LoadedDesign, Override};
 use crate::field::DesignField;
 use crate::output::Artifacts;
 use crate::report;
-use crate::sim::{self, Progress, SimError, SimResult};
+use crate::sim::{self, Progress, SimResult};
+
+/// Every later stage's check of a design whose values passed, in pipeline order: the gel's
+/// geometry, the field, the links of a kinematic strip, then — on a design with no problem so
+/// far, since a run would not get that far — the model and the mold.
+pub fn preflight(design: &Design, c: &mut Checker) {
+    let shape = crate::geometry::preflight(design, c);
+    crate::field::preflight(design, c);
+    if let Some(shape) = &shape {
+        sim::check_links(design, shape, c);
+        if c.is_clean() {
+            sim::preflight(design, shape, c);
+            crate::mold::preflight(design, c);
+        }
+    }
+}
+
+/// Reads the design file at `path` with every check ([`preflight`]).
+pub fn load_file(path: &Path, overrides: &[Override]) -> Result<LoadedDesign, DesignError> {
+    design::load_file_with(path, overrides, &preflight)
+}
+
+/// The embedded default design, with every check.
+pub fn load_default(overrides: &[Override]) -> Result<LoadedDesign, DesignError> {
+    design::load_default_with(overrides, &preflight)
+}
+
+/// A design from bytes (`name` in messages), with every check.
+pub fn load_bytes(
+    name: &str,
+    bytes: &[u8],
+    overrides: &[Override],
+) -> Result<LoadedDesign, DesignError> {
+    design::load_bytes_with(name, bytes, overrides, &preflight)
+}
 
 /// What became of one stage of a run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -27,8 +65,6 @@ pub enum StageStatus {
     Done,
     /// The stage is not needed by this scene.
     Skipped,
-    /// The capability is not part of gelcad yet.
-    Missing,
     Failed,
 }
 
@@ -41,86 +77,10 @@ pub struct RunOutput {
 }
 
 impl RunOutput {
-    /// A run fails when any stage failed or the simulation could not be done.
+    /// A run fails when any stage failed.
     pub fn succeeded(&self) -> bool {
-        self.stages.iter().all(|s| {
-            s.status != StageStatus::Failed
-                && !(s.name == "simulate" && s.status == StageStatus::Missing)
-        })
+        self.stages.iter().all(|s| s.status != StageStatus::Failed)
     }
-}
-
-/// Simulates and renders the result files: result.json, series.csv, snapshots.csv and plots.
-pub fn simulate(
-    loaded: &LoadedDesign,
-    progress: &dyn Progress,
-) -> Result<(SimResult, Artifacts), SimError> {
-    simulate_with_field(loaded, progress, None)
-}
-
-/// [`simulate`] reusing an already solved field of the design.
-fn simulate_with_field(
-    loaded: &LoadedDesign,
-    progress: &dyn Progress,
-    field: Option<Rc<DesignField>>,
-) -> Result<(SimResult, Artifacts), SimError> {
-    let result = sim::simulate_with_field(loaded, progress, field)?;
-    let mut files = Artifacts::new();
-    files.add("result.json", report::result_json(&result));
-    let outputs = &loaded.design.outputs;
-    if outputs.csv {
-        files.add("series.csv", report::series_csv(&result));
-        if !result.snapshots.is_empty() {
-            files.add("snapshots.csv", report::snapshots_csv(&result));
-        }
-        // A 3-D body's surface per snapshot, for ParaView (snapshots/body.vtk.series).
-        if result.model == sim::Model::Lattice {
-            for (name, bytes) in report::snapshot_series(&result, &lattice_faces(loaded)?) {
-                files.add(name, bytes);
-            }
-        }
-    }
-    if outputs.plots {
-        let name = &loaded.design.name;
-        let title = format!("{name} — {} model", result.model.name());
-        let series = report::plot_series(
-            &result,
-            &["tip_x", "tip_y", "tip_z", "tip_angle", "center_height"],
-            &title,
-        )
-        .map_err(SimError::Unsupported)?;
-        files.add("series.png", series);
-        if !result.snapshots.is_empty() {
-            let title = format!("{name} — shape snapshots");
-            let shapes = if result.model == sim::Model::Lattice {
-                let marks = report::electrode_marks(&loaded.design, &result);
-                let obstacles = report::obstacle_marks(&loaded.design);
-                report::plot_body_snapshots(&result, &marks, &obstacles, &title)
-            } else {
-                report::plot_snapshots(&result, &title)
-            }
-            .map_err(SimError::Unsupported)?;
-            files.add("snapshots.png", shapes);
-        }
-    }
-    Ok((result, files))
-}
-
-/// The surface faces of the design's lattice (the particle order of a lattice result's
-/// snapshots: the mesh is rebuilt from the design, deterministically).
-fn lattice_faces(
-    loaded: &LoadedDesign,
-) -> Result<Vec<crate::geometry::mesh::SurfaceFace>, SimError> {
-    let design = &loaded.design;
-    let shape = crate::geometry::GelShape::from_gel(&design.gel)
-        .map_err(|e| SimError::Unsupported(e.to_string()))?;
-    let mesh = crate::geometry::mesh::Mesh::build(
-        &shape,
-        design.simulate.resolution,
-        design.simulate.layers,
-    )
-    .map_err(|e| SimError::Unsupported(e.to_string()))?;
-    Ok(mesh.faces)
 }
 
 /// Runs every stage for `loaded`.
@@ -134,7 +94,14 @@ pub fn run(loaded: &LoadedDesign, progress: &dyn Progress) -> RunOutput {
     let mut result = None;
     let (stage, field) = field_stage(loaded, &mut artifacts);
     stages.push(stage);
-    match simulate_with_field(loaded, progress, field) {
+    let simulated = sim::simulate(loaded, field.as_ref(), progress)
+        .map_err(|e| e.to_string())
+        .and_then(|r| {
+            report::result_files(loaded, &r)
+                .map(|files| (r, files))
+                .map_err(|e| e.to_string())
+        });
+    match simulated {
         Ok((r, files)) => {
             stages.push(Stage {
                 name: "simulate",
@@ -152,15 +119,10 @@ pub fn run(loaded: &LoadedDesign, progress: &dyn Progress) -> RunOutput {
             }
             result = Some(r);
         }
-        Err(e @ SimError::Missing(..)) => stages.push(Stage {
-            name: "simulate",
-            status: StageStatus::Missing,
-            detail: e.to_string(),
-        }),
-        Err(e) => stages.push(Stage {
+        Err(detail) => stages.push(Stage {
             name: "simulate",
             status: StageStatus::Failed,
-            detail: e.to_string(),
+            detail,
         }),
     }
     stages.push(if loaded.design.outputs.molds {
@@ -217,10 +179,7 @@ const MAX_FIELD_FIGURES: usize = 8;
 /// Draws the field of each program step, as the book's figures do (`field-stepN.png` and the
 /// grid as CSV); an ideal uniform field needs no figure.
 /// Returns the solved field too, for the simulation to reuse.
-fn field_stage(
-    loaded: &LoadedDesign,
-    artifacts: &mut Artifacts,
-) -> (Stage, Option<Rc<DesignField>>) {
+fn field_stage(loaded: &LoadedDesign, artifacts: &mut Artifacts) -> (Stage, Option<DesignField>) {
     use crate::field::{design as fd, plot};
     let design = &loaded.design;
     if crate::sim::is_uniform(design) {
@@ -238,7 +197,7 @@ fn field_stage(
         detail: e.to_string(),
     };
     let field = match fd::DesignField::from_design(design) {
-        Ok(f) => Rc::new(f),
+        Ok(f) => f,
         Err(e) => return (failed(e), None),
     };
     let plane = fd::default_plane(design);

@@ -8,8 +8,8 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-use gelcad::design::{self, LoadedDesign, Override};
-use gelcad::sim::calibrate::{Target, calibrate};
+use gelcad::design::{LoadedDesign, Override};
+use gelcad::fit::calibrate::{Target, calibrate};
 use gelcad::sim::{Silent, simulate};
 
 fn repo() -> &'static Path {
@@ -17,7 +17,7 @@ fn repo() -> &'static Path {
 }
 
 fn tip_swing(extra: &[Override]) -> Result<LoadedDesign, String> {
-    design::load_file(&repo().join("designs/tip-swing.toml"), extra).map_err(|e| e.to_string())
+    gelcad::pipeline::load_file(&repo().join("designs/tip-swing.toml"), extra).map_err(|e| e.to_string())
 }
 
 fn gelcad(args: &[&str]) -> Output {
@@ -34,7 +34,7 @@ fn tip_y_at(sigma: f64, t: f64) -> f64 {
         Override::parse(&format!("solution.conductivity={sigma}")).unwrap(),
         Override::parse(&format!("simulate.duration={t}")).unwrap(),
     ];
-    let r = simulate(&tip_swing(&set).unwrap(), &Silent).unwrap();
+    let r = simulate(&tip_swing(&set).unwrap(), None, &Silent).unwrap();
     let k = r.times.iter().position(|x| (x - t).abs() < 1e-9).unwrap();
     r.series["tip_y"][k]
 }

@@ -1,6 +1,7 @@
 //! Bad design input: every case must be rejected with the file, line, column, the offending
 //! key and what was expected (issue [foundation] item 3).
 
+use gelcad::pipeline;
 use gelcad::design::{self, Override};
 
 /// A valid fixed-ended strip; each test breaks one thing in it.
@@ -52,7 +53,7 @@ fn replaced(base: &str, from: &str, to: &str) -> String {
 /// The rendered error for `text` with `--set` arguments.
 fn error_with(text: &str, sets: &[&str]) -> String {
     let ov: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
-    match design::load_bytes("bad.toml", text.as_bytes(), &ov) {
+    match pipeline::load_bytes("bad.toml", text.as_bytes(), &ov) {
         Ok(_) => panic!("accepted a bad design:\n{text}"),
         Err(e) => e.to_string(),
     }
@@ -70,8 +71,8 @@ fn assert_has(msg: &str, parts: &[&str]) {
 
 #[test]
 fn the_base_designs_are_valid() {
-    design::load_bytes("base.toml", BASE.as_bytes(), &[]).unwrap();
-    design::load_bytes("floor.toml", FLOOR.as_bytes(), &[]).unwrap();
+    pipeline::load_bytes("base.toml", BASE.as_bytes(), &[]).unwrap();
+    pipeline::load_bytes("floor.toml", FLOOR.as_bytes(), &[]).unwrap();
 }
 
 #[test]
@@ -178,7 +179,7 @@ fn cut_splitting_the_body_unless_allowed() {
         "thickness =",
         &format!("{cut}allow_pieces = true\nthickness ="),
     );
-    design::load_bytes("ok.toml", allowed.as_bytes(), &[]).unwrap();
+    pipeline::load_bytes("ok.toml", allowed.as_bytes(), &[]).unwrap();
 }
 
 #[test]
@@ -246,7 +247,7 @@ fn invalid_toml_syntax() {
 fn invalid_utf8_names_the_position() {
     let mut bytes = BASE.as_bytes().to_vec();
     bytes.splice(2..2, [0xff, 0xfe]);
-    let msg = design::load_bytes("bad.toml", &bytes, &[])
+    let msg = pipeline::load_bytes("bad.toml", &bytes, &[])
         .unwrap_err()
         .to_string();
     assert_has(&msg, &["bad.toml:1:3", "not valid UTF-8"]);
@@ -503,7 +504,7 @@ fn several_problems_are_reported_together() {
 #[test]
 fn overrides_are_recorded() {
     let ov = vec![Override::parse("material.adsorption=2.4e-2").unwrap()];
-    let loaded = design::load_bytes("ok.toml", BASE.as_bytes(), &ov).unwrap();
+    let loaded = pipeline::load_bytes("ok.toml", BASE.as_bytes(), &ov).unwrap();
     assert_eq!(loaded.material.adsorption, 2.4e-2);
     assert_eq!(
         loaded.overrides,
@@ -602,7 +603,7 @@ duration = 10.0
 
 #[test]
 fn field_3d_keys_are_accepted() {
-    let d = design::load_bytes("matrix.toml", MATRIX.as_bytes(), &[]).unwrap();
+    let d = pipeline::load_bytes("matrix.toml", MATRIX.as_bytes(), &[]).unwrap();
     assert_eq!(d.design.field.patch_size, Some(2.5));
     assert_eq!(d.design.field.edge_levels, Some(1));
     assert_eq!(d.design.field.rim_layers, Some(1));
@@ -623,12 +624,12 @@ fn matrix_field_with(lines: &str) -> String {
 #[test]
 fn field_collocation_is_checked() {
     let with = |v: &str| matrix_field_with(&format!("collocation = {v}"));
-    let d = design::load_bytes("matrix.toml", with("\"least-squares\"").as_bytes(), &[]).unwrap();
+    let d = pipeline::load_bytes("matrix.toml", with("\"least-squares\"").as_bytes(), &[]).unwrap();
     assert_eq!(
         d.design.field.collocation,
         Some(design::FieldCollocation::LeastSquares)
     );
-    let d = design::load_bytes("matrix.toml", with("\"square\"").as_bytes(), &[]).unwrap();
+    let d = pipeline::load_bytes("matrix.toml", with("\"square\"").as_bytes(), &[]).unwrap();
     assert_eq!(
         d.design.field.collocation,
         Some(design::FieldCollocation::Square)
@@ -655,7 +656,7 @@ fn field_collocation_is_checked() {
     // 1.5 mm patches with one edge level: 9 × 9 per face plus the rims, 198 per plate, 3,168
     // in all: accepted square, refused with least squares.
     let fine = replaced(MATRIX, "patch_size = 2.5", "patch_size = 1.5");
-    design::load_bytes("matrix.toml", fine.as_bytes(), &[]).unwrap();
+    pipeline::load_bytes("matrix.toml", fine.as_bytes(), &[]).unwrap();
     let fine_lsq = replaced(
         &with("\"least-squares\""),
         "patch_size = 2.5",
@@ -676,7 +677,7 @@ fn field_collocation_is_checked() {
 #[test]
 fn field_corner_cutoff_is_checked() {
     let with = matrix_field_with;
-    let d = design::load_bytes(
+    let d = pipeline::load_bytes(
         "matrix.toml",
         with("corner_cutoff = 1.0\nrim_corner_reach = 0.18").as_bytes(),
         &[],
@@ -708,7 +709,7 @@ fn field_corner_cutoff_is_checked() {
 #[test]
 fn field_patch_order_is_checked() {
     let with = matrix_field_with;
-    let d = design::load_bytes("matrix.toml", with("patch_order = 1").as_bytes(), &[]).unwrap();
+    let d = pipeline::load_bytes("matrix.toml", with("patch_order = 1").as_bytes(), &[]).unwrap();
     assert_eq!(d.design.field.patch_order, Some(1));
     assert_has(
         &error(&with("patch_order = 4")),
@@ -749,7 +750,7 @@ fn field_patch_order_is_checked() {
 #[test]
 fn field_cylinder_discretisation_is_checked() {
     let with = matrix_field_with;
-    let d = design::load_bytes(
+    let d = pipeline::load_bytes(
         "matrix.toml",
         with("cylinder_points = 48\ncylinder_setback = 0.5\ncylinder_levels = 3").as_bytes(),
         &[],
@@ -910,7 +911,7 @@ fn cylinder_beside_a_plate_corner_is_not_an_overlap() {
     // The rod's bounding box reaches into plate 1's (x −32 ± 0.1, y ±20, z 0–25) but the rod,
     // 2.5 mm about (−29.9, 22.2), stays 2.98 mm from the plate's corner edge (x −31.9, y 20).
     let text = anemone("base = [0.0, 0.0, 0.0]", "base = [-29.9, 22.2, 0.0]");
-    design::load_bytes("ok.toml", text.as_bytes(), &[]).unwrap();
+    pipeline::load_bytes("ok.toml", text.as_bytes(), &[]).unwrap();
 }
 
 #[test]
@@ -982,7 +983,7 @@ fn steps_snapshots_and_links_that_would_never_end_are_rejected() {
         "simulate.link_length=0.01",
     ] {
         let ov = [Override::parse(ok).unwrap()];
-        design::load_bytes("ok.toml", BASE.as_bytes(), &ov).unwrap_or_else(|e| panic!("{ok}: {e}"));
+        pipeline::load_bytes("ok.toml", BASE.as_bytes(), &ov).unwrap_or_else(|e| panic!("{ok}: {e}"));
     }
 }
 
@@ -999,7 +1000,7 @@ fn field_2d_spacing_is_bounded() {
         ],
     );
     let ov = [Override::parse("field.spacing=0.05").unwrap()];
-    design::load_bytes("ok.toml", FLOOR.as_bytes(), &ov).unwrap();
+    pipeline::load_bytes("ok.toml", FLOOR.as_bytes(), &ov).unwrap();
 }
 
 #[test]
@@ -1022,7 +1023,7 @@ fn field_macro_basis_is_checked() {
     let plain = replaced(&plain, "edge_levels = 1\n", "");
     let plain = replaced(&plain, "rim_layers = 1\n", "");
     let macro_basis = replaced(&plain, "basis = \"edge-wrap\"", "basis = \"macro\"");
-    let d = design::load_bytes("matrix.toml", macro_basis.as_bytes(), &[]).unwrap();
+    let d = pipeline::load_bytes("matrix.toml", macro_basis.as_bytes(), &[]).unwrap();
     assert_eq!(d.design.field.basis, Some(design::FieldBasis::Macro));
     let with_patch = replaced(MATRIX, "basis = \"edge-wrap\"", "basis = \"macro\"");
     assert_has(
@@ -1136,7 +1137,7 @@ fn implausible_currents_voltages_gravity_and_viscosity_are_rejected() {
         assert_has(&error_with(base, &[set]), &[expected]);
     }
     // The bounds leave every value the book uses, and 32× it (a calibration's widest map).
-    design::load_bytes(
+    pipeline::load_bytes(
         "ok.toml",
         BASE.as_bytes(),
         &[

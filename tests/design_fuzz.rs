@@ -205,7 +205,7 @@ fn ten_thousand_mutations_never_panic() {
         let (name, text) = rng.pick(&designs).clone();
         let bytes = mutate(&mut rng, &text);
         let outcome = std::panic::catch_unwind(|| {
-            gelcad::design::load_bytes(&name, &bytes, &[])
+            gelcad::pipeline::load_bytes(&name, &bytes, &[])
                 .map(|_| ())
                 .map_err(|e| e.to_string())
         });

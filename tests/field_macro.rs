@@ -2,10 +2,13 @@
 //! the boundary condition on the book's 4 × 4 matrix, the design default for layouts of plates, the
 //! insulating floor, linearity and neutrality, and its bad input.
 
+#[path = "support/cases.rs"]
+mod cases;
+
 use gelcad::design::Design;
 use gelcad::field::reference::Class;
 use gelcad::field::{
-    DesignField, Electrode, FieldSolver, ImagePlanes, Layout, Macro3d, Plate, Potential, cases,
+    DesignField, Electrode, FieldSolver, ImagePlanes, Layout, Macro3d, Plate, Potential,
 };
 use nalgebra::{Point3, Vector3};
 
@@ -56,7 +59,7 @@ fn plate_layouts_default_to_the_macro_basis() {
             assert!(!base.contains("[field]"), "{design} has a [field] table");
             format!("{base}\n[field]\n{extra}\n")
         };
-        let d: Design = gelcad::design::load_bytes("t.toml", text.as_bytes(), &[])
+        let d: Design = gelcad::pipeline::load_bytes("t.toml", text.as_bytes(), &[])
             .unwrap()
             .design;
         DesignField::from_design(&d).unwrap().name()

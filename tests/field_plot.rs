@@ -99,7 +99,7 @@ fn the_anemone_rod_is_drawn_where_the_plane_cuts_it_in_its_polarity() {
     // rectangle filled in its step's polarity: anode red (220, 20, 20) at +4 V, cathode blue
     // (20, 60, 220) at −4 V; the plates at 0 V are grey. A plane 3 mm off the axis misses it.
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/sea-anemone.toml");
-    let loaded = gelcad::design::load_file(&path, &[]).unwrap();
+    let loaded = gelcad::pipeline::load_file(&path, &[]).unwrap();
     let design = &loaded.design;
     let field = DesignField::from_design(design).unwrap();
     let mut plane = gelcad::field::design::default_plane(design);

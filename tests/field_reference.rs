@@ -3,6 +3,9 @@
 //! solver's field at the gel measured against it (docs/VALIDATION.md, "3-D converged
 //! reference"). Every test names its reference and tolerance.
 
+#[path = "support/cases.rs"]
+mod cases;
+
 use gelcad::field::reference::*;
 use gelcad::field::*;
 use nalgebra::{Point3, Vector3};

@@ -1,6 +1,9 @@
 //! Validation of the field solvers against analytic references (issue "[field]", item 4) and
 //! their handling of bad input (item 5). Every test names its reference and tolerance.
 
+#[path = "support/cases.rs"]
+mod cases;
+
 use gelcad::field::*;
 use nalgebra::{Point3, Vector3};
 

@@ -2,7 +2,7 @@
 //! identification experiment with 1 % noise, the one-point calibration, and what table 3.1's
 //! half-lives imply for d.
 
-use gelcad::chem::identify::{
+use gelcad::fit::identify::{
     FitOptions, Observations, Observed, OnePoint, default_design, dissociation_from_half_life, fit,
 };
 use gelcad::design::Override;
@@ -34,14 +34,14 @@ fn synthetic(a: f64, d: f64, every: usize, xy: bool, seed: u64) -> Observations 
         Override::parse(&format!("material.dissociation={d}")).unwrap(),
     ];
     let base = default_design().unwrap();
-    let loaded = gelcad::design::load_bytes(
+    let loaded = gelcad::pipeline::load_bytes(
         "beam-identify",
         include_str!("../designs/beam-identify.toml").as_bytes(),
         &sets,
     )
     .unwrap();
     assert_eq!(base.design.program, loaded.design.program);
-    let r = simulate(&loaded, &Silent).unwrap();
+    let r = simulate(&loaded, None, &Silent).unwrap();
     let mut noise = Normal(seed);
     let idx: Vec<usize> = (0..r.times.len()).step_by(every).collect();
     let t: Vec<f64> = idx.iter().map(|&k| r.times[k]).collect();
@@ -123,7 +123,7 @@ fn material_snippet_is_valid_toml_for_a_design() {
         "[material]\npreset = \"pamps\"\n",
         &format!("{}preset = \"pamps\"\n", r.material_snippet),
     );
-    let l = gelcad::design::load_bytes("snippet", text.as_bytes(), &[]).unwrap();
+    let l = gelcad::pipeline::load_bytes("snippet", text.as_bytes(), &[]).unwrap();
     assert!(within(l.material.adsorption, r.adsorption, 1e-4));
     assert!(within(l.material.dissociation, r.dissociation, 1e-4));
 }
@@ -135,7 +135,7 @@ fn one_point_calibration_recovers_a() {
     let base = default_design().unwrap();
     let mut l = base.clone();
     l.material.adsorption = 2.0e-2;
-    let r = simulate(&l, &Silent).unwrap();
+    let r = simulate(&l, None, &Silent).unwrap();
     let x30 = r.series["tip_x"][30];
     let point = OnePoint::parse(&format!("x@30={x30}")).unwrap();
     let obs = synthetic(2.0e-2, 2.01e-3, 100, false, 1);

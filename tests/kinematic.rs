@@ -1,11 +1,15 @@
 //! The kinematic multi-link model against analytic solutions and the book's reported results
 //! (SPEC 3.1, 6.1, 6.2, 7). Each test names its reference and tolerance.
 
+#[path = "support/shape.rs"]
+mod shape;
+
 use std::path::Path;
 
 use gelcad::body::kinematic::{KinematicModel, KinematicParams, StripGeometry};
 use gelcad::chem::{AdsorptionLaw, Integrator};
-use gelcad::design::{LoadedDesign, Override, load_file};
+use gelcad::design::{LoadedDesign, Override};
+use gelcad::pipeline::{load_file};
 use gelcad::sim::{Silent, SimError, SimResult, simulate};
 
 fn design(name: &str, sets: &[&str]) -> LoadedDesign {
@@ -29,7 +33,7 @@ fn load_error(name: &str, sets: &[&str]) -> String {
 }
 
 fn run(name: &str, sets: &[&str]) -> SimResult {
-    simulate(&design(name, sets), &Silent).unwrap_or_else(|e| panic!("{name}: {e}"))
+    simulate(&design(name, sets), None, &Silent).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
 fn at(r: &SimResult, series: &str, t: f64) -> f64 {
@@ -332,7 +336,7 @@ fn stability_sweep_runs_or_fails_clearly() {
                             time: 0.0,
                             message: e.to_string(),
                         })
-                        .and_then(|l| simulate(&l, &Silent));
+                        .and_then(|l| simulate(&l, None, &Silent));
                     match outcome {
                         Ok(r) => {
                             ran += 1;
@@ -394,7 +398,7 @@ fn runs_are_deterministic() {
 /// other letter design does, and reproduces the score written in its comment to 1e-4.
 #[test]
 fn letter_designs_score_best_on_their_own_letter() {
-    use gelcad::control::shape::Letter;
+    use shape::Letter;
     let names = ["letter-c", "letter-s", "letter-e", "letter-j", "letter-l"];
     let finals: Vec<Vec<f64>> = names
         .iter()
@@ -458,7 +462,7 @@ fn tip_goal_ends_near_the_goal() {
 /// happens. The field comes from the 2-D charge simulation at the link midpoints.
 #[test]
 fn array_fixed_bends_toward_the_anodes() {
-    let r = simulate(&design("array-fixed", &[]), &Silent).unwrap();
+    let r = simulate(&design("array-fixed", &[]), None, &Silent).unwrap();
     let (x0, z0) = (r.series["tip_x"][0], r.series["tip_z"][0]);
     let x = *r.series["tip_x"].last().unwrap();
     let z = *r.series["tip_z"].last().unwrap();
@@ -477,6 +481,7 @@ fn array_fixed_bends_toward_the_anodes() {
             "array-fixed",
             &["program.step[0].voltages={ 1 = 0.0, 2 = 0.0, 3 = 0.0, 4 = 0.0 }"],
         ),
+        None,
         &Silent,
     )
     .unwrap();

@@ -12,10 +12,15 @@
 //! together and where, without self-contact, free-b-minus went through itself (measured with
 //! the model before self-contact: docs/VALIDATION.md).
 
+mod support;
+
 use std::path::Path;
 
-use gelcad::body::lattice::{Scene, simulate};
-use gelcad::design::{LoadedDesign, Override, load_bytes, load_file};
+use gelcad::body::lattice::Scene;
+use gelcad::sim::simulate;
+use support::lattice;
+use gelcad::design::{LoadedDesign, Override};
+use gelcad::pipeline::{load_bytes, load_file};
 use gelcad::geometry::mesh::Mesh;
 use gelcad::sim::{Silent, SimResult};
 use nalgebra::Vector3;
@@ -142,7 +147,7 @@ fn free_b_minus_folds_without_passing_through_itself() {
     // other (docs/VALIDATION.md). Criteria: no intersecting surface triangles at any of the
     // 1 s snapshots, and contact did engage (else the scene would not test anything).
     let loaded = shipped("free-b-minus", &["simulate.snapshot_interval=1"]);
-    let r = simulate(&loaded, "test".into(), &Silent).unwrap();
+    let r = simulate(&lattice(&loaded), None, &Silent).unwrap();
     let mesh = Scene::new(&loaded).unwrap().mesh;
     let checked = assert_no_self_intersection(&r, &mesh);
     assert!(checked >= 70, "{checked} snapshots");
@@ -167,7 +172,7 @@ fn width_4_folds_into_a_hairpin_without_passing_through_itself() {
             "simulate.snapshot_interval=1",
         ],
     );
-    let r = simulate(&loaded, "test".into(), &Silent).unwrap();
+    let r = simulate(&lattice(&loaded), None, &Silent).unwrap();
     let length = 16.0;
     let (h, e) = (series(&r, "center_height"), series(&r, "end_to_end"));
     let hairpin = h
@@ -213,7 +218,7 @@ model = "lattice"
         "margin {}",
         contact.margin
     );
-    let r = simulate(&loaded, "test".into(), &Silent).unwrap();
+    let r = simulate(&lattice(&loaded), None, &Silent).unwrap();
     assert!(series(&r, "self_contacts").iter().all(|&c| c == 0.0));
     let top = r.series["center_height"]
         .iter()
@@ -231,8 +236,8 @@ fn folding_with_self_contact_is_deterministic() {
     // the renumbering depends only on the graph. free-b-minus to 50 s (contact engages at
     // ~45 s) run twice must give identical series and snapshots.
     let loaded = shipped("free-b-minus", &["program.step[0].duration=50"]);
-    let a = simulate(&loaded, "test".into(), &Silent).unwrap();
-    let b = simulate(&loaded, "test".into(), &Silent).unwrap();
+    let a = simulate(&lattice(&loaded), None, &Silent).unwrap();
+    let b = simulate(&lattice(&loaded), None, &Silent).unwrap();
     let most = series(&a, "self_contacts")
         .iter()
         .cloned()

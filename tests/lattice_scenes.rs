@@ -7,8 +7,12 @@
 //! a central cathode) loads the lower face and the strip arches convex; current flowing down
 //! loads the upper face and its ends rise (concave).
 
-use gelcad::body::lattice::simulate;
-use gelcad::design::{LoadedDesign, load_bytes};
+mod support;
+
+use gelcad::sim::simulate;
+use support::lattice;
+use gelcad::design::{LoadedDesign};
+use gelcad::pipeline::{load_bytes};
 use gelcad::sim::{Silent, SimResult};
 
 /// A free 16 × 4 × 1 mm strip on the floor (the book's free gel) in a uniform current along z,
@@ -43,7 +47,7 @@ fn upward_current_arches_a_free_strip_convex() {
     // of L²κ/8 ≈ 1.7 mm if nothing held it; gravity less buoyancy (1.1 vs 1.0 mg/mm³) is weak
     // against E = 35 kPa, so the centre must rise by more than 1 mm while the ends stay on the
     // floor (their mid-plane at z < 0.6 mm, 0.5 mm at rest).
-    let r = simulate(&free_strip(-0.02, 70.0), "test".into(), &Silent).unwrap();
+    let r = simulate(&lattice(&free_strip(-0.02, 70.0)), None, &Silent).unwrap();
     let (centre, tip) = (last(&r, "center_height"), last(&r, "tip_z"));
     assert!(centre > 1.0, "centre height {centre:.3} mm");
     assert!(tip < 0.6, "end mid-plane at {tip:.3} mm");
@@ -54,7 +58,7 @@ fn upward_current_arches_a_free_strip_convex() {
 
 #[test]
 fn downward_current_lifts_the_ends_concave() {
-    let r = simulate(&free_strip(0.02, 70.0), "test".into(), &Silent).unwrap();
+    let r = simulate(&lattice(&free_strip(0.02, 70.0)), None, &Silent).unwrap();
     let (centre, tip) = (last(&r, "center_height"), last(&r, "tip_z"));
     assert!(
         centre < 0.05,
@@ -65,8 +69,8 @@ fn downward_current_lifts_the_ends_concave() {
 
 #[test]
 fn same_design_same_result() {
-    let a = simulate(&free_strip(-0.02, 5.0), "test".into(), &Silent).unwrap();
-    let b = simulate(&free_strip(-0.02, 5.0), "test".into(), &Silent).unwrap();
+    let a = simulate(&lattice(&free_strip(-0.02, 5.0)), None, &Silent).unwrap();
+    let b = simulate(&lattice(&free_strip(-0.02, 5.0)), None, &Silent).unwrap();
     assert_eq!(a.series, b.series);
     assert_eq!(a.snapshots, b.snapshots);
 }
@@ -78,7 +82,7 @@ fn a_step_that_blows_up_is_a_numerical_error() {
     let mut loaded = free_strip(0.0, 5.0);
     loaded.material.youngs_modulus = 1e-3;
     loaded.material.density = 100.0;
-    match simulate(&loaded, "test".into(), &Silent) {
+    match simulate(&lattice(&loaded), None, &Silent) {
         Err(gelcad::sim::SimError::Numerical { message, .. }) => {
             assert!(
                 message.contains("simulate.dt") || message.contains("simulate.resolution"),
@@ -128,7 +132,7 @@ fn end_heights(points: &[[f64; 3]]) -> (f64, f64) {
 /// free-a-minus is run once and shared by the tests that compare against it.
 fn free_a_minus() -> &'static SimResult {
     static RUN: std::sync::OnceLock<SimResult> = std::sync::OnceLock::new();
-    RUN.get_or_init(|| simulate(&shipped("free-a-minus"), "test".into(), &Silent).unwrap())
+    RUN.get_or_init(|| simulate(&lattice(&shipped("free-a-minus")), None, &Silent).unwrap())
 }
 
 #[test]
@@ -157,7 +161,7 @@ fn free_a_minus_central_cathode_is_convex() {
 fn free_a_plus_central_anode_is_concave() {
     // Book section 5.5.2, SPEC 4.3: a central anode loads the upper face; the centre stays on
     // the floor and the ends rise. Measured: centre −0.002 mm, end mid-plane 0.81 mm (0.5 at rest).
-    let r = simulate(&shipped("free-a-plus"), "test".into(), &Silent).unwrap();
+    let r = simulate(&lattice(&shipped("free-a-plus")), None, &Silent).unwrap();
     let (centre, tip) = (last(&r, "center_height"), last(&r, "tip_z"));
     assert!(centre < 0.05, "centre at {centre:.3} mm");
     assert!(tip > 0.65, "end mid-plane at {tip:.3} mm");
@@ -198,7 +202,7 @@ fn free_a_plus_lopsidedness_is_the_arrays_not_the_models() {
             t.replace(a, b)
         });
         let d = load_bytes("free-a-plus-variant.toml", t.as_bytes(), &[]).expect("valid design");
-        simulate(&d, "test".into(), &Silent).unwrap()
+        simulate(&lattice(&d), None, &Silent).unwrap()
     };
     let original = variant(&[]);
     let mirrored = variant(&[
@@ -234,7 +238,7 @@ fn free_a_plus_lopsidedness_is_the_arrays_not_the_models() {
 fn free_d_minus_offset_gel_bends_asymmetrically() {
     // Book section 5.5.2, SPEC 4.3: a gel offset by 2 mm from the electrode centre takes an
     // asymmetric shape. Measured: the end nearer the anode side at 2.4 mm, the other 0.25 mm.
-    let r = simulate(&shipped("free-d-minus"), "test".into(), &Silent).unwrap();
+    let r = simulate(&lattice(&shipped("free-d-minus")), None, &Silent).unwrap();
     let (left, right) = end_heights(final_points(&r));
     assert!(
         (left - right).abs() > 1.0,
@@ -249,7 +253,7 @@ fn free_b_minus_three_cathodes_bend_the_centre_more() {
     // strip folds — the book's own simulation let the tips pass through each other here, and
     // so does this lattice until self-contact lands (docs/VALIDATION.md).
     let a = free_a_minus();
-    let b = simulate(&shipped("free-b-minus"), "test".into(), &Silent).unwrap();
+    let b = simulate(&lattice(&shipped("free-b-minus")), None, &Silent).unwrap();
     assert!(
         last(&b, "end_to_end") < last(a, "end_to_end") - 5.0,
         "end to end {:.3} vs {:.3} mm",
@@ -261,10 +265,9 @@ fn free_b_minus_three_cathodes_bend_the_centre_more() {
 
 #[test]
 fn mesh_files_are_written() {
-    let dir = tempfile::tempdir().unwrap();
-    let files = gelcad::body::lattice::write_mesh(&free_strip(0.0, 1.0), dir.path()).unwrap();
-    assert_eq!(files.len(), 2);
-    let surface = std::fs::read_to_string(&files[1]).unwrap();
+    let files = gelcad::report::mesh_files(&free_strip(0.0, 1.0)).unwrap();
+    assert_eq!(files.names().collect::<Vec<_>>(), ["lattice.vtk", "surface.vtk"]);
+    let surface = String::from_utf8(files.get("surface.vtk").unwrap().to_vec()).unwrap();
     // 17 × 5 columns × 2 layers; 64 top + 64 bottom + 40 side quads.
     assert!(surface.contains("POINTS 170 double"), "{}", &surface[..200]);
     assert!(surface.contains("POLYGONS 168 840"));
@@ -281,7 +284,7 @@ fn default_design_converges_at_every_step() {
     // that Newton missed its tolerance in 12 of 600 steps (40 iterations per solve: the
     // turnover at 39.7–40.7 s and a fold at 25 s). Criterion: every step ends with no particle
     // moving more than `Body::tolerance` = 1e-5 mm in Newton's last iteration, i.e. no warning.
-    let r = simulate(&shipped("starfish-turnover"), "test".into(), &Silent).unwrap();
+    let r = simulate(&lattice(&shipped("starfish-turnover")), None, &Silent).unwrap();
     assert_eq!(newton_warning(&r), None, "warnings: {:?}", r.warnings);
 }
 
@@ -291,7 +294,7 @@ fn beam_turnover_converges_after_halving_steps() {
     // on, during the turnover) missed the tolerance, with 400 still 4; they converge as halves
     // (`elastic::Body::step`). Criterion: no Newton warning (every part of every step within
     // 1e-5 mm), and at least one step was halved — the path that made it so.
-    let r = simulate(&shipped("beam-turnover"), "test".into(), &Silent).unwrap();
+    let r = simulate(&lattice(&shipped("beam-turnover")), None, &Silent).unwrap();
     assert_eq!(newton_warning(&r), None, "warnings: {:?}", r.warnings);
     assert!(r.final_values["step_halvings"].as_u64().unwrap() >= 1);
 }
@@ -311,7 +314,7 @@ fn curl_scenes_wrap_the_spacer() {
     // top (> 90°), and the run stayed in the law's small-α range (no strain warning). With the
     // field off the strip stays upright (arc 0): the operator does the wrapping.
     for name in ["curl-m2", "curl-m3"] {
-        let r = simulate(&shipped(name), "test".into(), &Silent)
+        let r = simulate(&lattice(&shipped(name)), None, &Silent)
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         let (contacts, wrap, tip) = (
             last(&r, "obstacle_contacts"),
@@ -362,7 +365,7 @@ fn shipped_with(name: &str, sets: &[&str]) -> LoadedDesign {
         .iter()
         .map(|s| gelcad::design::Override::parse(s).expect("valid override"))
         .collect();
-    gelcad::design::load_file(&path, &ov).expect("shipped design loads")
+    gelcad::pipeline::load_file(&path, &ov).expect("shipped design loads")
 }
 
 /// How far the anemone's tentacles swing at the tips (particles 23–26 mm from the centre) and
@@ -399,7 +402,7 @@ fn anemone_runs() -> &'static (SimResult, SimResult) {
     RUNS.get_or_init(|| {
         let sets = |d: &'static str| [d, "simulate.snapshot_interval=0.5"];
         let run = |name: &str, s: [&str; 2]| {
-            simulate(&shipped_with(name, &s), "test".into(), &Silent).unwrap()
+            simulate(&lattice(&shipped_with(name, &s)), None, &Silent).unwrap()
         };
         (
             run("sea-anemone", sets("simulate.duration=2")),

@@ -10,7 +10,10 @@
 //! values quoted were measured with the shipped designs at the default resolution (1 mm, two
 //! layers, dt 0.1 s) and are tabulated in docs/VALIDATION.md.
 
-use gelcad::body::lattice::simulate;
+mod support;
+
+use gelcad::sim::simulate;
+use support::lattice;
 use gelcad::design::{LoadedDesign, Override};
 use gelcad::sim::{Silent, SimError, SimResult};
 
@@ -22,11 +25,11 @@ fn shipped(name: &str, overrides: &[&str]) -> LoadedDesign {
         .iter()
         .map(|o| Override::parse(o).expect("valid override"))
         .collect();
-    gelcad::design::load_file(&path, &overrides).expect("shipped design loads")
+    gelcad::pipeline::load_file(&path, &overrides).expect("shipped design loads")
 }
 
 fn run(name: &str, overrides: &[&str]) -> SimResult {
-    simulate(&shipped(name, overrides), "test".into(), &Silent)
+    simulate(&lattice(&shipped(name, overrides)), None, &Silent)
         .unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
@@ -147,7 +150,7 @@ fn free_c_minus_past_the_small_alpha_range_is_reported_with_its_cause() {
     // electrodes were obstacles: not a step-size effect). Either outcome must name the cause —
     // the adsorption, with what to change — never only "reduce simulate.dt".
     let loaded = shipped("free-c-minus", &["program.step[0].duration=41"]);
-    match simulate(&loaded, "test".into(), &Silent) {
+    match simulate(&lattice(&loaded), None, &Silent) {
         Err(SimError::Numerical { message, .. }) => {
             assert!(message.contains("small-α"), "{message}");
             assert!(message.contains("does not help"), "{message}");

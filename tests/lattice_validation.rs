@@ -3,8 +3,13 @@
 //! and active bending of a clamped strip in a uniform field against the multi-link model
 //! (SPEC 3.1).
 
-use gelcad::body::lattice::{Scene, simulate};
-use gelcad::design::{LoadedDesign, Override, load_bytes};
+mod support;
+
+use gelcad::body::lattice::Scene;
+use gelcad::sim::simulate;
+use support::lattice;
+use gelcad::design::{LoadedDesign, Override};
+use gelcad::pipeline::{load_bytes};
 use gelcad::sim::Silent;
 
 /// SPEC 3.4's table: thickness h, free length L, measured v_max (mm) and E (Pa).
@@ -59,7 +64,7 @@ fn lattice_deflection(h: f64, l: f64, e: f64, n: usize, layers: u32) -> f64 {
     let loaded = cantilever(h, l, e, n, layers);
     let scene = Scene::new(&loaded).expect("scene");
     let z0 = scene.observables(None).tip.z;
-    let result = simulate(&loaded, "test".into(), &Silent).expect("run");
+    let result = simulate(&lattice(&loaded), None, &Silent).expect("run");
     let z = *result.series["tip_z"].last().unwrap();
     z0 - z
 }
@@ -167,8 +172,8 @@ fn clamped_strip_bends_like_the_kinematic_model() {
         set("simulate.model=lattice"),
         set("program.step[0].current_density=0.005"),
     ];
-    let loaded = gelcad::design::load_file(std::path::Path::new(path), &overrides).unwrap();
-    let result = simulate(&loaded, "test".into(), &Silent).unwrap();
+    let loaded = gelcad::pipeline::load_file(std::path::Path::new(path), &overrides).unwrap();
+    let result = simulate(&lattice(&loaded), None, &Silent).unwrap();
     let m = loaded.material;
     for (k, &t) in result.times.iter().enumerate() {
         if t < 9.99 || (t.round() as i64) % 10 != 0 {

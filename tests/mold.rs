@@ -5,23 +5,23 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use gelcad::design::{self, LoadedDesign, MoldKind, Override};
+use gelcad::design::{LoadedDesign, MoldKind, Override};
 use gelcad::geometry::GelShape;
 use gelcad::mold::{self, MoldBuildOptions, MoldError, MoldSet, Status};
 
 fn load(path: &str, set: &[&str]) -> LoadedDesign {
     let ov: Vec<Override> = set.iter().map(|s| Override::parse(s).unwrap()).collect();
-    design::load_file(Path::new(path), &ov).unwrap()
+    gelcad::pipeline::load_file(Path::new(path), &ov).unwrap()
 }
 
 fn inline(toml: &str) -> LoadedDesign {
-    design::load_bytes("<test>", toml.as_bytes(), &[]).unwrap()
+    gelcad::pipeline::load_bytes("<test>", toml.as_bytes(), &[]).unwrap()
 }
 
 /// The design error of a design the mold stage cannot make: refused as it loads, at the key.
 fn load_error(path: &str, set: &[&str]) -> String {
     let ov: Vec<Override> = set.iter().map(|s| Override::parse(s).unwrap()).collect();
-    design::load_file(Path::new(path), &ov)
+    gelcad::pipeline::load_file(Path::new(path), &ov)
         .unwrap_err()
         .to_string()
 }
@@ -504,7 +504,7 @@ fn swelling_at_or_below_zero_is_rejected_when_the_design_loads() {
             r#"{ kind = "uniform", value = 0.8 }"#,
             &format!("swelling = {s}"),
         );
-        let err = design::load_bytes("<test>", text.as_bytes(), &[]).unwrap_err();
+        let err = gelcad::pipeline::load_bytes("<test>", text.as_bytes(), &[]).unwrap_err();
         assert!(
             err.to_string().contains("swelling factor must be > 0"),
             "{s}: {err}"
@@ -537,7 +537,7 @@ fn a_surface_resolution_too_fine_to_build_is_an_error_not_an_abort() {
         "{ kind = \"table\", axis = \"radial\", points = [[0.0, 1.0], [4000.0, 2.0]] }",
         "",
     );
-    let err = design::load_bytes("<test>", big.as_bytes(), &[])
+    let err = gelcad::pipeline::load_bytes("<test>", big.as_bytes(), &[])
         .unwrap_err()
         .to_string();
     assert!(err.contains("cells (at most 1e6)"), "{err}");

@@ -30,17 +30,17 @@
 //!   so the link's rotation averages 1/h); for a uniform strip it is the thickness.
 
 use std::collections::BTreeMap;
-use std::rc::Rc;
 
 use nalgebra::{Point3, Vector3};
 
+use super::{BodyError, Closing, Excitation, Model, Snapshot};
 use crate::chem::{AdsorptionLaw, AdsorptionStep, Integrator};
-use crate::control::{Drive, ProgramRunner};
-use crate::design::{Electrodes, End, Fixture, LoadedDesign, Material};
-use crate::field::FieldSolver;
-use crate::field::design::DesignField;
+use crate::control::Drive;
+use crate::design::{End, Fixture, LoadedDesign, Material};
 use crate::geometry::{Frame, GelShape};
-use crate::sim::{Model, Progress, SimError, SimResult, Snapshot};
+
+/// Time step used when the design gives none, s: the book's own (SPEC 3.1).
+pub const DEFAULT_DT: f64 = 1.0;
 
 /// Observables the model computes, in the order they are recorded: the first six a step's
 /// `until` may watch (the rest are the lattice's).
@@ -125,8 +125,8 @@ impl KinematicModel {
     pub fn new(
         geometry: StripGeometry,
         params: KinematicParams,
-    ) -> Result<KinematicModel, SimError> {
-        let bad = |m: String| Err(SimError::Unsupported(m));
+    ) -> Result<KinematicModel, BodyError> {
+        let bad = |m: String| Err(BodyError::Unsupported(m));
         let n = geometry.thickness.len();
         if n == 0 {
             return bad("the strip needs at least one free link".into());
@@ -402,24 +402,13 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-/// The current density a design's electrodes make at the links.
-#[derive(Debug, Clone)]
-enum FieldKind {
-    /// Ideal plates normal to `axis` (unit vector): i = −current_density · axis.
-    Uniform { axis: [f64; 3] },
-    /// Real electrodes, factorised once; each drive pattern is a superposition (SPEC 4.2).
-    Solved(Rc<DesignField>),
-}
-
-/// A design made ready for the kinematic model: the strip, its field and its settings.
+/// A design made ready for the kinematic model: the strip and its settings.
 #[derive(Debug, Clone)]
 pub struct KinematicScene {
     pub geometry: StripGeometry,
     pub params: KinematicParams,
     /// Time step, s.
     pub dt: f64,
-    pub snapshot_interval: f64,
-    field: FieldKind,
     /// Why the geometry differs from the settings, for the result's warnings.
     pub notes: Vec<String>,
 }
@@ -449,30 +438,21 @@ pub fn unstable_step(material: &Material, dt: f64, integrator: Integrator) -> Op
 }
 
 impl KinematicScene {
-    /// Reads the strip and field out of a design. Fails with [`SimError::Unsupported`] for
-    /// scenes the model cannot run (free gels; fields the build has no solver for).
-    pub fn from_design(loaded: &LoadedDesign) -> Result<KinematicScene, SimError> {
-        Self::with_field(loaded, None)
-    }
-
-    /// As [`from_design`](Self::from_design), reusing `field` when the caller has already
-    /// solved the design's electrodes (`gelcad run` draws the field before simulating).
-    pub fn with_field(
-        loaded: &LoadedDesign,
-        field: Option<Rc<DesignField>>,
-    ) -> Result<KinematicScene, SimError> {
+    /// Reads the strip out of a design. Fails with [`BodyError::Unsupported`] for scenes the
+    /// model cannot run (free gels).
+    pub fn from_design(loaded: &LoadedDesign) -> Result<KinematicScene, BodyError> {
         let design = &loaded.design;
         let Fixture::Clamp(clamp) = &design.gel.fixture else {
-            return Err(SimError::Unsupported(
+            return Err(BodyError::Unsupported(
                 "the kinematic model needs a clamped gel (gel.fixture = { kind = \"clamp\", ... }); \
                  a free gel needs simulate.model = \"lattice\""
                     .into(),
             ));
         };
         let shape = GelShape::from_gel(&design.gel)
-            .map_err(|e| SimError::Unsupported(format!("gel geometry: {e}")))?;
+            ?;
         let frame = Frame::of(&design.gel.placement, &shape)
-            .map_err(|e| SimError::Unsupported(format!("gel.placement: {e}")))?;
+            .map_err(BodyError::Placement)?;
         let (lo, hi) = shape.bounds();
         let centre = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
         // Clamp edge and free direction in the gel frame.
@@ -493,7 +473,7 @@ impl KinematicScene {
         let free = free - clamp.length;
         let wanted = design.simulate.link_length;
         if !(free > 0.0 && wanted > 0.0 && wanted.is_finite()) {
-            return Err(SimError::Unsupported(format!(
+            return Err(BodyError::Unsupported(format!(
                 "the free length ({free:.3} mm) and simulate.link_length ({wanted} mm) must be > 0"
             )));
         }
@@ -537,41 +517,31 @@ impl KinematicScene {
             thickness,
             root_thickness,
         };
-        let field = match &design.electrodes {
-            Electrodes::Uniform(u) => FieldKind::Uniform {
-                axis: u.axis.unit(),
-            },
-            _ => FieldKind::Solved(match field {
-                Some(f) => f,
-                None => Rc::new(
-                    DesignField::from_design(design).map_err(|e| SimError::Field(e.to_string()))?,
-                ),
-            }),
-        };
-        let dt = design.simulate.dt.unwrap_or(Model::Kinematic.default_dt());
+        let dt = design
+            .simulate
+            .dt
+            .unwrap_or(DEFAULT_DT);
         Ok(KinematicScene {
             geometry,
             params: KinematicParams::from_material(&loaded.material, design.simulate.integrator),
             dt,
-            snapshot_interval: design.simulate.snapshot_interval,
-            field,
             notes,
         })
     }
 
     /// Checks that the settings can run: the explicit map needs d·dt < 2.
-    fn check_settings(&self) -> Result<Vec<String>, SimError> {
+    fn check_settings(&self) -> Result<Vec<String>, BodyError> {
         let mut warnings = Vec::new();
         let law = self.params.law;
         if !(self.dt.is_finite() && self.dt > 0.0) {
-            return Err(SimError::Unsupported(format!(
+            return Err(BodyError::Unsupported(format!(
                 "simulate.dt must be > 0 s, got {}",
                 self.dt
             )));
         }
         if self.params.integrator == Integrator::Explicit {
             if let Some(message) = explicit_unstable(law, self.dt) {
-                return Err(SimError::Numerical { time: 0.0, message });
+                return Err(BodyError::Numerical(message));
             }
             if law.dissociation * self.dt > 1.0 {
                 warnings.push(format!(
@@ -585,132 +555,38 @@ impl KinematicScene {
         Ok(warnings)
     }
 
-    /// Runs the scene with `runner` driving it; records every step into a [`SimResult`].
-    pub fn run(
-        &self,
-        loaded: &LoadedDesign,
-        reason: String,
-        mut runner: ProgramRunner,
-        progress: &dyn Progress,
-    ) -> Result<SimResult, SimError> {
+    /// The chain at rest, ready to run with this scene's settings.
+    pub fn model(&self) -> Result<Kinematic, BodyError> {
         let mut warnings = self.notes.clone();
         warnings.extend(self.check_settings()?);
-        let mut model = KinematicModel::new(self.geometry.clone(), self.params)?;
-        let mut result = SimResult::new(loaded, Model::Kinematic, reason, self.dt);
-        // The solved field of the drive in force, rebuilt only when the drive changes.
-        let mut held: Option<(Drive, Box<dyn FieldSolver + '_>)> = None;
-        let total = (runner.end_time() / self.dt).ceil().max(1.0);
-        progress.start(total as u64, "kinematic model");
+        Ok(Kinematic {
+            chain: KinematicModel::new(self.geometry.clone(), self.params)?,
+            dt: self.dt,
+            warnings,
+            max_abs_angle: 0.0,
+        })
+    }
+}
 
-        let record = |result: &mut SimResult, model: &KinematicModel, t: f64, drive: &Drive| {
-            let o = model.observables();
-            let i = match drive {
-                Drive::CurrentDensity(i) => *i,
-                _ => 0.0,
-            };
-            result.push(
-                t,
-                &[
-                    (OBSERVABLES[0], o[0]),
-                    (OBSERVABLES[1], o[1]),
-                    (OBSERVABLES[2], o[2]),
-                    (OBSERVABLES[3], o[3]),
-                    (OBSERVABLES[4], o[4]),
-                    (OBSERVABLES[5], o[5]),
-                    ("current_density", i),
-                ],
-            )
-        };
+/// The kinematic model as `sim`'s time loop runs it: the chain, and what the run has seen.
+#[derive(Debug, Clone)]
+pub struct Kinematic {
+    pub chain: KinematicModel,
+    dt: f64,
+    warnings: Vec<String>,
+    /// Largest |θ| of any link so far, rad.
+    max_abs_angle: f64,
+}
 
-        let mut t = 0.0;
-        let first = runner.drive(0.0, self.dt.min(runner.step_end()));
-        record(&mut result, &model, t, &first)?;
-        result.snapshots.push(model.snapshot(t));
-        let mut next_snapshot = self.snapshot_interval;
-        let mut max_abs_angle: f64 = 0.0;
-        while let Some(t1) = runner.next_time(t, self.dt) {
-            let drive = runner.drive(t, t1);
-            match &self.field {
-                FieldKind::Uniform { axis } => {
-                    model.step_uniform(drive.uniform_current(*axis), t1 - t)
-                }
-                FieldKind::Solved(field) => {
-                    if held.as_ref().is_none_or(|(d, _)| *d != drive) {
-                        let solver = field_of(field, &drive).map_err(SimError::Field)?;
-                        held = Some((drive.clone(), solver));
-                    }
-                    let solver = &held
-                        .as_ref()
-                        .map(|(_, s)| s)
-                        .ok_or_else(|| SimError::Field("no field for the active drive".into()))?;
-                    let mut failure = None;
-                    model.step_field(t1 - t, &mut |mid, nu, out| {
-                        for ((m, n), o) in mid.iter().zip(nu).zip(out.iter_mut()) {
-                            match solver.try_current_density(&Point3::from(*m)) {
-                                Ok(i) => *o = dot(*n, [i.x, i.y, i.z]),
-                                Err(e) => failure = failure.take().or(Some(e.to_string())),
-                            }
-                        }
-                    });
-                    if let Some(e) = failure {
-                        return Err(SimError::Field(format!(
-                            "at t = {t1:.3} s the strip reached an electrode: {e}"
-                        )));
-                    }
-                }
-            }
-            t = t1;
-            if !model.is_finite() {
-                return Err(SimError::Numerical {
-                    time: t,
-                    message: self.advice(),
-                });
-            }
-            record(&mut result, &model, t, &drive).map_err(|_| SimError::Numerical {
-                time: t,
-                message: self.advice(),
-            })?;
-            max_abs_angle = model
-                .angles()
-                .iter()
-                .fold(max_abs_angle, |m, a| m.max(a.abs()));
-            if t >= next_snapshot - 1e-9 * next_snapshot.max(1.0) {
-                result.snapshots.push(model.snapshot(t));
-                while next_snapshot <= t + 1e-9 * t.max(1.0) {
-                    next_snapshot += self.snapshot_interval;
-                }
-            }
-            runner
-                .advance(t, &|name| model.observable(name), "kinematic")
-                .map_err(|e| SimError::Unsupported(e.to_string()))?;
-            progress.advance(1);
-        }
-        progress.finish();
-        if result.snapshots.last().map(|s| s.time) != Some(t) {
-            result.snapshots.push(model.snapshot(t));
-        }
-        let turn = model.max_turn_per_step();
-        if turn > 0.5 {
-            warnings.push(format!(
-                "a link turned by up to {turn:.2} rad in one step: the time step is coarse for \
-                 this field and material (SPEC 7: erratic responses from a·|i|·dt ~ 0.1); \
-                 reduce simulate.dt"
-            ));
-        }
-        if max_abs_angle > 2.0 * std::f64::consts::PI {
-            warnings.push(format!(
-                "the strip coiled beyond a full turn (|θ| up to {max_abs_angle:.1} rad); the \
-                 kinematic model has no self-contact, so such shapes pass through themselves"
-            ));
-        }
-        result.warnings = warnings;
-        result.finish();
-        Ok(result)
+impl Kinematic {
+    /// The design's strip at rest (see [`KinematicScene::from_design`]).
+    pub fn new(loaded: &LoadedDesign) -> Result<Kinematic, BodyError> {
+        KinematicScene::from_design(loaded)?.model()
     }
 
-    fn advice(&self) -> String {
-        let law = self.params.law;
-        match self.params.integrator {
+    fn non_finite_advice(&self) -> String {
+        let law = self.chain.params.law;
+        match self.chain.params.integrator {
             Integrator::Explicit => format!(
                 "the adsorption became non-finite; reduce simulate.dt (now {} s) below {:.4} s \
                  or set simulate.integrator = \"exact\"",
@@ -726,43 +602,83 @@ impl KinematicScene {
     }
 }
 
-/// The solved field of a potential drive (all electrodes grounded when the program is off).
-fn field_of<'a>(
-    field: &'a DesignField,
-    drive: &Drive,
-) -> Result<Box<dyn FieldSolver + 'a>, String> {
-    let grounded;
-    let potentials = match drive {
-        Drive::Potentials(v) => v.as_slice(),
-        _ => {
-            grounded = vec![Some(0.0); field.layout().map_or(0, |l| l.electrodes.len())];
-            grounded.as_slice()
+impl Model for Kinematic {
+    fn name(&self) -> &'static str {
+        "kinematic"
+    }
+
+    fn step(&mut self, _t: f64, h: f64, excitation: &Excitation<'_>) -> Result<(), BodyError> {
+        match excitation {
+            Excitation::Uniform(i) => self.chain.step_uniform([i.x, i.y, i.z], h),
+            Excitation::Field { solver, .. } => {
+                let mut failure = None;
+                self.chain.step_field(h, &mut |mid, nu, out| {
+                    for ((m, n), o) in mid.iter().zip(nu).zip(out.iter_mut()) {
+                        match solver.try_current_density(&Point3::from(*m)) {
+                            Ok(i) => *o = dot(*n, [i.x, i.y, i.z]),
+                            Err(e) => {
+                                failure.get_or_insert(e);
+                            }
+                        }
+                    }
+                });
+                if let Some(e) = failure {
+                    return Err(BodyError::ReachedElectrode(e));
+                }
+            }
         }
-    };
-    field.with_potentials(potentials).map_err(|e| e.to_string())
-}
+        if !self.chain.is_finite() {
+            return Err(BodyError::Numerical(self.non_finite_advice()));
+        }
+        self.max_abs_angle = self
+            .chain
+            .angles()
+            .iter()
+            .fold(self.max_abs_angle, |m, a| m.max(a.abs()));
+        Ok(())
+    }
 
-/// Runs a clamped strip with the multi-link model: the design's strip and field (uniform, or
-/// the charge-simulation solver at the link midpoints), driven by its program (SPEC 3.1).
-pub fn simulate(
-    loaded: &LoadedDesign,
-    reason: String,
-    progress: &dyn Progress,
-) -> Result<SimResult, SimError> {
-    simulate_with_field(loaded, reason, progress, None)
-}
+    fn observables(&self, drive: &Drive) -> Vec<(&'static str, f64)> {
+        let o = self.chain.observables();
+        let i = match drive {
+            Drive::CurrentDensity(i) => *i,
+            _ => 0.0,
+        };
+        let mut named: Vec<(&'static str, f64)> = OBSERVABLES.iter().copied().zip(o).collect();
+        named.push(("current_density", i));
+        named
+    }
 
-/// [`simulate`] with the design's field already solved (`None`: solve it here).
-pub fn simulate_with_field(
-    loaded: &LoadedDesign,
-    reason: String,
-    progress: &dyn Progress,
-    field: Option<Rc<DesignField>>,
-) -> Result<SimResult, SimError> {
-    let scene = KinematicScene::with_field(loaded, field)?;
-    let runner =
-        ProgramRunner::new(&loaded.design).map_err(|e| SimError::Unsupported(e.to_string()))?;
-    scene.run(loaded, reason, runner, progress)
+    fn snapshot(&self, time: f64) -> Snapshot {
+        self.chain.snapshot(time)
+    }
+
+    fn advice(&self, _observable: &str, _value: f64) -> String {
+        self.non_finite_advice()
+    }
+
+    fn finish(&mut self) -> Closing {
+        let mut warnings = std::mem::take(&mut self.warnings);
+        let turn = self.chain.max_turn_per_step();
+        if turn > 0.5 {
+            warnings.push(format!(
+                "a link turned by up to {turn:.2} rad in one step: the time step is coarse for \
+                 this field and material (SPEC 7: erratic responses from a·|i|·dt ~ 0.1); \
+                 reduce simulate.dt"
+            ));
+        }
+        if self.max_abs_angle > 2.0 * std::f64::consts::PI {
+            warnings.push(format!(
+                "the strip coiled beyond a full turn (|θ| up to {:.1} rad); the kinematic model \
+                 has no self-contact, so such shapes pass through themselves",
+                self.max_abs_angle
+            ));
+        }
+        Closing {
+            warnings,
+            totals: Vec::new(),
+        }
+    }
 }
 
 #[cfg(test)]

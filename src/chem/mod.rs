@@ -1,6 +1,6 @@
 //! Activeness: the adsorption law [2.7] turning the local current density into the local
-//! adsorption state α of a surface element, its two time integrators, and (in [`identify`]) the
-//! identification of its parameters from observed tip motion (SPEC 2.2, 2.4).
+//! adsorption state α of a surface element, and its two time integrators (SPEC 2.2). Its
+//! parameters are identified from observed tip motion in `fit::identify` (SPEC 2.4).
 //!
 //! The law, per surface element with outward normal n:
 //!
@@ -19,8 +19,6 @@
 //! - [`Integrator::Exact`]: α ← α e^(−d·dt) − (a/d)(1 − e^(−d·dt))·(i·n), exact for a constant
 //!   source, so the only error left is how the source changes within a step; stable for any dt.
 //!   For d → 0 the gain tends to a·dt (computed with `exp_m1`, no cancellation).
-
-pub mod identify;
 
 pub use crate::design::Integrator;
 

@@ -2,7 +2,9 @@
 //! errors that name the file, line, column and key.
 //!
 //! Loading runs in one direction: bytes → UTF-8 → TOML table → overrides applied → typed
-//! [`Design`] → semantic checks. Every stage reports into the same [`Diagnostic`] form.
+//! [`Design`] → value checks ([`validate`]) → the later stages' pre-flight checks, which the
+//! caller passes in (`pipeline::preflight`: geometry, field, model, mold) because this module
+//! sits below them. Every stage reports into the same [`Diagnostic`] form, at the key.
 
 mod electrodes;
 pub mod error;
@@ -19,6 +21,12 @@ pub use error::{DesignError, Diagnostic, Location};
 pub use material::{Material, MaterialSpec, Preset, Swelling};
 pub use overrides::Override;
 pub use schema::*;
+pub use validate::{Checker, Problem};
+
+/// A check that needs a later stage (the gel's geometry, the field solver, the model, the
+/// mold): it runs on a design whose values parsed, after the value checks, and reports into the
+/// same [`Checker`] so that its problems point at their keys like any other.
+pub type Preflight<'a> = dyn Fn(&Design, &mut Checker) + 'a;
 
 /// The design `gelcad run` uses when given none, compiled into the binary.
 pub const DEFAULT_DESIGN: (&str, &str) = (
@@ -38,27 +46,50 @@ pub struct LoadedDesign {
     pub overrides: Vec<String>,
 }
 
-/// Reads and checks the design file at `path`.
+/// Reads the design file at `path` and checks its values (no later-stage pre-flight: see
+/// [`load_file_with`]).
 pub fn load_file(path: &Path, overrides: &[Override]) -> Result<LoadedDesign, DesignError> {
+    load_file_with(path, overrides, &|_, _| {})
+}
+
+/// Reads the design file at `path`, checks its values, then runs `preflight`.
+pub fn load_file_with(
+    path: &Path,
+    overrides: &[Override],
+    preflight: &Preflight<'_>,
+) -> Result<LoadedDesign, DesignError> {
     let name = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|source| DesignError::Io {
         path: name.clone(),
         source,
     })?;
-    load_bytes(&name, &bytes, overrides)
+    load_bytes_with(&name, &bytes, overrides, preflight)
 }
 
-/// The embedded default design.
-pub fn load_default(overrides: &[Override]) -> Result<LoadedDesign, DesignError> {
+/// The embedded default design, with `preflight` after the value checks.
+pub fn load_default_with(
+    overrides: &[Override],
+    preflight: &Preflight<'_>,
+) -> Result<LoadedDesign, DesignError> {
     let name = format!("<embedded {}>", DEFAULT_DESIGN.0);
-    load_bytes(&name, DEFAULT_DESIGN.1.as_bytes(), overrides)
+    load_bytes_with(&name, DEFAULT_DESIGN.1.as_bytes(), overrides, preflight)
 }
 
-/// Reads and checks a design from bytes; `name` is used in messages.
+/// Reads a design from bytes and checks its values; `name` is used in messages.
 pub fn load_bytes(
     name: &str,
     bytes: &[u8],
     overrides: &[Override],
+) -> Result<LoadedDesign, DesignError> {
+    load_bytes_with(name, bytes, overrides, &|_, _| {})
+}
+
+/// [`load_bytes`], then `preflight`: every problem of both is reported at its key.
+pub fn load_bytes_with(
+    name: &str,
+    bytes: &[u8],
+    overrides: &[Override],
+    preflight: &Preflight<'_>,
 ) -> Result<LoadedDesign, DesignError> {
     let text = match std::str::from_utf8(bytes) {
         Ok(t) => t,
@@ -112,7 +143,10 @@ pub fn load_bytes(
                 &message,
             )])
         })?;
-    let problems = validate::check(&design);
+    let mut checker = Checker::default();
+    validate::check_values(&design, &mut checker);
+    preflight(&design, &mut checker);
+    let problems = checker.into_problems();
     if !problems.is_empty() {
         return Err(DesignError::Invalid(
             problems

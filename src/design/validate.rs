@@ -1,8 +1,10 @@
-//! Semantic checks of a typed design: ranges, physical possibility and consistency between
-//! sections. Each problem carries the key path it is about, so the caller can point at it.
+//! Value checks of a typed design: ranges, physical plausibility and consistency between
+//! sections, from the design's own numbers. Checks that need a later stage — the gel's
+//! resolved geometry, the field solver's limits, the model, the mold — live with those stages
+//! and report through the same [`Checker`] (`pipeline::preflight`). Each problem carries the
+//! key path it is about, so the caller can point at it.
 
 use super::schema::*;
-use crate::geometry::{Frame, GelShape, GeometryError};
 use crate::num::num;
 
 /// Observables a step's `until` may watch: every one either model computes (the kinematic
@@ -67,12 +69,15 @@ fn spaced(unit: &str) -> String {
     }
 }
 
-#[derive(Default)]
-struct Checker {
+/// Collects the problems of one design. Its helpers word the common range checks the same way
+/// for every stage.
+#[derive(Debug, Default)]
+pub struct Checker {
     problems: Vec<Problem>,
 }
 
-fn p(parts: &[&str]) -> Vec<String> {
+/// A key path from dotted parts: `p(&["gel.fixture", "length"])` is `gel.fixture.length`.
+pub fn p(parts: &[&str]) -> Vec<String> {
     parts
         .iter()
         .flat_map(|s| s.split('.'))
@@ -81,14 +86,30 @@ fn p(parts: &[&str]) -> Vec<String> {
 }
 
 impl Checker {
-    fn fail(&mut self, path: Vec<String>, message: impl Into<String>) {
+    /// Whether a problem has been found at `prefix` or under it (`"gel"`: any `gel.*` key).
+    pub fn any_under(&self, prefix: &str) -> bool {
+        self.problems
+            .iter()
+            .any(|q| q.path.first().is_some_and(|k| k == prefix))
+    }
+
+    /// Whether no problem has been found so far.
+    pub fn is_clean(&self) -> bool {
+        self.problems.is_empty()
+    }
+
+    pub fn into_problems(self) -> Vec<Problem> {
+        self.problems
+    }
+
+    pub fn fail(&mut self, path: Vec<String>, message: impl Into<String>) {
         self.problems.push(Problem {
             path,
             message: message.into(),
         });
     }
 
-    fn finite(&mut self, path: &[&str], v: f64) -> bool {
+    pub fn finite(&mut self, path: &[&str], v: f64) -> bool {
         if v.is_finite() {
             true
         } else {
@@ -98,7 +119,7 @@ impl Checker {
     }
 
     /// v > 0.
-    fn positive(&mut self, path: &[&str], v: f64, unit: &str) {
+    pub fn positive(&mut self, path: &[&str], v: f64, unit: &str) {
         if self.finite(path, v) && v <= 0.0 {
             self.fail(
                 p(path),
@@ -108,7 +129,7 @@ impl Checker {
     }
 
     /// 0 < v ≤ MAX_LENGTH: a length in mm of something that fits in a tank.
-    fn length(&mut self, path: &[&str], v: f64) {
+    pub fn length(&mut self, path: &[&str], v: f64) {
         self.positive(path, v, "mm");
         if v.is_finite() && v > MAX_LENGTH {
             self.fail(
@@ -122,7 +143,7 @@ impl Checker {
     }
 
     /// 1 ≤ n ≤ max for counts that set the amount of work.
-    fn count(&mut self, path: &[&str], n: u32, min: u32, max: u32, what: &str) {
+    pub fn count(&mut self, path: &[&str], n: u32, min: u32, max: u32, what: &str) {
         if n < min || n > max {
             self.fail(
                 p(path),
@@ -132,7 +153,7 @@ impl Checker {
     }
 
     /// v ≥ 0.
-    fn non_negative(&mut self, path: &[&str], v: f64, unit: &str) {
+    pub fn non_negative(&mut self, path: &[&str], v: f64, unit: &str) {
         if self.finite(path, v) && v < 0.0 {
             self.fail(
                 p(path),
@@ -142,7 +163,7 @@ impl Checker {
     }
 
     /// 0 < v ≤ MAX_DURATION, in s.
-    fn duration(&mut self, path: &[&str], v: f64) {
+    pub fn duration(&mut self, path: &[&str], v: f64) {
         self.positive(path, v, "s");
         if v.is_finite() && v > MAX_DURATION {
             self.fail(
@@ -155,7 +176,7 @@ impl Checker {
         }
     }
 
-    fn within(&mut self, path: &[&str], v: f64, lo: f64, hi: f64, why: &str) {
+    pub fn within(&mut self, path: &[&str], v: f64, lo: f64, hi: f64, why: &str) {
         if self.finite(path, v) && !(lo..=hi).contains(&v) {
             self.fail(
                 p(path),
@@ -171,7 +192,7 @@ impl Checker {
 
     /// v ≤ hi: a plausibility bound (`why` says what lies beyond it). Non-finite values are
     /// reported by the lower-bound check that comes first.
-    fn at_most(&mut self, path: &[&str], v: f64, hi: f64, unit: &str, why: &str) {
+    pub fn at_most(&mut self, path: &[&str], v: f64, hi: f64, unit: &str, why: &str) {
         if v.is_finite() && v > hi {
             self.fail(
                 p(path),
@@ -186,7 +207,7 @@ impl Checker {
     }
 
     /// |v| ≤ hi for a signed value, as [`at_most`](Self::at_most).
-    fn magnitude_at_most(&mut self, path: &[&str], v: f64, hi: f64, unit: &str, why: &str) {
+    pub fn magnitude_at_most(&mut self, path: &[&str], v: f64, hi: f64, unit: &str, why: &str) {
         if v.is_finite() && v.abs() > hi {
             self.fail(
                 p(path),
@@ -201,7 +222,7 @@ impl Checker {
     }
 
     /// A position: finite and inside the largest tank.
-    fn vec(&mut self, path: &[&str], v: &[f64]) {
+    pub fn vec(&mut self, path: &[&str], v: &[f64]) {
         for (k, x) in v.iter().enumerate() {
             let idx = k.to_string();
             let mut full = path.to_vec();
@@ -219,11 +240,10 @@ impl Checker {
     }
 }
 
-/// Every problem with `design`; empty when it can be simulated and molded.
-pub fn check(design: &Design) -> Vec<Problem> {
-    let mut c = Checker::default();
-    check_name(&mut c, &design.name);
-    check_material(&mut c, &design.material);
+/// Every problem with `design`'s values, into `c`.
+pub fn check_values(design: &Design, c: &mut Checker) {
+    check_name(c, &design.name);
+    check_material(c, &design.material);
     let s = &design.solution;
     c.positive(&["solution.conductivity"], s.conductivity, "S/m");
     c.positive(&["solution.density"], s.density, "mg/mm³");
@@ -235,96 +255,17 @@ pub fn check(design: &Design) -> Vec<Problem> {
         "Pa·s",
         "a million times water's 8.9e-4 Pa·s; glycerol is 1.4, honey about 10",
     );
-    let shape = check_gel(&mut c, &design.gel);
-    check_electrodes(&mut c, &design.electrodes);
-    if let Some(shape) = &shape {
-        check_clearance(&mut c, design, shape);
-    }
-    check_program(&mut c, design);
-    check_field(&mut c, design);
-    check_environment(&mut c, &design.environment);
-    check_simulate(&mut c, design, shape.as_ref());
+    check_gel(c, &design.gel);
+    check_electrodes(c, &design.electrodes);
+    check_program(c, design);
+    check_environment(c, &design.environment);
+    check_simulate(c, design);
     let m = &design.mold;
     c.positive(&["mold.wall"], m.wall, "mm");
     c.positive(&["mold.tool_radius"], m.tool_radius, "mm");
     c.positive(&["mold.surface_resolution"], m.surface_resolution, "mm");
     if let Some(r) = m.printer_resolution {
         c.positive(&["mold.printer_resolution"], r, "mm");
-    }
-    // What the model and the mold stage would refuse of a design whose values are each fine:
-    // found here, so that `gelcad run` fails before it simulates, not at its end.
-    if let (Some(shape), true) = (&shape, c.problems.is_empty()) {
-        check_model(&mut c, design, shape);
-        check_mold(&mut c, design);
-    }
-    c.problems
-}
-
-/// What the model the scene resolves to refuses: a kinematic run's `until` on an observable
-/// only the lattice computes, and an unstable explicit adsorption step; a lattice run's mesh.
-fn check_model(c: &mut Checker, design: &Design, shape: &GelShape) {
-    use crate::body::kinematic;
-    use crate::geometry::mesh::{Mesh, MeshError};
-    let (model, reason) = crate::sim::choose_model(design);
-    match model {
-        crate::sim::Model::Kinematic => {
-            for (k, step) in design.program.step.iter().enumerate() {
-                let Some(u) = &step.until else { continue };
-                if !kinematic::OBSERVABLES.contains(&u.observable.as_str()) {
-                    c.fail(
-                        p(&["program", "step", &k.to_string(), "until", "observable"]),
-                        format!(
-                            "`{}` is computed by the lattice model only, and this scene runs the \
-                             kinematic model ({reason}); watch one of {} or set simulate.model = \
-                             \"lattice\"",
-                            u.observable,
-                            kinematic::OBSERVABLES.join(", ")
-                        ),
-                    );
-                }
-            }
-            let material = design.material.resolve();
-            let dt = design
-                .simulate
-                .dt
-                .unwrap_or(crate::sim::Model::Kinematic.default_dt());
-            if let Some(message) =
-                kinematic::unstable_step(&material, dt, design.simulate.integrator)
-            {
-                c.fail(p(&["simulate.dt"]), message);
-            }
-        }
-        crate::sim::Model::Lattice => {
-            let s = &design.simulate;
-            if let Err(e) = Mesh::build(shape, s.resolution, s.layers) {
-                let key = match e {
-                    MeshError::Layers(_) => "simulate.layers",
-                    // The layers are at fault when the plan alone is a quarter of the limit.
-                    MeshError::TooLarge {
-                        cells,
-                        limit,
-                        layers,
-                        ..
-                    } if cells / (layers - 1).max(1) as f64 <= limit as f64 / 4.0 => {
-                        "simulate.layers"
-                    }
-                    MeshError::Inverted { .. } => "gel.thickness",
-                    _ => "simulate.resolution",
-                };
-                c.fail(p(&[key]), e.to_string());
-            }
-        }
-    }
-}
-
-/// What the mold stage refuses ([`crate::mold::preflight`]), at the key to change.
-fn check_mold(c: &mut Checker, design: &Design) {
-    if let Err(e) = crate::mold::preflight(design, design.material.resolve().swelling) {
-        let key = match &e {
-            crate::mold::MoldError::Design { key, .. } => key,
-            _ => "mold",
-        };
-        c.fail(p(&[key]), e.to_string());
     }
 }
 
@@ -547,8 +488,7 @@ fn self_intersects(pts: &[[f64; 2]]) -> bool {
     false
 }
 
-fn check_gel(c: &mut Checker, gel: &Gel) -> Option<GelShape> {
-    let before = c.problems.len();
+fn check_gel(c: &mut Checker, gel: &Gel) {
     check_shape(c, "gel.outline", &gel.outline);
     for (k, s) in gel.add.iter().enumerate() {
         check_shape(c, &format!("gel.add.{k}"), s);
@@ -614,48 +554,13 @@ fn check_gel(c: &mut Checker, gel: &Gel) -> Option<GelShape> {
             }
         }
     }
-    if c.problems.len() > before {
-        return None;
-    }
-    let shape = match GelShape::from_gel(gel) {
-        Ok(s) => s,
-        Err(e) => {
-            let path = match e {
-                GeometryError::Empty | GeometryError::Pieces(_) => p(&["gel.cuts"]),
-                GeometryError::Wave(_) => p(&["gel.thickness"]),
-                GeometryError::Shape(_) => p(&["gel.outline"]),
-            };
-            c.fail(path, e.to_string());
-            return None;
-        }
-    };
     if let Fixture::Clamp(cl) = &gel.fixture {
         c.positive(&["gel.fixture.length"], cl.length, "mm");
-        let (lo, hi) = shape.bounds();
-        let extent = match cl.end {
-            End::MinusX | End::PlusX => hi[0] - lo[0],
-            End::MinusY | End::PlusY => hi[1] - lo[1],
-        };
-        if cl.length >= extent {
-            c.fail(
-                p(&["gel.fixture.length"]),
-                format!(
-                    "the clamp ({} mm) is as long as or longer than the gel ({:.3} mm along that axis): nothing would be free",
-                    num(cl.length),
-                    num(extent)
-                ),
-            );
-        }
-    }
-    if let Err(e) = Frame::of(&gel.placement, &shape) {
-        c.fail(p(&["gel.placement"]), e);
-        return None;
     }
     match &gel.placement {
         Placement::Floor(f) => c.vec(&["gel.placement.center"], &f.center),
         Placement::Held(h) => c.vec(&["gel.placement.origin"], &h.origin),
     }
-    Some(shape)
 }
 
 fn check_electrodes(c: &mut Checker, e: &Electrodes) {
@@ -756,54 +661,6 @@ fn check_electrodes(c: &mut Checker, e: &Electrodes) {
     }
 }
 
-fn boxes_overlap(a: ([f64; 3], [f64; 3]), b: ([f64; 3], [f64; 3])) -> bool {
-    (0..3).all(|k| a.0[k] < b.1[k] && b.0[k] < a.1[k])
-}
-
-/// Electrodes must not cut through the gel: its bounding box first, then points of the body
-/// (a grid over the region at the bottom, middle and top faces) for boxes that touch it.
-fn check_clearance(c: &mut Checker, design: &Design, shape: &GelShape) {
-    let Ok(frame) = Frame::of(&design.gel.placement, shape) else {
-        return;
-    };
-    let gel_box = frame.world_bounds(shape);
-    let near: Vec<_> = design
-        .electrodes
-        .plates()
-        .into_iter()
-        .filter(|pl| boxes_overlap(gel_box, (pl.min(), pl.max())))
-        .collect();
-    if near.is_empty() {
-        return;
-    }
-    let (lo, hi) = shape.bounds();
-    // 0.25 mm, coarser for bodies over 100 mm so the check stays cheap.
-    let step = 0.25f64.max((hi[0] - lo[0]).max(hi[1] - lo[1]) / 400.0);
-    let nx = ((hi[0] - lo[0]) / step).ceil() as usize + 1;
-    let ny = ((hi[1] - lo[1]) / step).ceil() as usize + 1;
-    for i in 0..nx {
-        for j in 0..ny {
-            let (x, y) = (lo[0] + i as f64 * step, lo[1] + j as f64 * step);
-            if !shape.contains(x, y) {
-                continue;
-            }
-            let (zb, zt) = (shape.z_bottom(x, y), shape.z_top(x, y));
-            for z in [zb, 0.5 * (zb + zt), zt] {
-                let w = frame.to_world(nalgebra::Point3::new(x, y, z));
-                if let Some(pl) = near.iter().find(|pl| pl.contains([w.x, w.y, w.z])) {
-                    c.fail(
-                        p(&["electrodes"]),
-                        format!(
-                            "electrode {} overlaps the gel at ({:.2}, {:.2}, {:.2}) mm: move the electrodes or the gel",
-                            pl.label, w.x, w.y, w.z
-                        ),
-                    );
-                    return;
-                }
-            }
-        }
-    }
-}
 
 fn check_program(c: &mut Checker, design: &Design) {
     let prog = &design.program;
@@ -928,266 +785,6 @@ fn check_program(c: &mut Checker, design: &Design) {
     }
 }
 
-fn check_field(c: &mut Checker, design: &Design) {
-    let f = &design.field;
-    if let Some(s) = f.spacing {
-        c.positive(&["field.spacing"], s, "mm");
-        let two_d = match f.solver {
-            FieldSolverChoice::Csm2d => true,
-            FieldSolverChoice::Auto => matches!(design.electrodes, Electrodes::Array(_)),
-            _ => false,
-        };
-        // Each strip's cross-section has at least (its two shorter extents) × 2 / spacing
-        // contour points; at spacing = 1e-9 mm the solver aborted allocating them.
-        if two_d && s.is_finite() && s > 0.0 {
-            let lower: f64 = design
-                .electrodes
-                .plates()
-                .iter()
-                .map(|b| {
-                    let e = [2.0 * b.half[0], 2.0 * b.half[1], 2.0 * b.half[2]];
-                    let longest = e.iter().copied().fold(0.0, f64::max);
-                    2.0 * (e.iter().sum::<f64>() - longest) / s
-                })
-                .sum();
-            if lower > MAX_UNKNOWNS_2D as f64 {
-                c.fail(
-                    p(&["field.spacing"]),
-                    format!(
-                        "a {} mm spacing gives at least {lower:.1e} contour points on the \
-                         strips, more than the 2-D solver accepts ({MAX_UNKNOWNS_2D}); use a \
-                         larger spacing",
-                        num(s)
-                    ),
-                );
-            }
-        }
-    }
-    if let Some(s) = f.setback {
-        c.positive(&["field.setback"], s, "");
-    }
-    check_field_3d(c, design);
-    if let Some(h) = f.surface_height {
-        c.positive(&["field.surface_height"], h, "mm");
-    }
-    let uniform = matches!(design.electrodes, Electrodes::Uniform(_));
-    match f.solver {
-        FieldSolverChoice::Uniform if !uniform => c.fail(
-            p(&["field.solver"]),
-            "solver = \"uniform\" needs electrodes.kind = \"uniform\"; use \"auto\", \"csm2d\" or \"csm3d\"",
-        ),
-        FieldSolverChoice::Csm2d | FieldSolverChoice::Csm3d if uniform => c.fail(
-            p(&["field.solver"]),
-            "an ideal uniform field has no electrodes to simulate charges on; use \"auto\" or \"uniform\"",
-        ),
-        _ => {}
-    }
-}
-
-/// Largest `field.edge_levels` and `field.rim_layers` accepted: each edge level adds a ring of
-/// patches along every plate edge, and beyond 4 the unknowns outgrow any useful set-up time.
-pub const MAX_EDGE_LEVELS: u32 = 4;
-pub const MAX_RIM_LAYERS: u32 = 4;
-/// Most 3-D unknowns a design may ask for (a dense LU of 6,000 takes seconds; the default
-/// 4 × 4 matrix has 256).
-pub const MAX_UNKNOWNS_3D: usize = 6000;
-/// Most 2-D contour points (the dense matrix of 20,000 is 3.2 GB; the default 16-strip array
-/// has ~1,600).
-pub const MAX_UNKNOWNS_2D: usize = 20000;
-/// The same with least-squares collocation: five rows per unknown, so the dense 5n × n matrix
-/// and its normal equations cost what 6,000 square unknowns do at about 2,000.
-pub const MAX_UNKNOWNS_3D_LEAST_SQUARES: usize = 2000;
-
-/// `[field]` 3-D discretisation: bounded counts, a patch no larger than the plates, and a
-/// total number of unknowns the dense solver can factorise.
-fn check_field_3d(c: &mut Checker, design: &Design) {
-    let f = &design.field;
-    if let Some(n) = f.edge_levels {
-        c.count(&["field.edge_levels"], n, 0, MAX_EDGE_LEVELS, "edge_levels");
-    }
-    if let Some(n) = f.rim_layers {
-        c.count(&["field.rim_layers"], n, 0, MAX_RIM_LAYERS, "rim_layers");
-    }
-    if let Some(v) = f.corner_cutoff {
-        c.within(&["field.corner_cutoff"], v, 0.0, 10.0, "plate thicknesses");
-    }
-    if let Some(v) = f.rim_corner_reach {
-        c.within(&["field.rim_corner_reach"], v, 0.01, 10.0, "plate sides");
-    }
-    if let Some(n) = f.patch_order {
-        c.count(
-            &["field.patch_order"],
-            n,
-            0,
-            crate::field::layout::MAX_PATCH_ORDER,
-            "patch_order",
-        );
-    }
-    // The solver's own bounds (`Discretisation::validate`), named at the key.
-    if let Some(n) = f.cylinder_points {
-        c.count(&["field.cylinder_points"], n, 8, 512, "cylinder_points");
-    }
-    if let Some(v) = f.cylinder_setback {
-        c.within(&["field.cylinder_setback"], v, 0.05, 3.0, "cell widths");
-    }
-    if let Some(n) = f.cylinder_levels {
-        c.count(&["field.cylinder_levels"], n, 0, 5, "cylinder_levels");
-    }
-    let plates = design.electrodes.plates();
-    let sides: Vec<[f64; 2]> = plates
-        .iter()
-        .map(|b| {
-            let n = match b.normal {
-                WorldAxis::X => 0,
-                WorldAxis::Y => 1,
-                WorldAxis::Z => 2,
-            };
-            let o: Vec<usize> = (0..3).filter(|&k| k != n).collect();
-            [2.0 * b.half[o[0]], 2.0 * b.half[o[1]]]
-        })
-        .collect();
-    if let Some(s) = f.patch_size {
-        c.positive(&["field.patch_size"], s, "mm");
-        let largest = sides.iter().flatten().copied().fold(0.0, f64::max);
-        if s.is_finite() && s > 0.0 && largest > 0.0 && s > largest {
-            c.fail(
-                p(&["field.patch_size"]),
-                format!(
-                    "a {} mm patch is larger than every electrode plate (largest side \
-                     {largest} mm); give at most {largest} mm",
-                    num(s)
-                ),
-            );
-            return;
-        }
-    }
-    if f.patch_order.is_some_and(|n| n > 0) && f.basis == Some(FieldBasis::Points) {
-        c.fail(
-            p(&["field.patch_order"]),
-            "patch_order modulates the patches' charge shape and needs a patch basis; \
-             `basis = \"points\"` has none (use `patch_order = 0` or another basis)",
-        );
-        return;
-    }
-    let least_squares = f.collocation == Some(FieldCollocation::LeastSquares);
-    if least_squares && f.basis == Some(FieldBasis::Points) {
-        c.fail(
-            p(&["field.collocation"]),
-            "least-squares collocation fits the patches' charge and needs a patch basis; \
-             `basis = \"points\"` has none (use `collocation = \"square\"` or another basis)",
-        );
-        return;
-    }
-    if f.basis == Some(FieldBasis::Macro) {
-        if design.electrodes.has_cylinder() {
-            c.fail(
-                p(&["field.basis"]),
-                "the macro basis is built from isolated plates and takes plates only; this \
-                 design has a cylinder electrode (use `basis = \"edge-wrap\"`, the patches)",
-            );
-            return;
-        }
-        if let Some(key) = f.patch_option() {
-            c.fail(
-                p(&["field", key]),
-                format!(
-                    "{key} shapes the 3-D patches, and `basis = \"macro\"` has none (its \
-                     plates are meshed once, isolated); remove {key} or choose a patch basis"
-                ),
-            );
-            return;
-        }
-    }
-    let three_d = match f.solver {
-        FieldSolverChoice::Csm3d => true,
-        FieldSolverChoice::Auto => !matches!(
-            design.electrodes,
-            Electrodes::Uniform(_) | Electrodes::Array(_)
-        ),
-        _ => false,
-    };
-    let ok = f.patch_size.is_none_or(|s| s.is_finite() && s > 0.0)
-        && f.edge_levels.is_none_or(|n| n <= MAX_EDGE_LEVELS)
-        && f.rim_layers.is_none_or(|n| n <= MAX_RIM_LAYERS)
-        && f.patch_order
-            .is_none_or(|n| n <= crate::field::layout::MAX_PATCH_ORDER);
-    let asked = (f.patch_size, f.edge_levels, f.rim_layers, f.patch_order);
-    if !three_d || !ok || (asked == (None, None, None, None) && !least_squares) {
-        return;
-    }
-    let mut disc = crate::field::Discretisation::default();
-    disc.patch_size = f.patch_size.unwrap_or(disc.patch_size);
-    disc.edge_levels = f.edge_levels.unwrap_or(disc.edge_levels);
-    disc.rim_layers = f.rim_layers.unwrap_or(disc.rim_layers);
-    disc.patch_order = f.patch_order.unwrap_or(disc.patch_order);
-    let (max, how) = if least_squares {
-        (
-            MAX_UNKNOWNS_3D_LEAST_SQUARES,
-            " with least-squares collocation",
-        )
-    } else {
-        (MAX_UNKNOWNS_3D, "")
-    };
-    // The mesh alone fits: the order is what asks too much.
-    let mesh_fits = || {
-        let order0 = crate::field::Discretisation {
-            patch_order: 0,
-            ..disc
-        };
-        sides
-            .iter()
-            .map(|&[a, b]| crate::field::csm3d::plate_unknowns(a, b, &order0))
-            .sum::<usize>()
-            <= max
-    };
-    // Counting the unknowns lists every patch cut: at patch_size = 1e-9 mm that list alone
-    // exhausted the memory of `gelcad check`. Each side has at least side / patch_size
-    // patches (and two), so refuse far beyond the limit on that bound before counting (near
-    // the limit the exact count below says more).
-    let at_least = |side: f64| (side / disc.patch_size).ceil().max(2.0);
-    let lower: f64 = sides.iter().map(|&[a, b]| at_least(a) * at_least(b)).sum();
-    if lower > 100.0 * max as f64 {
-        c.fail(
-            p(&["field.patch_size"]),
-            format!(
-                "{} mm patches give at least {lower:.1e} unknowns on these plates, more than \
-                 the 3-D solver accepts{how} ({max}); use larger patches",
-                num(disc.patch_size)
-            ),
-        );
-        return;
-    }
-    let unknowns: usize = sides
-        .iter()
-        .map(|&[a, b]| crate::field::csm3d::plate_unknowns(a, b, &disc))
-        .sum();
-    if unknowns > max {
-        let key = if disc.patch_order > 0 && mesh_fits() {
-            "field.patch_order"
-        } else if f.patch_size.is_some() {
-            "field.patch_size"
-        } else if f.edge_levels.is_some() {
-            "field.edge_levels"
-        } else if f.rim_layers.is_some() {
-            "field.rim_layers"
-        } else {
-            "field.collocation"
-        };
-        c.fail(
-            p(&[key]),
-            format!(
-                "patch_size {} mm, edge_levels {}, rim_layers {}, patch_order {} give \
-                 {unknowns} unknowns on these plates, more than the 3-D solver accepts{how} \
-                 ({max}); use larger patches, fewer levels or a lower order",
-                num(disc.patch_size),
-                disc.edge_levels,
-                disc.rim_layers,
-                disc.patch_order
-            ),
-        );
-    }
-}
-
 fn check_environment(c: &mut Checker, e: &Environment) {
     c.non_negative(&["environment.gravity_scale"], e.gravity_scale, "");
     c.at_most(
@@ -1244,7 +841,7 @@ fn check_environment(c: &mut Checker, e: &Environment) {
     }
 }
 
-fn check_simulate(c: &mut Checker, design: &Design, shape: Option<&GelShape>) {
+fn check_simulate(c: &mut Checker, design: &Design) {
     let s = &design.simulate;
     if let Some(dt) = s.dt {
         c.duration(&["simulate.dt"], dt);
@@ -1303,33 +900,5 @@ fn check_simulate(c: &mut Checker, design: &Design, shape: Option<&GelShape>) {
             "the kinematic model needs a clamped gel (gel.fixture = { kind = \"clamp\", ... }); a free gel needs model = \"lattice\"",
         );
     }
-    if let (Some(shape), Fixture::Clamp(cl)) = (shape, &design.gel.fixture) {
-        let (lo, hi) = shape.bounds();
-        let free = match cl.end {
-            End::MinusX | End::PlusX => hi[0] - lo[0],
-            End::MinusY | End::PlusY => hi[1] - lo[1],
-        } - cl.length;
-        if free > 0.0 && s.link_length > free {
-            c.fail(
-                p(&["simulate.link_length"]),
-                format!(
-                    "a {} mm link is longer than the free length of the strip ({:.3} mm)",
-                    num(s.link_length),
-                    num(free)
-                ),
-            );
-        }
-        if free > 0.0 && s.link_length > 0.0 && free / s.link_length > MAX_LINKS {
-            c.fail(
-                p(&["simulate.link_length"]),
-                format!(
-                    "{} mm links cut the {:.3} mm free length into {:.0e} links, more than \
-                     {MAX_LINKS:.0e}: increase simulate.link_length",
-                    num(s.link_length),
-                    num(free),
-                    free / s.link_length
-                ),
-            );
-        }
-    }
+
 }

@@ -13,7 +13,6 @@
 //! superposes them for any voltage pattern without refactorising.
 
 mod assembly;
-pub mod cases;
 mod collocation;
 pub mod csm;
 pub mod csm2d;
@@ -23,6 +22,7 @@ mod error;
 pub mod images;
 pub mod layout;
 pub mod macro_basis;
+mod preflight;
 pub mod plot;
 pub mod reference;
 pub mod uniform;
@@ -35,6 +35,7 @@ pub use error::FieldError;
 pub use images::ImagePlanes;
 pub use layout::{Discretisation, Electrode, Layout, Plate, Potential};
 pub use macro_basis::{Macro3d, MacroKernel};
+pub use preflight::preflight;
 pub use uniform::UniformField;
 
 use nalgebra::{Point3, Vector3};

@@ -20,7 +20,6 @@
 //! come out in the same order for the same input.
 
 use std::collections::BTreeMap;
-use std::path::Path;
 
 use nalgebra::{Point3, Vector3};
 
@@ -453,138 +452,6 @@ pub fn hex_volume(x: &[Point3<f64>], c: &[usize; 8]) -> f64 {
         .sum()
 }
 
-/// Writes the lattice (hexahedra) as a legacy ASCII VTK unstructured grid with optional
-/// per-node scalars, atomically (temporary file, then rename).
-pub fn write_vtk_volume(
-    path: &Path,
-    title: &str,
-    x: &[Point3<f64>],
-    cells: &[[usize; 8]],
-    point_scalars: &[(&str, &[f64])],
-) -> std::io::Result<()> {
-    write_atomic(path, vtk_volume(title, x, cells, point_scalars).as_bytes())
-}
-
-/// The text of [`write_vtk_volume`]'s file.
-pub fn vtk_volume(
-    title: &str,
-    x: &[Point3<f64>],
-    cells: &[[usize; 8]],
-    point_scalars: &[(&str, &[f64])],
-) -> String {
-    let mut s = String::new();
-    vtk_header(&mut s, title, x);
-    s.push_str(&format!("CELLS {} {}\n", cells.len(), cells.len() * 9));
-    for c in cells {
-        s.push('8');
-        for n in c {
-            s.push_str(&format!(" {n}"));
-        }
-        s.push('\n');
-    }
-    s.push_str(&format!("CELL_TYPES {}\n", cells.len()));
-    for _ in cells {
-        s.push_str("12\n");
-    }
-    vtk_point_data(&mut s, x.len(), point_scalars);
-    s
-}
-
-/// Writes surface quads as legacy ASCII VTK polydata: the face tag (0 top, 1 bottom, 2 side)
-/// and any per-face scalars as cell data, per-node scalars as point data.
-pub fn write_vtk_surface(
-    path: &Path,
-    title: &str,
-    x: &[Point3<f64>],
-    faces: &[SurfaceFace],
-    face_scalars: &[(&str, &[f64])],
-    point_scalars: &[(&str, &[f64])],
-) -> std::io::Result<()> {
-    write_atomic(
-        path,
-        vtk_surface(title, x, faces, face_scalars, point_scalars).as_bytes(),
-    )
-}
-
-/// The text of [`write_vtk_surface`]'s file (also one frame of a run's snapshot series).
-pub fn vtk_surface(
-    title: &str,
-    x: &[Point3<f64>],
-    faces: &[SurfaceFace],
-    face_scalars: &[(&str, &[f64])],
-    point_scalars: &[(&str, &[f64])],
-) -> String {
-    let mut s = String::new();
-    s.push_str("# vtk DataFile Version 3.0\n");
-    s.push_str(&format!(
-        "{}\nASCII\nDATASET POLYDATA\n",
-        title.replace('\n', " ")
-    ));
-    vtk_points(&mut s, x);
-    s.push_str(&format!("POLYGONS {} {}\n", faces.len(), faces.len() * 5));
-    for f in faces {
-        s.push('4');
-        for n in f.nodes {
-            s.push_str(&format!(" {n}"));
-        }
-        s.push('\n');
-    }
-    s.push_str(&format!(
-        "CELL_DATA {}\nSCALARS face_tag int 1\nLOOKUP_TABLE default\n",
-        faces.len()
-    ));
-    for f in faces {
-        s.push_str(&format!("{}\n", f.tag.code()));
-    }
-    for (name, values) in face_scalars {
-        scalar_block(&mut s, name, values);
-    }
-    vtk_point_data(&mut s, x.len(), point_scalars);
-    s
-}
-
-fn vtk_header(s: &mut String, title: &str, x: &[Point3<f64>]) {
-    s.push_str("# vtk DataFile Version 3.0\n");
-    s.push_str(&format!(
-        "{}\nASCII\nDATASET UNSTRUCTURED_GRID\n",
-        title.replace('\n', " ")
-    ));
-    vtk_points(s, x);
-}
-
-fn vtk_points(s: &mut String, x: &[Point3<f64>]) {
-    s.push_str(&format!("POINTS {} double\n", x.len()));
-    for p in x {
-        s.push_str(&format!("{:.6} {:.6} {:.6}\n", p.x, p.y, p.z));
-    }
-}
-
-fn vtk_point_data(s: &mut String, n: usize, scalars: &[(&str, &[f64])]) {
-    if scalars.is_empty() {
-        return;
-    }
-    s.push_str(&format!("POINT_DATA {n}\n"));
-    for (name, values) in scalars {
-        scalar_block(s, name, values);
-    }
-}
-
-fn scalar_block(s: &mut String, name: &str, values: &[f64]) {
-    let name: String = name
-        .chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-        .collect();
-    s.push_str(&format!("SCALARS {name} double 1\nLOOKUP_TABLE default\n"));
-    for v in values {
-        s.push_str(&format!("{v:.6e}\n"));
-    }
-}
-
-/// [`crate::output::write_atomic`] as an I/O result.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    crate::output::write_atomic(path, bytes).map_err(std::io::Error::other)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -715,23 +582,5 @@ mod tests {
             Mesh::build(&s, 1e-3, 2),
             Err(MeshError::TooLarge { .. })
         ));
-    }
-
-    #[test]
-    fn vtk_is_deterministic() {
-        let m = Mesh::build(&shape(STRIP), 1.0, 2).unwrap();
-        let dir = tempfile::tempdir().unwrap();
-        let (a, b) = (dir.path().join("a.vtk"), dir.path().join("b.vtk"));
-        for p in [&a, &b] {
-            write_vtk_surface(p, "strip", &m.nodes, &m.faces, &[], &[]).unwrap();
-        }
-        let (ta, tb) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
-        assert_eq!(ta, tb);
-        let text = String::from_utf8(ta).unwrap();
-        assert!(text.starts_with("# vtk DataFile Version 3.0\nstrip\nASCII\nDATASET POLYDATA\n"));
-        assert!(text.contains(&format!("POINTS {} double", m.nodes.len())));
-        write_vtk_volume(&a, "strip", &m.nodes, &m.cells, &[]).unwrap();
-        let text = std::fs::read_to_string(&a).unwrap();
-        assert!(text.contains("CELL_TYPES 64"));
     }
 }

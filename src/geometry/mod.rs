@@ -8,6 +8,7 @@
 mod frame;
 pub mod mesh;
 mod outline;
+mod preflight;
 pub mod wave;
 
 use geo::{Area, BooleanOps, BoundingRect, Contains, MultiPolygon};
@@ -15,6 +16,7 @@ use geo::{Area, BooleanOps, BoundingRect, Contains, MultiPolygon};
 use crate::design::{Axis, Gel, Thickness};
 pub use frame::Frame;
 pub use outline::shape_polygon;
+pub use preflight::preflight;
 pub use wave::WaveProfile;
 
 /// Why a gel's geometry cannot be built.

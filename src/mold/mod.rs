@@ -230,10 +230,18 @@ struct Plan {
 
 /// Every refusal of [`build`] that depends on the design alone: the kind against the faces, the
 /// cavity's sampling, the tool against the cavity, a two-part mold's channels and parting plane
-/// — without building a solid. Design validation calls it, so that `gelcad run` refuses a mold
-/// it cannot make before it simulates. Errors are [`MoldError::Design`] naming the key.
-pub fn preflight(design: &Design, swelling: [f64; 3]) -> Result<(), MoldError> {
-    plan(design, swelling, &MoldBuildOptions::default()).map(|_| ())
+/// — without building a solid. The design's pre-flight calls it, so that `gelcad run` refuses
+/// a mold it cannot make before it simulates; the problem is reported at the key
+/// [`MoldError::Design`] names (`mold` for the others).
+pub fn preflight(design: &Design, c: &mut crate::design::Checker) {
+    if let Err(e) = plan(design, design.material.resolve().swelling, &MoldBuildOptions::default())
+    {
+        let key = match &e {
+            MoldError::Design { key, .. } => key,
+            _ => "mold",
+        };
+        c.fail(crate::design::validate::p(&[key]), e.to_string());
+    }
 }
 
 fn plan(

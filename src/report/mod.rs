@@ -1,4 +1,4 @@
-//! Turning results into files people open: result.json, CSV time series and PNG plots.
+//! Turning results into files people open: result.json, CSV time series, PNG plots and VTK.
 //!
 //! Everything here returns bytes; `output::Artifacts` decides when they reach the disk.
 
@@ -9,9 +9,68 @@ pub use plot::{
     ElectrodeMark, ObstacleMark, encode_png, plot_body_snapshots, plot_series, plot_snapshots,
     register_font,
 };
-pub use vtk::snapshot_series;
+pub use vtk::{mesh_files, snapshot_series, vtk_surface, vtk_volume};
 
-use crate::sim::SimResult;
+use crate::body::BodyError;
+use crate::design::LoadedDesign;
+use crate::output::Artifacts;
+use crate::sim::{ModelKind, SimResult};
+
+/// Why a report could not be drawn.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// The plotting back end failed (its own message).
+    #[error("drawing {what}: {message}")]
+    Plot { what: &'static str, message: String },
+    /// The design's body could not be built for its mesh files.
+    #[error(transparent)]
+    Body(#[from] BodyError),
+}
+
+/// A simulation's files, as `outputs` asks: result.json always; series.csv, snapshots.csv and
+/// the lattice's VTK series with `csv`; series.png and snapshots.png with `plots`.
+pub fn result_files(loaded: &LoadedDesign, result: &SimResult) -> Result<Artifacts, ReportError> {
+    let mut files = Artifacts::new();
+    files.add("result.json", result_json(result));
+    let outputs = &loaded.design.outputs;
+    if outputs.csv {
+        files.add("series.csv", series_csv(result));
+        if !result.snapshots.is_empty() {
+            files.add("snapshots.csv", snapshots_csv(result));
+        }
+        // A 3-D body's surface per snapshot, for ParaView (snapshots/body.vtk.series).
+        if let Some(faces) = &result.surface {
+            for (name, bytes) in snapshot_series(result, faces) {
+                files.add(name, bytes);
+            }
+        }
+    }
+    if outputs.plots {
+        let name = &loaded.design.name;
+        let plot = |what| move |message| ReportError::Plot { what, message };
+        let title = format!("{name} — {} model", result.model.name());
+        let series = plot_series(
+            result,
+            &["tip_x", "tip_y", "tip_z", "tip_angle", "center_height"],
+            &title,
+        )
+        .map_err(plot("series.png"))?;
+        files.add("series.png", series);
+        if !result.snapshots.is_empty() {
+            let title = format!("{name} — shape snapshots");
+            let shapes = if result.model == ModelKind::Lattice {
+                let marks = electrode_marks(&loaded.design, result);
+                let obstacles = obstacle_marks(&loaded.design);
+                plot_body_snapshots(result, &marks, &obstacles, &title)
+            } else {
+                plot_snapshots(result, &title)
+            }
+            .map_err(plot("snapshots.png"))?;
+            files.add("snapshots.png", shapes);
+        }
+    }
+    Ok(files)
+}
 
 /// `result.json`: the result contract of ARCHITECTURE.md, schema in docs/result-format.md.
 pub fn result_json(result: &SimResult) -> Vec<u8> {
@@ -210,7 +269,7 @@ pub fn obstacle_marks(design: &crate::design::Design) -> Vec<ObstacleMark> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::{Model, Snapshot};
+    use crate::sim::Snapshot;
 
     fn starfish() -> crate::design::LoadedDesign {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -266,7 +325,7 @@ mod tests {
         // matrix is 10 mm plates at a 15 mm pitch centred on the origin: E32 spans
         // x ∈ [−12.5, −2.5], y ∈ [−12.5, −2.5] (row 3 from the north, column 2 from the west).
         let loaded = starfish();
-        let mut result = SimResult::new(&loaded, Model::Lattice, "test".into(), 0.1);
+        let mut result = SimResult::new(&loaded, ModelKind::Lattice, "test".into(), 0.1);
         for t in [0.0, 40.0, 50.0, 60.0] {
             result.snapshots.push(snapshot(t, 1.0));
         }
@@ -294,7 +353,7 @@ mod tests {
     #[test]
     fn body_snapshots_plot_is_a_deterministic_png() {
         let loaded = starfish();
-        let mut result = SimResult::new(&loaded, Model::Lattice, "test".into(), 0.1);
+        let mut result = SimResult::new(&loaded, ModelKind::Lattice, "test".into(), 0.1);
         for (k, t) in [0.0, 20.0, 40.0, 60.0, 80.0].iter().enumerate() {
             result.snapshots.push(snapshot(*t, k as f64));
         }

@@ -124,7 +124,7 @@ fn unit_label(name: &str) -> String {
 /// points (lattice) as dots in a side view, the horizontal axis it spans most against height z.
 pub fn plot_snapshots(result: &SimResult, title: &str) -> Result<Vec<u8>, String> {
     register_font();
-    let cloud = result.model == crate::sim::Model::Lattice;
+    let cloud = result.model == crate::sim::ModelKind::Lattice;
     if cloud {
         return plot_body_snapshots(result, &[], &[], title);
     }

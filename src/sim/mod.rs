@@ -1,20 +1,28 @@
-//! Scene assembly and stepping: picks the model a scene requires (SPEC 3.3), runs it, and
-//! collects observables into a [`SimResult`].
+//! The one time loop: picks the model a scene requires (SPEC 3.3), builds its field once,
+//! steps the model through the design's program, and collects observables and snapshots into a
+//! [`SimResult`]. Program stepping, `until` events, snapshots, progress and the checks for
+//! non-finite values live here once; a model (`body::Model`) only advances its state.
 
 use std::collections::BTreeMap;
-use std::rc::Rc;
 
+use nalgebra::Vector3;
 use serde::Serialize;
 
+pub use crate::body::Snapshot;
+use crate::body::{self, BodyError, Excitation, Model};
+use crate::control::{Drive, ProgramError, ProgramRunner};
 use crate::design::{Design, Electrodes, Fixture, LoadedDesign, ModelChoice, Placement};
-use crate::field::DesignField;
+use crate::field::{DesignField, FieldError, FieldSolver};
+use crate::geometry::mesh::SurfaceFace;
 
-pub mod calibrate;
+mod preflight;
+
+pub use preflight::{check_links, preflight};
 
 /// The mechanical models gelcad has (names fixed: they appear in design files and results).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Model {
+pub enum ModelKind {
     /// The book's multi-link model: fixed-ended strips, shape only (SPEC 3.1).
     Kinematic,
     /// The 3-D mass-spring body in a rapier world: forces, gravity, contact (SPEC 3.2). The
@@ -23,19 +31,19 @@ pub enum Model {
     Lattice,
 }
 
-impl Model {
+impl ModelKind {
     pub fn name(self) -> &'static str {
         match self {
-            Model::Kinematic => "kinematic",
-            Model::Lattice => "lattice",
+            ModelKind::Kinematic => "kinematic",
+            ModelKind::Lattice => "lattice",
         }
     }
 
     /// Time step used when the design gives none, s.
     pub fn default_dt(self) -> f64 {
         match self {
-            Model::Kinematic => 1.0,
-            Model::Lattice => crate::body::lattice::DEFAULT_DT,
+            ModelKind::Kinematic => body::kinematic::DEFAULT_DT,
+            ModelKind::Lattice => body::lattice::DEFAULT_DT,
         }
     }
 }
@@ -43,23 +51,23 @@ impl Model {
 /// Applies SPEC 3.3: a gel fixed at one end and touching nothing needs only its shape
 /// (kinematic); a free gel, or one on the floor or near an obstacle, needs forces (lattice).
 /// Returns the model and the reason, in words for the result file.
-pub fn choose_model(design: &Design) -> (Model, String) {
+pub fn choose_model(design: &Design) -> (ModelKind, String) {
     let clamped = matches!(design.gel.fixture, Fixture::Clamp(_));
     let on_floor = matches!(design.gel.placement, Placement::Floor(_));
     let obstacles = !design.environment.obstacles.is_empty();
     match design.simulate.model {
         ModelChoice::Kinematic => (
-            Model::Kinematic,
+            ModelKind::Kinematic,
             "simulate.model = \"kinematic\" set in the design".into(),
         ),
         ModelChoice::Lattice => (
-            Model::Lattice,
+            ModelKind::Lattice,
             "simulate.model = \"lattice\" set in the design".into(),
         ),
         ModelChoice::Auto => {
             if clamped && !on_floor && !obstacles {
                 (
-                    Model::Kinematic,
+                    ModelKind::Kinematic,
                     "auto: the gel is clamped at one end and touches nothing, so only its shape \
                      is needed (SPEC 3.3) — the kinematic multi-link model"
                         .into(),
@@ -73,7 +81,7 @@ pub fn choose_model(design: &Design) -> (Model, String) {
                     "the gel can touch an obstacle"
                 };
                 (
-                    Model::Lattice,
+                    ModelKind::Lattice,
                     format!(
                         "auto: {why}, so forces, gravity and contact matter (SPEC 3.3) — the 3-D \
                          mass-spring lattice"
@@ -87,34 +95,40 @@ pub fn choose_model(design: &Design) -> (Model, String) {
 /// Why a simulation did not produce a result.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
-    /// The model the scene needs is not part of gelcad yet.
-    #[error("the {0} is not implemented yet; {1}")]
-    Missing(&'static str, String),
     /// The numbers went bad; the message says what to change.
     #[error("numerical trouble at t = {time:.3} s: {message}")]
     Numerical { time: f64, message: String },
-    /// The scene cannot be run by the chosen model (message names the fix).
-    #[error("{0}")]
-    Unsupported(String),
+    /// The model cannot be built for the scene, or failed at a step.
+    #[error(transparent)]
+    Body(#[from] BodyError),
     #[error("field: {0}")]
-    Field(String),
+    Field(#[from] FieldError),
+    #[error(transparent)]
+    Program(#[from] ProgramError),
+    /// A step the model could not take.
+    #[error("at t = {time:.3} s: {source}")]
+    Step {
+        time: f64,
+        #[source]
+        source: BodyError,
+    },
 }
 
-/// One shape of the body at one time: points along its centre line (kinematic) or surface.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Snapshot {
-    pub time: f64,
-    /// World positions, mm.
-    pub points: Vec<[f64; 3]>,
-    /// Per-point values (e.g. adsorption, curvature), named.
-    pub values: BTreeMap<String, Vec<f64>>,
+impl SimError {
+    /// A model's error at time `t`: its numerical trouble reads as numerical trouble then.
+    fn at(time: f64, e: BodyError) -> SimError {
+        match e {
+            BodyError::Numerical(message) => SimError::Numerical { time, message },
+            source => SimError::Step { time, source },
+        }
+    }
 }
 
 /// A finished run, as written to `result.json` (schema: docs/result-format.md).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SimResult {
     pub design: String,
-    pub model: Model,
+    pub model: ModelKind,
     pub model_reason: String,
     pub dt: f64,
     pub overrides: Vec<String>,
@@ -123,6 +137,10 @@ pub struct SimResult {
     #[serde(rename = "final")]
     pub final_values: BTreeMap<String, serde_json::Value>,
     pub snapshots: Vec<Snapshot>,
+    /// The body's surface quads over each snapshot's points (lattice runs), for the VTK series;
+    /// not part of `result.json`.
+    #[serde(skip)]
+    pub surface: Option<Vec<SurfaceFace>>,
     pub warnings: Vec<String>,
     /// Wall-clock time of the simulation, s: the one field that differs between identical runs.
     pub wall_seconds: f64,
@@ -130,7 +148,7 @@ pub struct SimResult {
 
 impl SimResult {
     /// An empty result for `loaded` run by `model`; steppers push into it.
-    pub fn new(loaded: &LoadedDesign, model: Model, reason: String, dt: f64) -> SimResult {
+    pub fn new(loaded: &LoadedDesign, model: ModelKind, reason: String, dt: f64) -> SimResult {
         SimResult {
             design: loaded.design.name.clone(),
             model,
@@ -141,6 +159,7 @@ impl SimResult {
             series: BTreeMap::new(),
             final_values: BTreeMap::new(),
             snapshots: Vec::new(),
+            surface: None,
             warnings: Vec::new(),
             wall_seconds: 0.0,
         }
@@ -192,30 +211,186 @@ impl Progress for Silent {
     fn finish(&self) {}
 }
 
-/// Runs the design with the model its scene requires.
-pub fn simulate(loaded: &LoadedDesign, progress: &dyn Progress) -> Result<SimResult, SimError> {
-    simulate_with_field(loaded, progress, None)
-}
-
-/// [`simulate`] reusing the design's field when the caller has solved it already (`gelcad run`
-/// draws it first; a 16-strip array's set-up is ~0.4 s, not worth paying twice).
-pub fn simulate_with_field(
+/// Runs the design with the model its scene requires, driven by its program
+/// (`control::ProgramRunner`: step ends, waveforms averaged over each step, `until` events).
+/// `field` is the design's solved field when the caller has it already (`gelcad run` draws it
+/// first); otherwise it is built here, once for the run.
+pub fn simulate(
     loaded: &LoadedDesign,
+    field: Option<&DesignField>,
     progress: &dyn Progress,
-    field: Option<Rc<DesignField>>,
 ) -> Result<SimResult, SimError> {
-    let (model, reason) = choose_model(&loaded.design);
+    let design = &loaded.design;
+    let (kind, reason) = choose_model(design);
     let started = std::time::Instant::now();
-    let mut result = match model {
-        Model::Kinematic => {
-            crate::body::kinematic::simulate_with_field(loaded, reason, progress, field)?
-        }
-        Model::Lattice => {
-            crate::body::lattice::simulate_with_field(loaded, reason, progress, field)?
+    let built;
+    let field = match (&design.electrodes, field) {
+        (Electrodes::Uniform(_), _) => None,
+        (_, Some(f)) => Some(f),
+        (_, None) => {
+            built = DesignField::from_design(design)?;
+            Some(&built)
         }
     };
+    let runner = ProgramRunner::new(design)?;
+    let mut model: Box<dyn Model> = match kind {
+        ModelKind::Kinematic => Box::new(body::kinematic::Kinematic::new(loaded)?),
+        ModelKind::Lattice => Box::new(body::lattice::Lattice::new(loaded)?),
+    };
+    let dt = design.simulate.dt.unwrap_or(kind.default_dt());
+    let mut result = SimResult::new(loaded, kind, reason, dt);
+    run(
+        model.as_mut(),
+        runner,
+        &Fields::new(design, field),
+        dt,
+        design.simulate.snapshot_interval,
+        &mut result,
+        progress,
+    )?;
     result.wall_seconds = started.elapsed().as_secs_f64();
     Ok(result)
+}
+
+/// The loop: steps `model` through `runner`'s program at `dt` (shortened to land on step
+/// ends), recording every observable after every step and a snapshot every `interval` s.
+fn run(
+    model: &mut dyn Model,
+    mut runner: ProgramRunner,
+    fields: &Fields<'_>,
+    dt: f64,
+    interval: f64,
+    result: &mut SimResult,
+    progress: &dyn Progress,
+) -> Result<(), SimError> {
+    let steps = (runner.end_time() / dt - 1e-9).ceil().max(0.0) as u64;
+    progress.start(steps, model.name());
+    let mut t = 0.0;
+    let first = runner.drive(0.0, dt.min(runner.step_end()));
+    record(result, model, t, &first)?;
+    result.snapshots.push(model.snapshot(t));
+    let every = interval.max(dt);
+    let mut next_snapshot = every;
+    let mut held = Held::default();
+    while let Some(t1) = runner.next_time(t, dt) {
+        let drive = runner.drive(t, t1);
+        let excitation = held.excitation(fields, &drive)?;
+        model
+            .step(t1, t1 - t, &excitation)
+            .map_err(|e| SimError::at(t1, e))?;
+        t = t1;
+        let observed = record(result, model, t, &drive)?;
+        if t >= next_snapshot - 1e-9 * next_snapshot.max(1.0) {
+            result.snapshots.push(model.snapshot(t));
+            while next_snapshot <= t + 1e-9 * t.max(1.0) {
+                next_snapshot += every;
+            }
+        }
+        runner.advance(
+            t,
+            &|name| observed.iter().find(|(n, _)| *n == name).map(|(_, v)| *v),
+            model.name(),
+        )?;
+        progress.advance(1);
+    }
+    progress.finish();
+    if model.closing_snapshot() && result.snapshots.last().map(|s| s.time) != Some(t) {
+        result.snapshots.push(model.snapshot(t));
+    }
+    result.surface = model.surface().map(<[_]>::to_vec);
+    let closing = model.finish();
+    result.warnings = closing.warnings;
+    result.finish();
+    for (name, value) in closing.totals {
+        result.final_values.insert(name.into(), value);
+    }
+    Ok(())
+}
+
+/// Records the model's observables at `t`; a non-finite one stops the run with the model's
+/// advice on what to change.
+fn record(
+    result: &mut SimResult,
+    model: &dyn Model,
+    t: f64,
+    drive: &Drive,
+) -> Result<Vec<(&'static str, f64)>, SimError> {
+    let observed = model.observables(drive);
+    if let Some((name, v)) = observed.iter().find(|(_, v)| !v.is_finite()) {
+        return Err(SimError::Numerical {
+            time: t,
+            message: model.advice(name, *v),
+        });
+    }
+    result.push(t, &observed)?;
+    Ok(observed)
+}
+
+/// Where a run's current density comes from: the uniform field's axis, or the solved field of
+/// the design's electrodes.
+struct Fields<'a> {
+    /// Unit vector of an ideal uniform field (`electrodes.kind = "uniform"`).
+    axis: Option<[f64; 3]>,
+    solved: Option<&'a DesignField>,
+}
+
+impl<'a> Fields<'a> {
+    fn new(design: &Design, solved: Option<&'a DesignField>) -> Fields<'a> {
+        let axis = match &design.electrodes {
+            Electrodes::Uniform(u) => Some(u.axis.unit()),
+            _ => None,
+        };
+        Fields { axis, solved }
+    }
+}
+
+/// The solved field of the drive in force, rebuilt (a superposition, no refactorisation) only
+/// when the electrode potentials change.
+#[derive(Default)]
+struct Held<'a> {
+    field: Option<(Vec<Option<f64>>, Box<dyn FieldSolver + 'a>)>,
+    /// Whether the previous step was driven by `field` (not by a uniform current).
+    in_force: bool,
+}
+
+impl<'a> Held<'a> {
+    fn excitation(
+        &mut self,
+        fields: &Fields<'a>,
+        drive: &Drive,
+    ) -> Result<Excitation<'_>, SimError> {
+        let uniform = |c: Vector3<f64>| Ok(Excitation::Uniform(c));
+        match drive {
+            Drive::Off => {
+                self.in_force = false;
+                uniform(Vector3::zeros())
+            }
+            Drive::CurrentDensity(_) => {
+                self.in_force = false;
+                let axis = fields.axis.ok_or_else(|| {
+                    BodyError::Unsupported(
+                        "a current density needs electrodes.kind = \"uniform\"".into(),
+                    )
+                })?;
+                uniform(Vector3::from(drive.uniform_current(axis)))
+            }
+            Drive::Potentials(v) => {
+                let mut changed = !self.in_force;
+                if self.field.as_ref().is_none_or(|(held, _)| held != v) {
+                    let solved = fields.solved.ok_or(FieldError::EmptyLayout)?;
+                    self.field = Some((v.clone(), solved.with_potentials(v)?));
+                    changed = true;
+                }
+                self.in_force = true;
+                let solver = self
+                    .field
+                    .as_ref()
+                    .map(|(_, s)| s.as_ref())
+                    .ok_or(FieldError::EmptyLayout)?;
+                Ok(Excitation::Field { solver, changed })
+            }
+        }
+    }
 }
 
 /// Whether the scene's field is an ideal uniform one (no solver needed).

@@ -23,8 +23,6 @@ use nalgebra::{Point3, Vector3};
 
 use super::elastic::{Spring, bending_scale, c11_shares};
 use crate::chem::AdsorptionStep;
-use crate::control::program::Drive;
-use crate::design::{Design, Electrodes};
 use crate::field::FieldSolver;
 use crate::geometry::mesh::{FaceTag, Mesh};
 
@@ -98,18 +96,6 @@ impl FaceCurrents {
             }
         }
         self.valid = true;
-    }
-}
-
-/// The uniform current vector of a runner's drive in a uniform-field design, mA/mm²
-/// (`None` for electrode potentials, which need the field solver).
-pub fn uniform_current(design: &Design, drive: &Drive) -> Option<Vector3<f64>> {
-    match (drive, &design.electrodes) {
-        (Drive::Off, _) => Some(Vector3::zeros()),
-        (Drive::CurrentDensity(_), Electrodes::Uniform(u)) => {
-            Some(Vector3::from(drive.uniform_current(u.axis.unit())))
-        }
-        _ => None,
     }
 }
 
@@ -230,39 +216,4 @@ pub fn rest_strain_factor(mesh: &Mesh) -> f64 {
         })
         .sum();
     sum / mesh.cells.len() as f64
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::design::load_bytes;
-
-    #[test]
-    fn uniform_drive_follows_the_design_axis_and_sign() {
-        // Positive current density: the +axis plate is the anode, current flows toward −axis
-        // (control::program::Drive); potentials are not a uniform current.
-        let text = r#"name = "u"
-[gel]
-outline = { kind = "rectangle", length = 4.0, width = 2.0 }
-thickness = { kind = "uniform", value = 1.0 }
-placement = { on = "floor" }
-[electrodes]
-kind = "uniform"
-axis = "z"
-[[program.step]]
-current_density = 0.1
-duration = 1.0
-"#;
-        let d = match load_bytes("u.toml", text.as_bytes(), &[]) {
-            Ok(l) => l.design,
-            Err(e) => panic!("{e}"),
-        };
-        let i = uniform_current(&d, &Drive::CurrentDensity(0.1)).unwrap();
-        assert!((i - Vector3::new(0.0, 0.0, -0.1)).norm() < 1e-15);
-        assert_eq!(uniform_current(&d, &Drive::Off), Some(Vector3::zeros()));
-        assert_eq!(
-            uniform_current(&d, &Drive::Potentials(vec![Some(1.0)])),
-            None
-        );
-    }
 }

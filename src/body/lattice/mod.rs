@@ -7,16 +7,15 @@
 //! there and in docs/PERFORMANCE.md); [`world`] is the rapier world the body lives in: the
 //! floor, the design's obstacles and the electrode plates as fixed rigid bodies with colliders,
 //! and the contacts between them and the particles (f64 planes taken from rapier once per
-//! step); [`active`] turns the field into α and rest lengths. [`simulate`] runs a design and
-//! fills the result contract of `sim`.
+//! step); [`active`] turns the field into α and rest lengths; [`contact`] keeps the body's
+//! surface off itself (a barrier in the same Newton solve). [`Lattice`] is the model `sim`'s
+//! time loop steps.
 //!
 //! Fields: the ideal uniform one, or the charge simulation of `crate::field` for electrode
 //! arrays and matrices, sampled at the surface faces (`active::FaceCurrents`).
 //!
-//! [`contact`] keeps the body's surface off itself (a barrier in the same Newton solve).
-//!
-//! Not yet here (issue [lattice], next sessions): rigid objects that move (the world's bodies
-//! are fixed; a moving one would be stepped by rapier between gel steps).
+//! Not here: rigid objects that move (the world's bodies are fixed; a moving one would be
+//! stepped by rapier between gel steps).
 
 pub mod active;
 pub mod contact;
@@ -24,44 +23,17 @@ pub mod elastic;
 pub mod envelope;
 pub mod world;
 
-use std::path::{Path, PathBuf};
-use std::rc::Rc;
-
 use nalgebra::{Point3, Vector3};
 
+use super::{BodyError, Closing, Excitation, Model, Snapshot};
 use crate::chem::AdsorptionLaw;
-use crate::control::program::Drive;
-use crate::control::program::ProgramRunner;
+use crate::control::Drive;
 use crate::design::{End, Fixture, LoadedDesign, Placement};
-use crate::field::{DesignField, FieldSolver};
-use crate::geometry::mesh::{self, Mesh, MeshError};
-use crate::geometry::{Frame, GelShape, GeometryError};
-use crate::sim::{Model, Progress, SimError, SimResult, Snapshot};
+use crate::geometry::mesh::{self, Mesh};
+use crate::geometry::{Frame, GelShape};
 use active::{FaceCurrents, HeldCurrent, SolvedField, Surface};
 use elastic::Body;
 use world::World;
-
-/// Why a lattice scene cannot be set up.
-#[derive(Debug, thiserror::Error)]
-pub enum LatticeError {
-    #[error("gel geometry: {0}")]
-    Geometry(#[from] GeometryError),
-    #[error("lattice: {0}")]
-    Mesh(#[from] MeshError),
-    #[error("placement: {0}")]
-    Placement(String),
-    #[error("writing {path}: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
-}
-
-impl From<LatticeError> for SimError {
-    fn from(e: LatticeError) -> SimError {
-        SimError::Unsupported(e.to_string())
-    }
-}
 
 /// A design's body, built and placed: the mesh (gel frame), its frame and the body (world).
 pub struct Scene {
@@ -81,12 +53,12 @@ const PASCAL: f64 = 1.0e3;
 impl Scene {
     /// Builds the lattice scene of a design: mesh, placement, clamp, gravity less buoyancy,
     /// drag and contacts.
-    pub fn new(loaded: &LoadedDesign) -> Result<Scene, LatticeError> {
+    pub fn new(loaded: &LoadedDesign) -> Result<Scene, BodyError> {
         let design = &loaded.design;
         let material = &loaded.material;
         let shape = GelShape::from_gel(&design.gel)?;
         let mesh = Mesh::build(&shape, design.simulate.resolution, design.simulate.layers)?;
-        let frame = Frame::of(&design.gel.placement, &shape).map_err(LatticeError::Placement)?;
+        let frame = Frame::of(&design.gel.placement, &shape).map_err(BodyError::Placement)?;
         let pinned = pinned_nodes(&mesh, &shape, &design.gel.fixture);
         let mut body = Body::new(
             &mesh,
@@ -420,146 +392,152 @@ fn drag_coefficients(mesh: &Mesh, body: &Body, viscosity: f64) -> Vec<f64> {
 /// step at the book's currents). Stable range: docs/VALIDATION.md.
 pub const DEFAULT_DT: f64 = 0.1;
 
-/// Runs a design with the lattice model, stepped by the design's program
-/// (`control::program::ProgramRunner`: step ends, waveforms averaged over each step, `until`
-/// events on the lattice's observables).
-pub fn simulate(
-    loaded: &LoadedDesign,
-    reason: String,
-    progress: &dyn Progress,
-) -> Result<SimResult, SimError> {
-    simulate_with_field(loaded, reason, progress, None)
+/// The lattice as `sim`'s time loop runs it: the scene, the adsorption law it applies, the
+/// field at its faces, and what the run has seen (solver effort, surface strain).
+pub struct Lattice {
+    pub scene: Scene,
+    law: AdsorptionLaw,
+    integrator: crate::design::Integrator,
+    faces: FaceCurrents,
+    /// The observables after the last step (the tip angle is unwrapped from the previous one).
+    obs: Observables,
+    strain: SurfaceStrain,
+    effort: Effort,
 }
 
-/// [`simulate`] with the design's field already solved (`None`: solve it here).
-pub fn simulate_with_field(
-    loaded: &LoadedDesign,
-    reason: String,
-    progress: &dyn Progress,
-    field: Option<Rc<DesignField>>,
-) -> Result<SimResult, SimError> {
-    let design = &loaded.design;
-    let material = loaded.material;
-    // Electrode layouts get the design's field solver, factorised once; each voltage pattern
-    // is a superposition of its unit solutions (`crate::field`).
-    let field = match (&design.electrodes, field) {
-        (crate::design::Electrodes::Uniform(_), _) => None,
-        (_, Some(f)) => Some(f),
-        (_, None) => Some(Rc::new(
-            DesignField::from_design(design).map_err(|e| SimError::Field(e.to_string()))?,
-        )),
-    };
-    let mut runner =
-        ProgramRunner::new(design).map_err(|e| SimError::Unsupported(e.to_string()))?;
-    let law = AdsorptionLaw::new(material.adsorption, material.dissociation);
-    let integrator = design.simulate.integrator;
-    let mut scene = Scene::new(loaded)?;
-    let dt = design.simulate.dt.unwrap_or(DEFAULT_DT);
-    let steps = (runner.end_time() / dt - 1e-9).ceil().max(0.0) as u64;
-    let mut result = SimResult::new(loaded, Model::Lattice, reason, dt);
-    progress.start(steps, "lattice");
-    let mut t = 0.0;
-    let mut obs = scene.observables(None);
-    result.push(t, &obs.named())?;
-    let snapshot_every = design.simulate.snapshot_interval.max(dt);
-    let mut next_snapshot = 0.0;
-    push_snapshot(&mut result, &scene, t);
-    next_snapshot += snapshot_every;
-    let (mut taken, mut unconverged) = (0u64, 0u64);
-    // Unconverged steps: the first one's time and the largest correction left.
-    let (mut first_unconverged, mut lag) = (None, 0.0f64);
-    let mut faces = FaceCurrents::new(scene.mesh.faces.len(), FIELD_REFRESH_DISTANCE);
-    let mut held: Option<(Drive, Box<dyn FieldSolver + '_>)> = None;
-    let (mut iterations, mut factorizations, mut contact_rounds) = (0u64, 0u64, 0u64);
-    let mut halvings = 0u64;
-    let mut strain = SurfaceStrain::default();
-    while let Some(t1) = runner.next_time(t, dt) {
-        let h = t1 - t;
-        let drive = runner.drive(t, t1);
-        if let Some(c) = active::uniform_current(design, &drive) {
-            faces.invalidate();
-            faces.refresh(&scene.mesh, &scene.body.x, &HeldCurrent(c));
-        } else {
-            if held.as_ref().is_none_or(|(d, _)| *d != drive) {
-                let solver = pattern_field(field.as_deref(), &drive)?;
-                held = Some((drive, solver));
-                faces.invalidate();
+/// Solver effort over a run, for `final` (deterministic like the rest of it).
+#[derive(Debug, Clone, Copy, Default)]
+struct Effort {
+    taken: u64,
+    unconverged: u64,
+    /// The first unconverged step's time and the largest correction left.
+    first_unconverged: Option<f64>,
+    lag: f64,
+    iterations: u64,
+    factorizations: u64,
+    contact_rounds: u64,
+    halvings: u64,
+}
+
+impl Lattice {
+    /// The design's body at rest in its world.
+    pub fn new(loaded: &LoadedDesign) -> Result<Lattice, BodyError> {
+        let material = loaded.material;
+        let scene = Scene::new(loaded)?;
+        let obs = scene.observables(None);
+        Ok(Lattice {
+            faces: FaceCurrents::new(scene.mesh.faces.len(), FIELD_REFRESH_DISTANCE),
+            scene,
+            law: AdsorptionLaw::new(material.adsorption, material.dissociation),
+            integrator: loaded.design.simulate.integrator,
+            obs,
+            strain: SurfaceStrain::default(),
+            effort: Effort::default(),
+        })
+    }
+}
+
+impl Model for Lattice {
+    fn name(&self) -> &'static str {
+        "lattice"
+    }
+
+    fn step(&mut self, t: f64, h: f64, excitation: &Excitation<'_>) -> Result<(), BodyError> {
+        let scene = &mut self.scene;
+        match excitation {
+            Excitation::Uniform(c) => {
+                self.faces.invalidate();
+                self.faces
+                    .refresh(&scene.mesh, &scene.body.x, &HeldCurrent(*c));
             }
-            if let Some((_, solver)) = &held {
-                faces.refresh(&scene.mesh, &scene.body.x, &SolvedField(solver.as_ref()));
+            Excitation::Field { solver, changed } => {
+                if *changed {
+                    self.faces.invalidate();
+                }
+                self.faces
+                    .refresh(&scene.mesh, &scene.body.x, &SolvedField(*solver));
             }
         }
-        scene
-            .surface
-            .update(&scene.mesh, &scene.body.x, &faces, &law.step(integrator, h));
+        scene.surface.update(
+            &scene.mesh,
+            &scene.body.x,
+            &self.faces,
+            &self.law.step(self.integrator, h),
+        );
         scene.surface.apply(&mut scene.body.springs);
-        strain.observe(&scene.surface, t1);
+        self.strain.observe(&scene.surface, t);
         let stats = scene
             .body
             .step(h, &scene.world)
-            .map_err(|e| SimError::Numerical {
-                time: t1,
-                message: strain.explain(&e),
-            })?;
-        taken += 1;
+            .map_err(|e| BodyError::Numerical(self.strain.explain(&e)))?;
+        let e = &mut self.effort;
+        e.taken += 1;
         if !stats.converged {
-            unconverged += 1;
-            first_unconverged.get_or_insert(t1);
-            lag = lag.max(stats.last_correction);
+            e.unconverged += 1;
+            e.first_unconverged.get_or_insert(t);
+            e.lag = e.lag.max(stats.last_correction);
         }
-        iterations += stats.newton_iterations as u64;
-        factorizations += stats.factorizations as u64;
-        contact_rounds += stats.contact_rounds as u64;
-        halvings += stats.halvings as u64;
-        t = t1;
-        obs = scene.observables(Some(obs.tip_angle));
-        result.push(t, &obs.named())?;
-        if t + 1e-9 >= next_snapshot {
-            push_snapshot(&mut result, &scene, t);
-            next_snapshot += snapshot_every;
+        e.iterations += stats.newton_iterations as u64;
+        e.factorizations += stats.factorizations as u64;
+        e.contact_rounds += stats.contact_rounds as u64;
+        e.halvings += stats.halvings as u64;
+        self.obs = scene.observables(Some(self.obs.tip_angle));
+        Ok(())
+    }
+
+    fn observables(&self, _drive: &Drive) -> Vec<(&'static str, f64)> {
+        self.obs.named().to_vec()
+    }
+
+    fn snapshot(&self, time: f64) -> Snapshot {
+        let scene = &self.scene;
+        let mut values = std::collections::BTreeMap::new();
+        values.insert("alpha".to_string(), scene.surface.node_alpha(&scene.mesh));
+        Snapshot {
+            time,
+            points: scene.body.x.iter().map(|p| [p.x, p.y, p.z]).collect(),
+            values,
         }
-        let named = obs.named();
-        runner
-            .advance(
-                t,
-                &|name| named.iter().find(|(n, _)| *n == name).map(|(_, v)| *v),
-                "lattice",
-            )
-            .map_err(|e| SimError::Unsupported(e.to_string()))?;
-        progress.advance(1);
     }
-    progress.finish();
-    if let Some(first) = first_unconverged {
-        result
-            .warnings
-            .push(newton_warning(unconverged, taken, first, lag, &scene.body));
+
+    fn surface(&self) -> Option<&[mesh::SurfaceFace]> {
+        Some(&self.scene.mesh.faces)
     }
-    if let Some(w) = strain.warning() {
-        result.warnings.push(w);
+
+    fn closing_snapshot(&self) -> bool {
+        false
     }
-    result.finish();
-    // Solver effort, deterministic like the rest of `final` (docs/result-format.md).
-    result
-        .final_values
-        .insert("newton_iterations".into(), iterations.into());
-    result
-        .final_values
-        .insert("factorizations".into(), factorizations.into());
-    result
-        .final_values
-        .insert("field_evaluations".into(), faces.evaluations.into());
-    result
-        .final_values
-        .insert("contact_resolves".into(), contact_rounds.into());
-    result
-        .final_values
-        .insert("step_halvings".into(), halvings.into());
-    // The largest surface strain p_l·|α| of the run, warned about above SMALL_ALPHA_STRAIN: a
-    // program that holds a shape by switching (curl-m2/m3) is judged by it.
-    result
-        .final_values
-        .insert("surface_strain_peak".into(), strain.peak.into());
-    Ok(result)
+
+    fn finish(&mut self) -> Closing {
+        let e = self.effort;
+        let mut warnings = Vec::new();
+        if let Some(first) = e.first_unconverged {
+            warnings.push(newton_warning(
+                e.unconverged,
+                e.taken,
+                first,
+                e.lag,
+                &self.scene.body,
+            ));
+        }
+        if let Some(w) = self.strain.warning() {
+            warnings.push(w);
+        }
+        Closing {
+            warnings,
+            totals: vec![
+                ("newton_iterations", e.iterations.into()),
+                ("factorizations", e.factorizations.into()),
+                ("field_evaluations", self.faces.evaluations.into()),
+                ("contact_resolves", e.contact_rounds.into()),
+                ("step_halvings", e.halvings.into()),
+                // The largest surface strain p_l·|α| of the run, warned about above
+                // SMALL_ALPHA_STRAIN: a program that holds a shape by switching (curl-m2/m3)
+                // is judged by it.
+                ("surface_strain_peak", self.strain.peak.into()),
+            ],
+        }
+    }
 }
 
 /// The warning for steps where Newton stopped at its iteration limit even in the step's
@@ -641,73 +619,6 @@ impl SurfaceStrain {
 /// How far a face centre may move before the field is evaluated there again, mm (see
 /// `active::FaceCurrents`).
 pub const FIELD_REFRESH_DISTANCE: f64 = 0.1;
-
-/// The solved field of one drive of an electrode layout.
-fn pattern_field<'a>(
-    field: Option<&'a DesignField>,
-    drive: &Drive,
-) -> Result<Box<dyn FieldSolver + 'a>, SimError> {
-    let potentials = match drive {
-        Drive::Potentials(v) => v,
-        _ => {
-            return Err(SimError::Unsupported(
-                "a current density needs electrodes.kind = \"uniform\"".into(),
-            ));
-        }
-    };
-    match field {
-        Some(f @ (DesignField::Csm2d(_) | DesignField::Csm3d(_) | DesignField::Macro3d(_))) => f
-            .with_potentials(potentials)
-            .map_err(|e| SimError::Field(e.to_string())),
-        _ => Err(SimError::Unsupported(
-            "the lattice model drives electrode layouts through the charge simulation; set \
-             field.solver = \"csm2d\" or \"csm3d\" (or use electrodes.kind = \"uniform\")"
-                .into(),
-        )),
-    }
-}
-
-fn push_snapshot(result: &mut SimResult, scene: &Scene, t: f64) {
-    let alpha = scene.surface.node_alpha(&scene.mesh);
-    let mut values = std::collections::BTreeMap::new();
-    values.insert("alpha".to_string(), alpha);
-    result.snapshots.push(Snapshot {
-        time: t,
-        points: scene.body.x.iter().map(|p| [p.x, p.y, p.z]).collect(),
-        values,
-    });
-}
-
-/// `gelcad mesh DESIGN --out DIR`: writes the design's lattice, placed in the world, as
-/// `DIR/lattice.vtk` (hexahedra) and `DIR/surface.vtk` (surface quads tagged top 0, bottom 1,
-/// side 2). Returns the files written.
-pub fn write_mesh(loaded: &LoadedDesign, dir: &Path) -> Result<Vec<PathBuf>, LatticeError> {
-    let design = &loaded.design;
-    let shape = GelShape::from_gel(&design.gel)?;
-    let mesh = Mesh::build(&shape, design.simulate.resolution, design.simulate.layers)?;
-    let frame = Frame::of(&design.gel.placement, &shape).map_err(LatticeError::Placement)?;
-    let world: Vec<Point3<f64>> = mesh.nodes.iter().map(|p| frame.to_world(*p)).collect();
-    let title = format!(
-        "gelcad lattice of {} ({} particles, {} layers, spacing {:.4} x {:.4} mm)",
-        design.name,
-        mesh.nodes.len(),
-        mesh.layers,
-        mesh.spacing[0],
-        mesh.spacing[1]
-    );
-    let layer: Vec<f64> = (0..mesh.nodes.len())
-        .map(|n| (n % mesh.layers) as f64)
-        .collect();
-    let mut files = crate::output::Artifacts::new();
-    let volume = mesh::vtk_volume(&title, &world, &mesh.cells, &[("layer", &layer)]);
-    files.add("lattice.vtk", volume.into_bytes());
-    let surface = mesh::vtk_surface(&title, &world, &mesh.faces, &[], &[]);
-    files.add("surface.vtk", surface.into_bytes());
-    files.write_to(dir).map_err(|e| LatticeError::Io {
-        path: dir.display().to_string(),
-        source: std::io::Error::other(e.to_string()),
-    })
-}
 
 #[cfg(test)]
 mod tests {

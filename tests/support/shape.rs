@@ -1,3 +1,4 @@
+#![allow(dead_code)]
 //! The book's performance functions for shaping a fixed-ended strip (SPEC 6.2): scores of the
 //! final tangent-angle profile θ(s) that are large for the letters C, S, E, J and L, and the
 //! polarity symbol strings that drive the search for them.

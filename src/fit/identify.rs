@@ -20,9 +20,8 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::body::kinematic::KinematicScene;
 use crate::control::ProgramRunner;
-use crate::design::LoadedDesign;
+use crate::design::{LoadedDesign, ModelChoice};
 use crate::design::validate::MAX_DURATION;
 use crate::num::num;
 use crate::sim::{Silent, SimError, SimResult};
@@ -229,7 +228,7 @@ impl OnePoint {
     pub fn parse(s: &str) -> Result<OnePoint, FitError> {
         let example = "x@30=12.3";
         let (c, time, value) =
-            crate::sim::calibrate::split_observation(s, example).map_err(FitError::OnePoint)?;
+            super::calibrate::split_observation(s, example).map_err(FitError::OnePoint)?;
         let coordinate = match c {
             "x" | "tip_x" => Coordinate::TipX,
             "y" | "tip_y" => Coordinate::TipY,
@@ -308,10 +307,9 @@ fn simulate_with(base: &LoadedDesign, a: f64, d: f64, until: f64) -> Result<SimR
     if runner.end_time() < until {
         loaded.design.simulate.duration = Some(until);
     }
-    let scene = KinematicScene::from_design(&loaded)?;
-    let runner = ProgramRunner::new(&loaded.design)
-        .map_err(|e| FitError::Data(format!("design program: {e}")))?;
-    Ok(scene.run(&loaded, "fit".into(), runner, &Silent)?)
+    // The identification is the multi-link model's, whatever the scene would choose.
+    loaded.design.simulate.model = ModelChoice::Kinematic;
+    Ok(crate::sim::simulate(&loaded, None, &Silent)?)
 }
 
 /// Linear interpolation of `series` (sampled at `times`) at `t`.

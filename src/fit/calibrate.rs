@@ -375,7 +375,7 @@ fn run(
         set(format!("simulate.duration={:e}", target.time))?,
     ];
     let loaded = load(&overrides).map_err(CalibrationError::Input)?;
-    sim::simulate(&loaded, progress)
+    sim::simulate(&loaded, None, progress)
         .map_err(|e| CalibrationError::Run(format!("with {parameter} = {p:.4}: {e}")))
 }
 

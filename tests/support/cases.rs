@@ -1,3 +1,4 @@
+#![allow(dead_code)]
 //! The validation case the field's tests, examples and benches share (docs/VALIDATION.md):
 //! the book's 4 × 4 matrix (SPEC 4.1: 10 mm squares, 5 mm gaps, 0.2 mm plates) with its
 //! checkerboard ±10 V, the gel points of the 3-D convergence tables, and the measure those
@@ -5,9 +6,9 @@
 
 use nalgebra::{Point3, Vector3};
 
-use super::FieldSolver;
-use super::layout::{Electrode, Layout, Plate, Potential};
-use super::reference::{BoxElectrode, Class, Panel, classify, graded_axis};
+use gelcad::field::FieldSolver;
+use gelcad::field::layout::{Electrode, Layout, Plate, Potential};
+use gelcad::field::reference::{BoxElectrode, Class, Panel, classify, graded_axis};
 
 /// The 4 × 4 matrix in the plane z = `height`, E_ij by row i from north (+y) and column j
 /// from west (−x), centred on the origin (15 mm pitch).

@@ -1,0 +1,273 @@
+//! The `[field]` section checked when a design loads: the solver fits the electrodes, and the
+//! discretisation asks for no more unknowns than the dense solvers factorise. Runs after the
+//! design's value checks (`design::validate`), reporting at the keys.
+
+use super::csm3d::plate_unknowns;
+use super::layout::{Discretisation, MAX_PATCH_ORDER};
+use crate::design::validate::p;
+use crate::design::{
+    Checker, Design, Electrodes, FieldBasis, FieldCollocation, FieldSolverChoice, WorldAxis,
+};
+use crate::num::num;
+
+/// The `[field]` section's problems with `design`, into `c`.
+pub fn preflight(design: &Design, c: &mut Checker) {
+    let f = &design.field;
+    if let Some(s) = f.spacing {
+        c.positive(&["field.spacing"], s, "mm");
+        let two_d = match f.solver {
+            FieldSolverChoice::Csm2d => true,
+            FieldSolverChoice::Auto => matches!(design.electrodes, Electrodes::Array(_)),
+            _ => false,
+        };
+        // Each strip's cross-section has at least (its two shorter extents) × 2 / spacing
+        // contour points; at spacing = 1e-9 mm the solver aborted allocating them.
+        if two_d && s.is_finite() && s > 0.0 {
+            let lower: f64 = design
+                .electrodes
+                .plates()
+                .iter()
+                .map(|b| {
+                    let e = [2.0 * b.half[0], 2.0 * b.half[1], 2.0 * b.half[2]];
+                    let longest = e.iter().copied().fold(0.0, f64::max);
+                    2.0 * (e.iter().sum::<f64>() - longest) / s
+                })
+                .sum();
+            if lower > MAX_UNKNOWNS_2D as f64 {
+                c.fail(
+                    p(&["field.spacing"]),
+                    format!(
+                        "a {} mm spacing gives at least {lower:.1e} contour points on the \
+                         strips, more than the 2-D solver accepts ({MAX_UNKNOWNS_2D}); use a \
+                         larger spacing",
+                        num(s)
+                    ),
+                );
+            }
+        }
+    }
+    if let Some(s) = f.setback {
+        c.positive(&["field.setback"], s, "");
+    }
+    check_field_3d(c, design);
+    if let Some(h) = f.surface_height {
+        c.positive(&["field.surface_height"], h, "mm");
+    }
+    let uniform = matches!(design.electrodes, Electrodes::Uniform(_));
+    match f.solver {
+        FieldSolverChoice::Uniform if !uniform => c.fail(
+            p(&["field.solver"]),
+            "solver = \"uniform\" needs electrodes.kind = \"uniform\"; use \"auto\", \"csm2d\" or \"csm3d\"",
+        ),
+        FieldSolverChoice::Csm2d | FieldSolverChoice::Csm3d if uniform => c.fail(
+            p(&["field.solver"]),
+            "an ideal uniform field has no electrodes to simulate charges on; use \"auto\" or \"uniform\"",
+        ),
+        _ => {}
+    }
+}
+
+/// Largest `field.edge_levels` and `field.rim_layers` accepted: each edge level adds a ring of
+/// patches along every plate edge, and beyond 4 the unknowns outgrow any useful set-up time.
+pub const MAX_EDGE_LEVELS: u32 = 4;
+pub const MAX_RIM_LAYERS: u32 = 4;
+/// Most 3-D unknowns a design may ask for (a dense LU of 6,000 takes seconds; the default
+/// 4 × 4 matrix has 256).
+pub const MAX_UNKNOWNS_3D: usize = 6000;
+/// Most 2-D contour points (the dense matrix of 20,000 is 3.2 GB; the default 16-strip array
+/// has ~1,600).
+pub const MAX_UNKNOWNS_2D: usize = 20000;
+/// The same with least-squares collocation: five rows per unknown, so the dense 5n × n matrix
+/// and its normal equations cost what 6,000 square unknowns do at about 2,000.
+pub const MAX_UNKNOWNS_3D_LEAST_SQUARES: usize = 2000;
+
+/// `[field]` 3-D discretisation: bounded counts, a patch no larger than the plates, and a
+/// total number of unknowns the dense solver can factorise.
+fn check_field_3d(c: &mut Checker, design: &Design) {
+    let f = &design.field;
+    if let Some(n) = f.edge_levels {
+        c.count(&["field.edge_levels"], n, 0, MAX_EDGE_LEVELS, "edge_levels");
+    }
+    if let Some(n) = f.rim_layers {
+        c.count(&["field.rim_layers"], n, 0, MAX_RIM_LAYERS, "rim_layers");
+    }
+    if let Some(v) = f.corner_cutoff {
+        c.within(&["field.corner_cutoff"], v, 0.0, 10.0, "plate thicknesses");
+    }
+    if let Some(v) = f.rim_corner_reach {
+        c.within(&["field.rim_corner_reach"], v, 0.01, 10.0, "plate sides");
+    }
+    if let Some(n) = f.patch_order {
+        c.count(
+            &["field.patch_order"],
+            n,
+            0,
+            MAX_PATCH_ORDER,
+            "patch_order",
+        );
+    }
+    // The solver's own bounds (`Discretisation::validate`), named at the key.
+    if let Some(n) = f.cylinder_points {
+        c.count(&["field.cylinder_points"], n, 8, 512, "cylinder_points");
+    }
+    if let Some(v) = f.cylinder_setback {
+        c.within(&["field.cylinder_setback"], v, 0.05, 3.0, "cell widths");
+    }
+    if let Some(n) = f.cylinder_levels {
+        c.count(&["field.cylinder_levels"], n, 0, 5, "cylinder_levels");
+    }
+    let plates = design.electrodes.plates();
+    let sides: Vec<[f64; 2]> = plates
+        .iter()
+        .map(|b| {
+            let n = match b.normal {
+                WorldAxis::X => 0,
+                WorldAxis::Y => 1,
+                WorldAxis::Z => 2,
+            };
+            let o: Vec<usize> = (0..3).filter(|&k| k != n).collect();
+            [2.0 * b.half[o[0]], 2.0 * b.half[o[1]]]
+        })
+        .collect();
+    if let Some(s) = f.patch_size {
+        c.positive(&["field.patch_size"], s, "mm");
+        let largest = sides.iter().flatten().copied().fold(0.0, f64::max);
+        if s.is_finite() && s > 0.0 && largest > 0.0 && s > largest {
+            c.fail(
+                p(&["field.patch_size"]),
+                format!(
+                    "a {} mm patch is larger than every electrode plate (largest side \
+                     {largest} mm); give at most {largest} mm",
+                    num(s)
+                ),
+            );
+            return;
+        }
+    }
+    if f.patch_order.is_some_and(|n| n > 0) && f.basis == Some(FieldBasis::Points) {
+        c.fail(
+            p(&["field.patch_order"]),
+            "patch_order modulates the patches' charge shape and needs a patch basis; \
+             `basis = \"points\"` has none (use `patch_order = 0` or another basis)",
+        );
+        return;
+    }
+    let least_squares = f.collocation == Some(FieldCollocation::LeastSquares);
+    if least_squares && f.basis == Some(FieldBasis::Points) {
+        c.fail(
+            p(&["field.collocation"]),
+            "least-squares collocation fits the patches' charge and needs a patch basis; \
+             `basis = \"points\"` has none (use `collocation = \"square\"` or another basis)",
+        );
+        return;
+    }
+    if f.basis == Some(FieldBasis::Macro) {
+        if design.electrodes.has_cylinder() {
+            c.fail(
+                p(&["field.basis"]),
+                "the macro basis is built from isolated plates and takes plates only; this \
+                 design has a cylinder electrode (use `basis = \"edge-wrap\"`, the patches)",
+            );
+            return;
+        }
+        if let Some(key) = f.patch_option() {
+            c.fail(
+                p(&["field", key]),
+                format!(
+                    "{key} shapes the 3-D patches, and `basis = \"macro\"` has none (its \
+                     plates are meshed once, isolated); remove {key} or choose a patch basis"
+                ),
+            );
+            return;
+        }
+    }
+    let three_d = match f.solver {
+        FieldSolverChoice::Csm3d => true,
+        FieldSolverChoice::Auto => !matches!(
+            design.electrodes,
+            Electrodes::Uniform(_) | Electrodes::Array(_)
+        ),
+        _ => false,
+    };
+    let ok = f.patch_size.is_none_or(|s| s.is_finite() && s > 0.0)
+        && f.edge_levels.is_none_or(|n| n <= MAX_EDGE_LEVELS)
+        && f.rim_layers.is_none_or(|n| n <= MAX_RIM_LAYERS)
+        && f.patch_order
+            .is_none_or(|n| n <= MAX_PATCH_ORDER);
+    let asked = (f.patch_size, f.edge_levels, f.rim_layers, f.patch_order);
+    if !three_d || !ok || (asked == (None, None, None, None) && !least_squares) {
+        return;
+    }
+    let mut disc = Discretisation::default();
+    disc.patch_size = f.patch_size.unwrap_or(disc.patch_size);
+    disc.edge_levels = f.edge_levels.unwrap_or(disc.edge_levels);
+    disc.rim_layers = f.rim_layers.unwrap_or(disc.rim_layers);
+    disc.patch_order = f.patch_order.unwrap_or(disc.patch_order);
+    let (max, how) = if least_squares {
+        (
+            MAX_UNKNOWNS_3D_LEAST_SQUARES,
+            " with least-squares collocation",
+        )
+    } else {
+        (MAX_UNKNOWNS_3D, "")
+    };
+    // The mesh alone fits: the order is what asks too much.
+    let mesh_fits = || {
+        let order0 = Discretisation {
+            patch_order: 0,
+            ..disc
+        };
+        sides
+            .iter()
+            .map(|&[a, b]| plate_unknowns(a, b, &order0))
+            .sum::<usize>()
+            <= max
+    };
+    // Counting the unknowns lists every patch cut: at patch_size = 1e-9 mm that list alone
+    // exhausted the memory of `gelcad check`. Each side has at least side / patch_size
+    // patches (and two), so refuse far beyond the limit on that bound before counting (near
+    // the limit the exact count below says more).
+    let at_least = |side: f64| (side / disc.patch_size).ceil().max(2.0);
+    let lower: f64 = sides.iter().map(|&[a, b]| at_least(a) * at_least(b)).sum();
+    if lower > 100.0 * max as f64 {
+        c.fail(
+            p(&["field.patch_size"]),
+            format!(
+                "{} mm patches give at least {lower:.1e} unknowns on these plates, more than \
+                 the 3-D solver accepts{how} ({max}); use larger patches",
+                num(disc.patch_size)
+            ),
+        );
+        return;
+    }
+    let unknowns: usize = sides
+        .iter()
+        .map(|&[a, b]| plate_unknowns(a, b, &disc))
+        .sum();
+    if unknowns > max {
+        let key = if disc.patch_order > 0 && mesh_fits() {
+            "field.patch_order"
+        } else if f.patch_size.is_some() {
+            "field.patch_size"
+        } else if f.edge_levels.is_some() {
+            "field.edge_levels"
+        } else if f.rim_layers.is_some() {
+            "field.rim_layers"
+        } else {
+            "field.collocation"
+        };
+        c.fail(
+            p(&[key]),
+            format!(
+                "patch_size {} mm, edge_levels {}, rim_layers {}, patch_order {} give \
+                 {unknowns} unknowns on these plates, more than the 3-D solver accepts{how} \
+                 ({max}); use larger patches, fewer levels or a lower order",
+                num(disc.patch_size),
+                disc.edge_levels,
+                disc.rim_layers,
+                disc.patch_order
+            ),
+        );
+    }
+}
+
