@@ -778,7 +778,7 @@ fn field_failure(source: &str, e: gelcad::field::FieldError) -> Failure {
     use gelcad::field::FieldError as F;
     let msg = format!("error: {source}: {e}");
     match e {
-        F::Singular(_) | F::Plot(_) | F::Io(_) => Failure::Run(msg),
+        F::Singular(_) => Failure::Run(msg),
         _ => Failure::Input(msg),
     }
 }
@@ -823,7 +823,6 @@ fn cmd_field(
     set: &SetArgs,
     quiet: bool,
 ) -> CmdResult {
-    use gelcad::field::{design as fd, plot};
     let loaded = load(Some(path), set)?;
     if out.is_none() && probe.is_none() {
         return Err(Failure::Input(
@@ -844,8 +843,8 @@ fn cmd_field(
         )));
     }
     let index = step - 1;
-    let field =
-        fd::DesignField::from_design(design).map_err(|e| field_failure(&loaded.source, e))?;
+    let field = gelcad::field::DesignField::from_design(design)
+        .map_err(|e| field_failure(&loaded.source, e))?;
     let solver = field
         .step(design, index)
         .map_err(|e| field_failure(&loaded.source, e))?;
@@ -864,19 +863,15 @@ fn cmd_field(
         print!("{csv}");
     }
     if let Some(dir) = out {
-        let plane = fd::default_plane(design);
-        let grid = plot::sample_grid(solver.as_ref(), &plane)
-            .map_err(|e| field_failure(&loaded.source, e))?;
-        let figure = fd::figure_for_step(design, &field, index, &plane)
-            .map_err(|e| field_failure(&loaded.source, e))?;
-        let png =
-            plot::render_png_bytes(&grid, &figure).map_err(|e| field_failure(&loaded.source, e))?;
+        let (png, csv) = gelcad::report::field::step_figure(design, &field, index).map_err(
+            |e| match e {
+                gelcad::report::ReportError::Field(e) => field_failure(&loaded.source, e),
+                e => Failure::Run(format!("error: {}: {e}", loaded.source)),
+            },
+        )?;
         let mut files = Artifacts::new();
         files.add(format!("field-step{step}.png"), png);
-        files.add(
-            format!("field-step{step}.csv"),
-            plot::grid_csv(&grid).into_bytes(),
-        );
+        files.add(format!("field-step{step}.csv"), csv.into_bytes());
         if !quiet {
             eprintln!("{}: step {step}, {} solver", design.name, field.name());
         }

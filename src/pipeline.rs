@@ -180,7 +180,6 @@ const MAX_FIELD_FIGURES: usize = 8;
 /// grid as CSV); an ideal uniform field needs no figure.
 /// Returns the solved field too, for the simulation to reuse.
 fn field_stage(loaded: &LoadedDesign, artifacts: &mut Artifacts) -> (Stage, Option<DesignField>) {
-    use crate::field::{design as fd, plot};
     let design = &loaded.design;
     if crate::sim::is_uniform(design) {
         let stage = Stage {
@@ -191,32 +190,23 @@ fn field_stage(loaded: &LoadedDesign, artifacts: &mut Artifacts) -> (Stage, Opti
         };
         return (stage, None);
     }
-    let failed = |e: crate::field::FieldError| Stage {
+    let failed = |detail: String| Stage {
         name: "field",
         status: StageStatus::Failed,
-        detail: e.to_string(),
+        detail,
     };
-    let field = match fd::DesignField::from_design(design) {
+    let field = match DesignField::from_design(design) {
         Ok(f) => f,
-        Err(e) => return (failed(e), None),
+        Err(e) => return (failed(e.to_string()), None),
     };
-    let plane = fd::default_plane(design);
     let steps = design.program.step.len().min(MAX_FIELD_FIGURES);
     for index in 0..steps {
-        let drawn = field.step(design, index).and_then(|solver| {
-            let grid = plot::sample_grid(solver.as_ref(), &plane)?;
-            let figure = fd::figure_for_step(design, &field, index, &plane)?;
-            Ok((
-                plot::render_png_bytes(&grid, &figure)?,
-                plot::grid_csv(&grid),
-            ))
-        });
-        match drawn {
+        match report::field::step_figure(design, &field, index) {
             Ok((png, csv)) => {
                 artifacts.add(format!("field-step{}.png", index + 1), png);
                 artifacts.add(format!("field-step{}.csv", index + 1), csv.into_bytes());
             }
-            Err(e) => return (failed(e), Some(field)),
+            Err(e) => return (failed(e.to_string()), Some(field)),
         }
     }
     let more = design.program.step.len() - steps;

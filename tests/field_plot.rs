@@ -1,7 +1,7 @@
 //! The field figure and grid CSV: deterministic bytes, the documented header, no NaN even
 //! where the plane cuts an electrode.
 
-use gelcad::field::plot::*;
+use gelcad::report::field::*;
 use gelcad::field::*;
 use nalgebra::{Point3, Vector3};
 
@@ -52,20 +52,15 @@ fn figure_and_csv_are_deterministic_and_finite() {
     assert_eq!(csv.lines().count(), 1 + 81 * 45);
     assert!(!csv.to_lowercase().contains("nan") && !csv.contains("inf"));
 
-    let dir = tempfile::tempdir().unwrap();
     let figure = Figure {
         title: "test".into(),
         electrodes: plot_electrodes(&layout, &pattern),
         gel_outline: Some(vec![(-8.0, 0.0), (8.0, 0.0), (8.0, 1.0), (-8.0, 1.0)]),
     };
-    let (a, b) = (dir.path().join("a.png"), dir.path().join("b.png"));
-    render_png(&grid, &figure, &a).unwrap();
-    render_png(&grid, &figure, &b).unwrap();
-    let (ba, bb) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    let ba = render_png_bytes(&grid, &figure).unwrap();
+    let bb = render_png_bytes(&grid, &figure).unwrap();
     assert!(ba.starts_with(b"\x89PNG"), "not a PNG");
     assert_eq!(ba, bb, "same input must give the same bytes");
-    // Only the two figures remain: the temporary files were renamed away.
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
 }
 
 #[test]
@@ -84,12 +79,15 @@ fn bad_plane_is_rejected() {
         v_label: String::new(),
     };
     let err = sample_grid(&u, &plane).unwrap_err();
-    assert_eq!(err.to_string(), "plot: plane axes must be orthonormal");
+    assert_eq!(
+        err.to_string(),
+        "drawing the field figure: plane axes must be orthonormal"
+    );
 }
 
-/// Pixels of exactly `rgb` in a PNG file.
-fn count_rgb(path: &std::path::Path, rgb: [u8; 3]) -> usize {
-    let img = image::open(path).unwrap().to_rgb8();
+/// Pixels of exactly `rgb` in a PNG.
+fn count_rgb(png: &[u8], rgb: [u8; 3]) -> usize {
+    let img = image::load_from_memory(png).unwrap().to_rgb8();
     img.pixels().filter(|p| p.0 == rgb).count()
 }
 
@@ -102,12 +100,11 @@ fn the_anemone_rod_is_drawn_where_the_plane_cuts_it_in_its_polarity() {
     let loaded = gelcad::pipeline::load_file(&path, &[]).unwrap();
     let design = &loaded.design;
     let field = DesignField::from_design(design).unwrap();
-    let mut plane = gelcad::field::design::default_plane(design);
+    let mut plane = default_plane(design);
     (plane.nu, plane.nv) = (97, 41);
     let solver = field.step(design, 0).unwrap();
     let grid = sample_grid(solver.as_ref(), &plane).unwrap();
     let layout = field.layout().unwrap();
-    let dir = tempfile::tempdir().unwrap();
     let mut reds = Vec::new();
     let mut blues = Vec::new();
     for (volts, y) in [(4.0, 0.0), (-4.0, 0.0), (4.0, 3.0)] {
@@ -121,10 +118,9 @@ fn the_anemone_rod_is_drawn_where_the_plane_cuts_it_in_its_polarity() {
         };
         let mut g = grid.clone();
         g.plane = p;
-        let file = dir.path().join(format!("rod-{volts}-{y}.png"));
-        render_png(&g, &figure, &file).unwrap();
-        reds.push(count_rgb(&file, [220, 20, 20]));
-        blues.push(count_rgb(&file, [20, 60, 220]));
+        let png = render_png_bytes(&g, &figure).unwrap();
+        reds.push(count_rgb(&png, [220, 20, 20]));
+        blues.push(count_rgb(&png, [20, 60, 220]));
     }
     eprintln!("red {reds:?} blue {blues:?}");
     assert!(

@@ -36,8 +36,4 @@ pub enum FieldError {
     BadUniform(String),
     #[error("{0}")]
     Design(String),
-    #[error("plot: {0}")]
-    Plot(String),
-    #[error("cannot write {0}")]
-    Io(String),
 }

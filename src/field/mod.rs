@@ -23,7 +23,6 @@ pub mod images;
 pub mod layout;
 pub mod macro_basis;
 mod preflight;
-pub mod plot;
 pub mod reference;
 pub mod uniform;
 

@@ -2,6 +2,7 @@
 //!
 //! Everything here returns bytes; `output::Artifacts` decides when they reach the disk.
 
+pub mod field;
 mod plot;
 mod vtk;
 
@@ -25,6 +26,9 @@ pub enum ReportError {
     /// The design's body could not be built for its mesh files.
     #[error(transparent)]
     Body(#[from] BodyError),
+    /// The field could not be evaluated for a figure.
+    #[error(transparent)]
+    Field(#[from] crate::field::FieldError),
 }
 
 /// A simulation's files, as `outputs` asks: result.json always; series.csv, snapshots.csv and

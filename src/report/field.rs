@@ -1,16 +1,18 @@
 //! Figures of a field on a plane, like the book's: a potential colour map with labelled
 //! contours, current-density arrows, electrodes in their polarity colours and the gel outline;
-//! and the sampled grid as CSV. Both files are written atomically and byte-for-byte
-//! deterministic.
+//! and the sampled grid as CSV, both byte-for-byte deterministic. [`step_figure`] draws a
+//! design's program step as `gelcad run` and `gelcad field` write it.
 
 use std::fmt::Write as _;
-use std::path::Path;
 
 use nalgebra::{Point3, Vector3};
 use plotters::prelude::*;
 
-use super::layout::{Cylinder, Layout, Plate, Potential, Shape};
-use super::{FieldError, FieldSolver};
+use super::ReportError;
+use super::plot::{encode_png, register_font};
+use crate::design::{Design, Electrodes};
+use crate::field::layout::{Cylinder, Layout, Plate, Potential, Shape};
+use crate::field::{DesignField, FieldError, FieldSolver, pattern_from_step};
 
 /// A rectangle of a plane, sampled on a grid: `origin + s·u + t·v`.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,8 +38,13 @@ impl PlotPlane {
         self.origin + self.u * s + self.v * t
     }
 
-    fn validate(&self) -> Result<(), FieldError> {
-        let bad = |m: &str| Err(FieldError::Plot(m.to_string()));
+    fn validate(&self) -> Result<(), ReportError> {
+        let bad = |m: &str| {
+            Err(ReportError::Plot {
+                what: "the field figure",
+                message: m.to_string(),
+            })
+        };
         let fin = |x: f64| x.is_finite();
         if self.nu < 2 || self.nv < 2 || self.nu * self.nv > 4_000_000 {
             return bad("grid must have 2..2000 points per side");
@@ -86,7 +93,7 @@ impl Grid {
 }
 
 /// Samples `solver` on the plane.
-pub fn sample_grid(solver: &dyn FieldSolver, plane: &PlotPlane) -> Result<Grid, FieldError> {
+pub fn sample_grid(solver: &dyn FieldSolver, plane: &PlotPlane) -> Result<Grid, ReportError> {
     plane.validate()?;
     let mut points = Vec::with_capacity(plane.nu * plane.nv);
     for j in 0..plane.nv {
@@ -99,7 +106,7 @@ pub fn sample_grid(solver: &dyn FieldSolver, plane: &PlotPlane) -> Result<Grid, 
             let (sample, inside) = match solver.try_sample(&p) {
                 Ok(x) => (x, false),
                 Err(FieldError::PointInsideElectrode { .. }) => (solver.fallback(&p), true),
-                Err(e) => return Err(e),
+                Err(e) => return Err(e.into()),
             };
             points.push(GridPoint {
                 s,
@@ -173,8 +180,6 @@ pub struct Figure {
     /// The gel's outline in plane coordinates (s, t), mm.
     pub gel_outline: Option<Vec<(f64, f64)>>,
 }
-
-use crate::report::register_font;
 
 /// Diverging blue–white–red for x in [−1, 1].
 fn diverging(x: f64) -> RGBColor {
@@ -338,31 +343,187 @@ fn plate_section(plate: &Plate, plane: &PlotPlane) -> Vec<(f64, f64)> {
     pts
 }
 
-fn plot_err<E: std::fmt::Debug>(e: E) -> FieldError {
-    FieldError::Plot(format!("{e:?}"))
+/// Program step `index` (0-based) of `design` in its solved `field`, drawn on the design's
+/// plane: the PNG figure and the grid's CSV.
+pub fn step_figure(
+    design: &Design,
+    field: &DesignField,
+    index: usize,
+) -> Result<(Vec<u8>, String), ReportError> {
+    let solver = field.step(design, index)?;
+    let plane = default_plane(design);
+    let grid = sample_grid(solver.as_ref(), &plane)?;
+    let figure = figure_for_step(design, field, index, &plane)?;
+    Ok((render_png_bytes(&grid, &figure)?, grid_csv(&grid)))
 }
 
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FieldError> {
-    crate::output::write_atomic(path, bytes).map_err(|e| FieldError::Io(e.to_string()))
+/// The figure's plane for a design, as the book draws it: a vertical x–z section through the
+/// electrodes and the gel for arrays and matrices (at the gel's y, snapped to the nearest
+/// electrode row), the plane spanned by the field axis and the plates' first in-plane axis for
+/// pairs and uniform fields.
+pub fn default_plane(design: &Design) -> PlotPlane {
+    let gel = gel_bounds(design);
+    let plates = design.electrodes.plates();
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for b in &plates {
+        for k in 0..3 {
+            lo[k] = lo[k].min(b.min()[k]);
+            hi[k] = hi[k].max(b.max()[k]);
+        }
+    }
+    if let Some((gl, gh)) = gel {
+        for k in 0..3 {
+            lo[k] = lo[k].min(gl[k]);
+            hi[k] = hi[k].max(gh[k]);
+        }
+    }
+    let (u, v, iu, iv, origin_k, origin) = match &design.electrodes {
+        Electrodes::Uniform(un) => {
+            let a = Vector3::from(un.axis.unit());
+            let half = un.gap.unwrap_or(30.0) / 2.0;
+            let ia = a.iamax();
+            let iu = if ia == 0 { 1 } else { 0 };
+            lo[ia] = lo[ia].min(-half);
+            hi[ia] = hi[ia].max(half);
+            lo[iu] = lo[iu].min(-half);
+            hi[iu] = hi[iu].max(half);
+            let mut u = Vector3::zeros();
+            u[iu] = 1.0;
+            let third = 3 - ia - iu;
+            (
+                u,
+                a,
+                iu,
+                ia,
+                third,
+                gel.map(|(l, h)| 0.5 * (l[third] + h[third])).unwrap_or(0.0),
+            )
+        }
+        Electrodes::Parallel(p) => {
+            let a = Vector3::from(p.axis.unit());
+            let ia = a.iamax();
+            let iu = (0..3).find(|&k| k != ia).unwrap_or(0);
+            let mut u = Vector3::zeros();
+            u[iu] = 1.0;
+            let third = 3 - ia - iu;
+            (
+                u,
+                a,
+                iu,
+                ia,
+                third,
+                gel.map(|(l, h)| 0.5 * (l[third] + h[third]))
+                    .unwrap_or(p.center[third]),
+            )
+        }
+        _ => {
+            let want = gel.map(|(l, h)| 0.5 * (l[1] + h[1])).unwrap_or(0.0);
+            let y = plates
+                .iter()
+                .map(|b| b.center[1])
+                .min_by(|a, b| (a - want).abs().total_cmp(&(b - want).abs()))
+                .unwrap_or(want);
+            (Vector3::x(), Vector3::z(), 0, 2, 1, y)
+        }
+    };
+    // The floor (z = 0) belongs in a vertical section: the gel lies on it.
+    if iv == 2 {
+        lo[2] = lo[2].min(0.0);
+    }
+    let pad_u = 0.15 * (hi[iu] - lo[iu]).max(10.0);
+    let pad_v = 0.12 * (hi[iv] - lo[iv]).max(10.0);
+    let (mut u0, mut u1) = (lo[iu] - pad_u, hi[iu] + pad_u);
+    // A long array would dwarf a 16 mm gel: frame the gel with what acts on it, about the
+    // electrodes' height to either side.
+    if let Some((gl, gh)) = gel
+        && iv == 2
+    {
+        let reach = (1.5 * (hi[2] - lo[2].max(0.0))).max(15.0);
+        u0 = u0.max(gl[iu] - reach);
+        u1 = u1.min(gh[iu] + reach);
+    }
+    let (v0, v1) = (
+        if iv == 2 {
+            lo[2].max(0.0) - 0.5
+        } else {
+            lo[iv] - pad_v
+        },
+        hi[iv] + pad_v,
+    );
+    let mut o = Point3::origin();
+    o[origin_k] = origin;
+    let names = ["x (mm)", "y (mm)", "z (mm)"];
+    let nu = 241;
+    let nv = (((v1 - v0) / (u1 - u0) * 240.0).round() as usize).clamp(60, 400) + 1;
+    PlotPlane {
+        origin: o,
+        u,
+        v,
+        u_range: (u0, u1),
+        v_range: (v0, v1),
+        nu,
+        nv,
+        u_label: names[iu].into(),
+        v_label: names[iv].into(),
+    }
 }
 
-/// Writes the grid's CSV to `path` atomically.
-pub fn write_csv(grid: &Grid, path: &Path) -> Result<(), FieldError> {
-    write_atomic(path, grid_csv(grid).as_bytes())
+/// The gel's world bounding box, when its geometry resolves.
+fn gel_bounds(design: &Design) -> Option<([f64; 3], [f64; 3])> {
+    let shape = crate::geometry::GelShape::from_gel(&design.gel).ok()?;
+    let frame = crate::geometry::Frame::of(&design.gel.placement, &shape).ok()?;
+    Some(frame.world_bounds(&shape))
 }
 
-/// Renders the figure to a PNG at `path` (atomically).
-pub fn render_png(grid: &Grid, figure: &Figure, path: &Path) -> Result<(), FieldError> {
-    write_atomic(path, &render_png_bytes(grid, figure)?)
+/// Title, electrodes in their step's polarity and the gel's bounding box cut by the plane.
+pub fn figure_for_step(
+    design: &Design,
+    field: &DesignField,
+    index: usize,
+    plane: &PlotPlane,
+) -> Result<Figure, FieldError> {
+    let electrodes = match field.layout() {
+        Some(layout) => plot_electrodes(layout, &pattern_from_step(design, index)?),
+        None => Vec::new(),
+    };
+    let gel_outline = gel_bounds(design).map(|(lo, hi)| {
+        let iu = plane.u.iamax();
+        let iv = plane.v.iamax();
+        let (ou, ov) = (plane.origin[iu], plane.origin[iv]);
+        vec![
+            (lo[iu] - ou, lo[iv] - ov),
+            (hi[iu] - ou, lo[iv] - ov),
+            (hi[iu] - ou, hi[iv] - ov),
+            (lo[iu] - ou, hi[iv] - ov),
+        ]
+    });
+    Ok(Figure {
+        title: format!(
+            "{} — step {} — {} field: φ (V) and current density",
+            design.name,
+            index + 1,
+            field.name()
+        ),
+        electrodes,
+        gel_outline,
+    })
 }
 
-/// Renders the figure to PNG bytes (for [`crate::output::Artifacts`]), in memory.
-pub fn render_png_bytes(grid: &Grid, figure: &Figure) -> Result<Vec<u8>, FieldError> {
+fn plot_err<E: std::fmt::Debug>(e: E) -> ReportError {
+    ReportError::Plot {
+        what: "the field figure",
+        message: format!("{e:?}"),
+    }
+}
+
+/// Renders the figure to PNG bytes, in memory.
+pub fn render_png_bytes(grid: &Grid, figure: &Figure) -> Result<Vec<u8>, ReportError> {
     register_font();
     let (w, h) = figure_size(grid);
     let mut buf = vec![255u8; (w * h * 3) as usize];
     draw(grid, figure, &mut buf, (w, h))?;
-    crate::report::encode_png(&buf, w, h).map_err(FieldError::Io)
+    encode_png(&buf, w, h).map_err(plot_err)
 }
 
 /// Pixel size of the figure: equal scales on both axes, as in a physics figure.
@@ -378,7 +539,7 @@ fn draw(
     figure: &Figure,
     buf: &mut [u8],
     (w, h): (u32, u32),
-) -> Result<(), FieldError> {
+) -> Result<(), ReportError> {
     let plane = &grid.plane;
     let (u0, u1) = plane.u_range;
     let (v0, v1) = plane.v_range;
