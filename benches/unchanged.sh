@@ -16,9 +16,12 @@ cd "$root"
 rev=$(git rev-parse --short "$1")
 shift
 base="$root/target/unchanged/$rev"
-if [ -n "${GELCAD_BASE_BIN:-}" ]; then
-    base_bin=$GELCAD_BASE_BIN
-else
+# REV's binary, built on first use only (its outputs, once written, are kept).
+base_bin() {
+    if [ -n "${GELCAD_BASE_BIN:-}" ]; then
+        echo "$GELCAD_BASE_BIN"
+        return
+    fi
     if [ ! -x "$base/bin/gelcad" ]; then
         rm -rf "$base/src"
         git worktree add --detach -f "$base/src" "$rev" >/dev/null
@@ -27,8 +30,8 @@ else
         cp "$base/target/release/gelcad" "$base/bin/gelcad"
         git worktree remove --force "$base/src"
     fi
-    base_bin="$base/bin/gelcad"
-fi
+    echo "$base/bin/gelcad"
+}
 cargo build --release --quiet
 new_bin="$root/target/release/gelcad"
 if [ $# -eq 0 ]; then
@@ -48,7 +51,7 @@ differ=0
 for name in "$@"; do
     if [ ! -d "$old_out/$name" ]; then
         code=0
-        "$base_bin" run --quiet "designs/$name.toml" --out "$old_out/$name" \
+        "$(base_bin)" run --quiet "designs/$name.toml" --out "$old_out/$name" \
             >/dev/null 2>"$old_out/$name.err" || code=$?
         echo "$code" >"$old_out/$name.code"
         mkdir -p "$old_out/$name"

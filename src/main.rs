@@ -689,20 +689,18 @@ fn cmd_calibrate(
     let target =
         Target::parse(observe).map_err(|e| Failure::Input(format!("error: --observe {e}")))?;
     let base = overrides(set)?;
-    let load = |extra: &[design::Override]| -> Result<LoadedDesign, String> {
+    let load = |extra: &[design::Override]| -> Result<LoadedDesign, design::DesignError> {
         let all: Vec<design::Override> = base.iter().chain(extra).cloned().collect();
-        pipeline::load_file(path, &all).map_err(|e| e.to_string())
+        pipeline::load_file(path, &all)
     };
-    load(&[]).map_err(Failure::Input)?;
+    load(&[]).map_err(|e| Failure::Input(e.to_string()))?;
     writable(out)?;
     let bar = progress(quiet);
     let c = calibrate::calibrate(&load, param, &target, bar.as_ref()).map_err(|e| match e {
-        // Design errors from a trial's overrides come rendered, `error: ` and all.
-        CalibrationError::Input(m) if m.starts_with("error: ") => Failure::Input(m),
+        // Design errors render with their `error: ` and location.
+        CalibrationError::Design(e) => Failure::Input(e.to_string()),
         CalibrationError::Input(m) => Failure::Input(format!("error: {m}")),
-        CalibrationError::Run(m) | CalibrationError::OutOfReach(m) => {
-            Failure::Run(format!("error: gelcad calibrate {}: {m}", path.display()))
-        }
+        e => Failure::Run(format!("error: gelcad calibrate {}: {e}", path.display())),
     })?;
     if !quiet {
         eprintln!(

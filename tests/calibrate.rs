@@ -8,7 +8,7 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-use gelcad::design::{LoadedDesign, Override};
+use gelcad::design::{DesignError, LoadedDesign, Override};
 use gelcad::fit::calibrate::{Target, calibrate};
 use gelcad::sim::{Silent, simulate};
 
@@ -16,8 +16,8 @@ fn repo() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn tip_swing(extra: &[Override]) -> Result<LoadedDesign, String> {
-    gelcad::pipeline::load_file(&repo().join("designs/tip-swing.toml"), extra).map_err(|e| e.to_string())
+fn tip_swing(extra: &[Override]) -> Result<LoadedDesign, DesignError> {
+    gelcad::pipeline::load_file(&repo().join("designs/tip-swing.toml"), extra)
 }
 
 fn gelcad(args: &[&str]) -> Output {
@@ -110,11 +110,12 @@ fn bad_parameter_or_observation_is_an_input_error() {
             "at most 2600000 s",
         ),
         ("gel.outline.kind", "tip_y@20=3", "positive number"),
-        // The map leaves the valid range of ν: a design error, prefixed once.
+        // The swelling moves no observable, so the map walks out of its valid range: a
+        // design error, prefixed once.
         (
-            "material.poisson_ratio",
+            "material.swelling",
             "tip_y@20=3",
-            "must be in (-1, 0.5]",
+            "swelling factor must be between 0.1 and 10",
         ),
         ("solution.conductivity", "tip_y=3", "missing `@`"),
         (

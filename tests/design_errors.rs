@@ -419,21 +419,15 @@ fn star_with_outer_radius_inside_inner() {
     );
 }
 
+/// No model reads Poisson's ratio (the lattice fixes ν = 1/4), so it is not a design key.
 #[test]
-fn poisson_ratio_out_of_range() {
+fn poisson_ratio_is_not_a_key() {
     let msg = error(&replaced(
         BASE,
         "preset = \"pamps\"",
-        "preset = \"pamps\"\npoisson_ratio = 0.7",
+        "preset = \"pamps\"\npoisson_ratio = 0.3",
     ));
-    assert_has(
-        &msg,
-        &[
-            "bad.toml:5:17",
-            "`material.poisson_ratio`",
-            "must be in (-1, 0.5]",
-        ],
-    );
+    assert_has(&msg, &["bad.toml:6:1", "unknown key", "poisson_ratio"]);
 }
 
 #[test]
@@ -1055,7 +1049,6 @@ fn extreme_numbers_are_printed_readably() {
             &["1e300 mm is outside any tank"],
         ),
         ("material.adsorption=1e300", &["got 1e300"]),
-        ("material.poisson_ratio=-1e300", &["got -1e300"]),
         ("material.dissociation=1e300", &["got 1e300"]),
         ("material.curvature_normalisation=-1e300", &["got -1e300"]),
         ("material.swelling=-1e300", &["got -1e300"]),

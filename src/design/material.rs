@@ -1,6 +1,7 @@
 //! Gel materials: the book's presets and the resolution of a design's overrides against them.
 //!
-//! PAMPS values are SPEC 2.4 (table 3.1 averages) and 3.4 (E, ν). The copolymer
+//! PAMPS values are SPEC 2.4 (table 3.1 averages) and 3.4 (E). Poisson's ratio is not a
+//! material value: the lattice's springs fix ν = 1/4 (SPEC 3.2). The copolymer
 //! (AMPS:SA:AA = 20:5:75) is only described as stronger and less swollen; its values here are
 //! assumptions, flagged as such in `docs/design-format.md`.
 
@@ -56,8 +57,6 @@ pub struct MaterialSpec {
     pub preset: Preset,
     /// Young's modulus E, Pa.
     pub youngs_modulus: Option<f64>,
-    /// Poisson's ratio ν.
-    pub poisson_ratio: Option<f64>,
     /// Density of the swollen gel, mg/mm³.
     pub density: Option<f64>,
     /// Adsorption coefficient a of [2.7], per s per mA/mm².
@@ -75,7 +74,6 @@ pub struct MaterialSpec {
 pub struct Material {
     pub preset: Preset,
     pub youngs_modulus: f64,
-    pub poisson_ratio: f64,
     pub density: f64,
     pub adsorption: f64,
     pub dissociation: f64,
@@ -89,7 +87,6 @@ impl Preset {
             Preset::Pamps => Material {
                 preset: self,
                 youngs_modulus: 3.5e4,
-                poisson_ratio: 0.5,
                 // The book's 2.2 fits its cantilever table but would leave 55 % of the weight
                 // in solution; the gel is ~98.7 % water. 1.1 is a placeholder to calibrate on
                 // the turning-over scenes (SPEC 3.4).
@@ -103,7 +100,6 @@ impl Preset {
                 preset: self,
                 // Assumed: "stronger" with a swelling degree of 20 instead of 79 (SPEC 3.4).
                 youngs_modulus: 1.0e5,
-                poisson_ratio: 0.5,
                 density: 1.1,
                 adsorption: 2.19e-2,
                 dissociation: 2.01e-3,
@@ -120,7 +116,6 @@ impl MaterialSpec {
         Material {
             preset: self.preset,
             youngs_modulus: self.youngs_modulus.unwrap_or(base.youngs_modulus),
-            poisson_ratio: self.poisson_ratio.unwrap_or(base.poisson_ratio),
             density: self.density.unwrap_or(base.density),
             adsorption: self.adsorption.unwrap_or(base.adsorption),
             dissociation: self.dissociation.unwrap_or(base.dissociation),

@@ -289,15 +289,6 @@ fn check_material(c: &mut Checker, m: &super::MaterialSpec) {
     if m.youngs_modulus.is_some() {
         c.positive(&path("youngs_modulus"), r.youngs_modulus, "Pa");
     }
-    if m.poisson_ratio.is_some() && c.finite(&path("poisson_ratio"), r.poisson_ratio) {
-        let v = r.poisson_ratio;
-        if v <= -1.0 || v > 0.5 {
-            c.fail(
-                p(&path("poisson_ratio")),
-                format!("must be in (-1, 0.5] (0.5: incompressible), got {}", num(v)),
-            );
-        }
-    }
     if m.density.is_some() {
         c.positive(&path("density"), r.density, "mg/mm³");
     }

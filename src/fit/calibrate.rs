@@ -13,8 +13,8 @@
 use serde::Serialize;
 
 use crate::design::validate::MAX_DURATION;
-use crate::design::{LoadedDesign, Override};
-use crate::sim::{self, Progress, SimResult};
+use crate::design::{DesignError, LoadedDesign, Override};
+use crate::sim::{self, Progress, SimError, SimResult};
 
 /// An observable's value at a time, `center_height@40=6` on the command line.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -110,10 +110,21 @@ pub struct Calibration {
 /// Why a calibration could not be done.
 #[derive(Debug, thiserror::Error)]
 pub enum CalibrationError {
-    /// The design or the parameter path is bad (exit 2).
+    /// The design, or a trial's overrides of it, is bad (exit 2).
+    #[error(transparent)]
+    Design(#[from] DesignError),
+    /// The parameter path or the observation does not fit the design (exit 2).
     #[error("{0}")]
     Input(String),
-    /// A trial run failed (exit 1).
+    /// One trial run failed (exit 1).
+    #[error("with {parameter} = {value:.4}: {source}")]
+    Trial {
+        parameter: String,
+        value: f64,
+        #[source]
+        source: SimError,
+    },
+    /// The runs together did not give a calibration (exit 1).
     #[error("{0}")]
     Run(String),
     /// No value in the search range reproduces the observation.
@@ -140,12 +151,12 @@ const JUMP: f64 = 0.05;
 /// observation is refined by bisection on ln p, nearest the design's value first. A crossing
 /// that turns out to be a jump is skipped, and the crossings found are listed in the result.
 pub fn calibrate(
-    load: &dyn Fn(&[Override]) -> Result<LoadedDesign, String>,
+    load: &dyn Fn(&[Override]) -> Result<LoadedDesign, DesignError>,
     parameter: &str,
     target: &Target,
     progress: &dyn Progress,
 ) -> Result<Calibration, CalibrationError> {
-    let base = load(&[]).map_err(CalibrationError::Input)?;
+    let base = load(&[])?;
     let start = current_value(&base, parameter)?;
     let mut trials: Vec<Trial> = Vec::new();
     let mut observe = |p: f64| -> Result<f64, CalibrationError> {
@@ -165,8 +176,8 @@ pub fn calibrate(
     let mut point = |p: f64, failed: &mut Vec<String>| -> Result<(f64, f64), CalibrationError> {
         match observe(p) {
             Ok(f) => Ok((p, f)),
-            Err(CalibrationError::Run(m)) => {
-                failed.push(m);
+            Err(e @ (CalibrationError::Trial { .. } | CalibrationError::Run(_))) => {
+                failed.push(e.to_string());
                 Ok((p, f64::NAN))
             }
             Err(e) => Err(e),
@@ -363,7 +374,7 @@ fn current_value(loaded: &LoadedDesign, parameter: &str) -> Result<f64, Calibrat
 
 /// One trial: the design with `parameter = p`, simulated just past the target time.
 fn run(
-    load: &dyn Fn(&[Override]) -> Result<LoadedDesign, String>,
+    load: &dyn Fn(&[Override]) -> Result<LoadedDesign, DesignError>,
     parameter: &str,
     p: f64,
     target: &Target,
@@ -374,9 +385,12 @@ fn run(
         set(format!("{parameter}={p:e}"))?,
         set(format!("simulate.duration={:e}", target.time))?,
     ];
-    let loaded = load(&overrides).map_err(CalibrationError::Input)?;
-    sim::simulate(&loaded, None, progress)
-        .map_err(|e| CalibrationError::Run(format!("with {parameter} = {p:.4}: {e}")))
+    let loaded = load(&overrides)?;
+    sim::simulate(&loaded, None, progress).map_err(|source| CalibrationError::Trial {
+        parameter: parameter.to_string(),
+        value: p,
+        source,
+    })
 }
 
 /// The observable at the target time (linear between samples).

@@ -68,6 +68,8 @@ pub enum FitError {
     Sim(#[from] SimError),
     #[error("{0}")]
     Data(String),
+    #[error(transparent)]
+    Design(#[from] crate::design::DesignError),
     /// The fit ran but the observations do not determine the parameters (message: which and
     /// why).
     #[error("the fit did not succeed: {0}")]
@@ -294,7 +296,7 @@ pub fn default_design() -> Result<LoadedDesign, FitError> {
         include_str!("../../designs/beam-identify.toml").as_bytes(),
         &[],
     )
-    .map_err(|e| FitError::Data(e.to_string()))
+    .map_err(FitError::from)
 }
 
 /// Runs the design's kinematic scene with a and d replaced, to at least `until` s.
