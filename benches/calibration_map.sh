@@ -1,7 +1,7 @@
 #!/bin/sh
 # The book's gel-weight observations over the uncalibrated pair (net weight, conductivity):
 # which (ρ, σ) reproduce which of them (docs/VALIDATION.md, "A calibrated default?").
-# E follows ρ along the cantilever table's line E = 35 kPa × ρ/2.2 (SPEC 3.4: the book measured
+# E follows ρ along the cantilever table's line E = 35 kPa × ρ/2.2 (docs/physics.md §3.4: the book measured
 # E/ρ in air). For each pair it runs width-4/-6/-8/-10, beam-turnover switched at 40 s and at
 # 70 s, starfish-turnover to 41 s, free-a-plus and free-a-minus, and prints one Markdown row:
 # closest ends of each width (folded below ~4 mm), the beam's lowest orientation to 70 s after

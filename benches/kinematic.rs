@@ -1,4 +1,4 @@
-//! Speed of the kinematic multi-link model on the book's wave-formation run (SPEC 6.2: 16 links
+//! Speed of the kinematic multi-link model on the book's wave-formation run (docs/physics.md §6.2: 16 links
 //! of 1 mm, 600 steps of 1 s, 0.15 mA/mm²). Target (issue [kinematic] item 5): at least 1e7
 //! link-steps per second on one core, i.e. the whole run in under 1 ms. Results go in
 //! docs/PERFORMANCE.md.

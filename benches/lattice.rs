@@ -3,10 +3,10 @@
 //! Numbers and machine in docs/PERFORMANCE.md. Run: `cargo bench --bench lattice`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use gelcad::sim::simulate;
-use gelcad::design::{LoadedDesign};
-use gelcad::pipeline::{load_bytes};
+use gelcad::design::LoadedDesign;
+use gelcad::pipeline::load_bytes;
 use gelcad::sim::Silent;
+use gelcad::sim::simulate;
 
 fn design(outline: &str, current: f64, duration: f64) -> LoadedDesign {
     let text = format!(

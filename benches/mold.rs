@@ -1,5 +1,5 @@
 //! Mold generation speed: the 40 mm starfish at 0.1 mm surface resolution (spacer frame, its
-//! automatic kind, and a two-part mold forced), and the 13 mm wave plates (b)–(d) of SPEC 5.1,
+//! automatic kind, and a two-part mold forced), and the 13 mm wave plates (b)–(d) of docs/physics.md §5.1,
 //! whose STL sizes are printed once (they must stay under 5 MB each).
 //!
 //!     cargo bench --bench mold
@@ -60,8 +60,9 @@ fn bench(c: &mut Criterion) {
         b.iter(|| full(&tapered, None))
     });
     for name in ["wave-plate-b", "wave-plate-c", "wave-plate-d"] {
-        let l = gelcad::pipeline::load_file(std::path::Path::new(&format!("designs/{name}.toml")), &[])
-            .expect("design");
+        let l =
+            gelcad::pipeline::load_file(std::path::Path::new(&format!("designs/{name}.toml")), &[])
+                .expect("design");
         let set = mold::build(&l, &MoldBuildOptions::default()).expect("mold");
         let (files, _) = mold::artifacts(&set, false);
         for f in files.names() {

@@ -4,6 +4,8 @@
 # `wall_seconds` removed (the one field that differs between identical runs). For refactors
 # that must not move a number.
 # Run from anywhere: sh benches/unchanged.sh REV [NAME ...]
+#   GELCAD_OLD_SED='s/…/…/' applies a sed script to REV's JSON files before comparing, for a
+#   change that renames a citation in messages and nothing else (say what you mapped).
 #   REV is built once into target/unchanged/REV (a git worktree, release profile); its outputs
 #   are kept in target/unchanged/REV-out, so a second comparison against the same REV reruns
 #   only the working tree. Set GELCAD_BASE_BIN=path to use a binary you have instead of building.
@@ -63,7 +65,15 @@ for name in "$@"; do
     mkdir -p "$new_out/$name"
     normalise "$new_out/$name"
     old_code=$(cat "$old_out/$name.code")
-    files=$(diff -rq "$old_out/$name" "$new_out/$name" 2>&1 | sed "s|$old_out/||; s|$new_out/||" | tr '\n' ';')
+    if [ -n "${GELCAD_OLD_SED:-}" ]; then
+        rm -rf "$new_out/$name.old"
+        cp -r "$old_out/$name" "$new_out/$name.old"
+        find "$new_out/$name.old" -type f -name '*.json' -exec sed -i "$GELCAD_OLD_SED" {} +
+        old_dir="$new_out/$name.old"
+    else
+        old_dir="$old_out/$name"
+    fi
+    files=$(diff -rq "$old_dir" "$new_out/$name" 2>&1 | sed "s|$old_out/||; s|$new_out/||" | tr '\n' ';')
     if [ "$code" != "$old_code" ] || [ -n "$files" ]; then
         differ=1
         echo "$name: DIFFERENT (exit $old_code -> $code) $files"

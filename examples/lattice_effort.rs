@@ -5,10 +5,10 @@
 //! measures the same runs' wall time properly.
 
 use gelcad::body::lattice::Scene;
-use gelcad::sim::simulate;
-use gelcad::design::{LoadedDesign};
-use gelcad::pipeline::{load_bytes};
+use gelcad::design::LoadedDesign;
+use gelcad::pipeline::load_bytes;
 use gelcad::sim::Silent;
+use gelcad::sim::simulate;
 
 /// A uniform-current stand-in for a benchmark scene (the array/matrix field is not needed to
 /// measure the body's solver).

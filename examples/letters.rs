@@ -1,4 +1,4 @@
-//! The letter search of SPEC 6.2 (book section 7.3): every 8-symbol polarity string at every
+//! The letter search of docs/physics.md §6.2 (book section 7.3): every 8-symbol polarity string at every
 //! symbol interval of a grid (10 to 120 s in 10 s steps by default), run with the kinematic
 //! model on the wave-formation strip at 0.10 mA/mm², scored by the performance functions
 //! f1, f2, f3, f01, f10 on the final shape; the best string per letter is printed and, with
@@ -13,10 +13,10 @@ mod shape;
 
 use std::path::Path;
 
-use shape::{Letter, symbol_string, symbols};
 use gelcad::design::{LoadedDesign, Step};
-use gelcad::pipeline::{load_file};
+use gelcad::pipeline::load_file;
 use gelcad::sim::{Silent, simulate};
+use shape::{Letter, symbol_string, symbols};
 
 const CURRENT: f64 = 0.10;
 const SYMBOLS: u32 = 8;
@@ -113,7 +113,7 @@ fn design_text(
     let mut out = format!(
         "# letter-{name}: shaping the strip into the letter {L} by switching the polarity of a uniform field.\n\
          #\n\
-         # Source: book section 7.3 (SPEC 6.2): the wave-formation strip and plates (21 × 4 × 1 mm,\n\
+         # Source: book section 7.3 (docs/physics.md §6.2): the wave-formation strip and plates (21 × 4 × 1 mm,\n\
          # clamped over 5 mm, 16 mm free, held midway between horizontal plates at ±20 mm), a uniform\n\
          # 0.10 mA/mm² field, an 8-symbol polarity string at a fixed interval chosen by enumerating all\n\
          # 256 strings at intervals of {lo:.0} to {hi:.0} s and keeping the one maximising\n\

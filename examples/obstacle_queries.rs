@@ -29,7 +29,8 @@ fn main() {
         "curl-m3",
         "free-c-minus",
     ] {
-        let Ok(loaded) = gelcad::pipeline::load_file(&root.join(format!("{name}.toml")), &[]) else {
+        let Ok(loaded) = gelcad::pipeline::load_file(&root.join(format!("{name}.toml")), &[])
+        else {
             continue;
         };
         let scene = Scene::new(&loaded).expect("scene");

@@ -861,12 +861,11 @@ fn cmd_field(
         print!("{csv}");
     }
     if let Some(dir) = out {
-        let (png, csv) = gelcad::report::field::step_figure(design, &field, index).map_err(
-            |e| match e {
+        let (png, csv) =
+            gelcad::report::field::step_figure(design, &field, index).map_err(|e| match e {
                 gelcad::report::ReportError::Field(e) => field_failure(&loaded.source, e),
                 e => Failure::Run(format!("error: {}: {e}", loaded.source)),
-            },
-        )?;
+            })?;
         let mut files = Artifacts::new();
         files.add(format!("field-step{step}.png"), png);
         files.add(format!("field-step{step}.csv"), csv.into_bytes());

@@ -102,30 +102,33 @@ fn an_observation_out_of_reach_is_a_failed_run_with_the_range_tried() {
 fn bad_parameter_or_observation_is_an_input_error() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("cal");
-    let cases: [(&str, &str, &str); 6] = [
-        ("solution.nope", "tip_y@20=3", "no such number"),
+    let cases: [(&str, &str, &[&str], &str); 6] = [
+        ("solution.nope", "tip_y@20=3", &[], "no such number"),
         (
             "solution.conductivity",
             "tip_y@1e300=3",
+            &[],
             "at most 2600000 s",
         ),
-        ("gel.outline.kind", "tip_y@20=3", "positive number"),
-        // The swelling moves no observable, so the map walks out of its valid range: a
-        // design error, prefixed once.
+        ("gel.outline.kind", "tip_y@20=3", &[], "positive number"),
+        // Gravity moves nothing in this kinematic scene, so the map (÷32 … ×32 from 50) walks
+        // out of the valid range (at most 100): a design error, prefixed once.
         (
-            "material.swelling",
+            "environment.gravity_scale",
             "tip_y@20=3",
-            "swelling factor must be between 0.1 and 10",
+            &["--set", "environment.gravity_scale=50"],
+            "must be at most 100",
         ),
-        ("solution.conductivity", "tip_y=3", "missing `@`"),
+        ("solution.conductivity", "tip_y=3", &[], "missing `@`"),
         (
             "solution.conductivity",
             "tip_q@20=3",
+            &[],
             "no observable `tip_q`",
         ),
     ];
-    for (param, observe, expected) in cases {
-        let o = gelcad(&[
+    for (param, observe, extra, expected) in cases {
+        let mut args = vec![
             "calibrate",
             "designs/tip-swing.toml",
             "--param",
@@ -135,7 +138,9 @@ fn bad_parameter_or_observation_is_an_input_error() {
             "--out",
             out.to_str().unwrap(),
             "--quiet",
-        ]);
+        ];
+        args.extend_from_slice(extra);
+        let o = gelcad(&args);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{param} {observe}: {err}");
         assert!(err.contains(expected), "{param} {observe}: {err}");
@@ -148,7 +153,7 @@ fn bad_parameter_or_observation_is_an_input_error() {
 fn a_map_whose_every_run_fails_says_so_and_writes_nothing() {
     // free-c-minus (gel 5 mm under the array) at 64 S/m: every point of the map, 2 … 2048 S/m,
     // drives the surface strain past the adsorption law's range within seconds and the lattice
-    // stops (SPEC 2.2); the calibration must report those failures, not a range of values.
+    // stops (docs/physics.md §2.2); the calibration must report those failures, not a range of values.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("cal");
     let o = gelcad(&[

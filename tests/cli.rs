@@ -46,7 +46,7 @@ fn every_shipped_design_passes_check() {
 
 #[test]
 fn the_book_scenes_are_all_there() {
-    // SPEC section 8, by exactly these names.
+    // docs/physics.md §8, by exactly these names.
     let names = [
         "beam-uniform",
         "free-a-minus",

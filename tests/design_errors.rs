@@ -1,8 +1,8 @@
 //! Bad design input: every case must be rejected with the file, line, column, the offending
 //! key and what was expected (issue [foundation] item 3).
 
-use gelcad::pipeline;
 use gelcad::design::{self, Override};
+use gelcad::pipeline;
 
 /// A valid fixed-ended strip; each test breaks one thing in it.
 const BASE: &str = r#"name = "strip"
@@ -427,7 +427,7 @@ fn poisson_ratio_is_not_a_key() {
         "preset = \"pamps\"",
         "preset = \"pamps\"\npoisson_ratio = 0.3",
     ));
-    assert_has(&msg, &["bad.toml:6:1", "unknown key", "poisson_ratio"]);
+    assert_has(&msg, &["bad.toml:5:1", "unknown key `poisson_ratio`"]);
 }
 
 #[test]
@@ -977,7 +977,8 @@ fn steps_snapshots_and_links_that_would_never_end_are_rejected() {
         "simulate.link_length=0.01",
     ] {
         let ov = [Override::parse(ok).unwrap()];
-        pipeline::load_bytes("ok.toml", BASE.as_bytes(), &ov).unwrap_or_else(|e| panic!("{ok}: {e}"));
+        pipeline::load_bytes("ok.toml", BASE.as_bytes(), &ov)
+            .unwrap_or_else(|e| panic!("{ok}: {e}"));
     }
 }
 

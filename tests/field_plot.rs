@@ -1,8 +1,8 @@
 //! The field figure and grid CSV: deterministic bytes, the documented header, no NaN even
 //! where the plane cuts an electrode.
 
-use gelcad::report::field::*;
 use gelcad::field::*;
+use gelcad::report::field::*;
 use nalgebra::{Point3, Vector3};
 
 fn array() -> (Layout, Vec<Potential>) {

@@ -1,11 +1,11 @@
-//! Parameter identification (SPEC 2.4): recovering known a and d from synthetic runs of the
+//! Parameter identification (docs/physics.md §2.4): recovering known a and d from synthetic runs of the
 //! identification experiment with 1 % noise, the one-point calibration, and what table 3.1's
 //! half-lives imply for d.
 
+use gelcad::design::Override;
 use gelcad::fit::identify::{
     FitOptions, Observations, Observed, OnePoint, default_design, dissociation_from_half_life, fit,
 };
-use gelcad::design::Override;
 use gelcad::sim::{Silent, simulate};
 
 /// splitmix64 with Box–Muller: a fixed-seed normal generator, no dependency.
@@ -96,7 +96,7 @@ fn recovers_a_and_d_from_the_tip_angle_within_5_percent() {
         assert!(
             (r.dissociation - d).abs() < 4.0 * r.dissociation_uncertainty.max(1e-12) + 1e-3 * d
         );
-        // The step estimates alone (SPEC 2.4's method) are already close.
+        // The step estimates alone (docs/physics.md §2.4's method) are already close.
         let d0 = r.initial_dissociation.expect("relaxation estimate");
         assert!(within(d0, d, 0.1), "initial d {d0} vs {d}");
         assert!(r.material_snippet.contains("adsorption = "));
@@ -128,7 +128,7 @@ fn material_snippet_is_valid_toml_for_a_design() {
     assert!(within(l.material.dissociation, r.dissociation, 1e-4));
 }
 
-/// One-point calibration (SPEC 2.4): the tip x at 30 s of a run with a = 2.0e-2 (d at the
+/// One-point calibration (docs/physics.md §2.4): the tip x at 30 s of a run with a = 2.0e-2 (d at the
 /// design's value) gives back a = 2.0e-2 to 1e-6 relative (bisection on the model's own map).
 #[test]
 fn one_point_calibration_recovers_a() {
@@ -162,7 +162,7 @@ fn one_point_calibration_recovers_a() {
     assert!(e.to_string().contains("out of reach"), "{e}");
 }
 
-/// SPEC 2.2 / 2.4 (table 3.1): d = ln 2 / T½. The table's rows do not follow it (265 s
+/// docs/physics.md §2.2 / 2.4 (table 3.1): d = ln 2 / T½. The table's rows do not follow it (265 s
 /// implies 2.62e-3 against the printed 1.90e-3), but its average does to 6 %: ln 2 / 324 s =
 /// 2.14e-3 against 2.01e-3. Asserted: row 2 within 1 %, the average within 7 %, row 1 off by
 /// more than 30 % (so a reader relying on the rows is warned).

@@ -1,5 +1,5 @@
 //! The kinematic multi-link model against analytic solutions and the book's reported results
-//! (SPEC 3.1, 6.1, 6.2, 7). Each test names its reference and tolerance.
+//! (docs/physics.md §3.1, §6.1, §6.2, §7). Each test names its reference and tolerance.
 
 #[path = "support/shape.rs"]
 mod shape;
@@ -9,7 +9,7 @@ use std::path::Path;
 use gelcad::body::kinematic::{KinematicModel, KinematicParams, StripGeometry};
 use gelcad::chem::{AdsorptionLaw, Integrator};
 use gelcad::design::{LoadedDesign, Override};
-use gelcad::pipeline::{load_file};
+use gelcad::pipeline::load_file;
 use gelcad::sim::{Silent, SimError, SimResult, simulate};
 
 fn design(name: &str, sets: &[&str]) -> LoadedDesign {
@@ -109,7 +109,7 @@ fn field_off_tip_angle_halves_in_ln2_over_d() {
     }
 }
 
-/// Analytic ([2.9], SPEC 2.3): curvature goes as 1/h, so while the strip is barely bent a
+/// Analytic ([2.9], docs/physics.md §2.3): curvature goes as 1/h, so while the strip is barely bent a
 /// strip twice as thick turns its tip half as far. Run through the design file, with the
 /// thickness changed by --set, at a = 1e-5 (tip < 0.01 rad): tolerance 1e-3 on the ratio.
 #[test]
@@ -142,7 +142,7 @@ fn thickness_profile_is_taken_per_link() {
     assert!((scene.geometry.root_thickness - 2.0).abs() < 0.04);
 }
 
-/// SPEC 7 (temporal resolution): for small a only the speed changes. With d = 0 the
+/// docs/physics.md §7 (temporal resolution): for small a only the speed changes. With d = 0 the
 /// continuous model depends on a and t only through a·t; holding a·duration fixed, the final
 /// tips agree to O(a·dt). a = 1e-3 for 3000 s against a = 2e-3 for 1500 s at 0.1 mA/mm²
 /// (tip angle ≈ 0.96 rad): tolerance 0.01 mm and 1e-3 rad.
@@ -171,8 +171,8 @@ fn small_a_changes_only_the_speed() {
     assert!(at(&slow, "tip_angle", 3000.0) > 0.5);
 }
 
-/// SPEC 3.1 (the book's sensitivity figure, chapter 3): a from 1.5e-2 to 2.5e-2 at 0.1 mA/mm²
-/// for 30 s moves the 16 mm tip about 4.7 mm in x and 2.6 mm in y (the text of SPEC 2.4 rounds
+/// docs/physics.md §3.1 (the book's sensitivity figure, chapter 3): a from 1.5e-2 to 2.5e-2 at 0.1 mA/mm²
+/// for 30 s moves the 16 mm tip about 4.7 mm in x and 2.6 mm in y (the text of docs/physics.md §2.4 rounds
 /// this to 4 and 2 mm). Tolerance ±0.2 mm, half a unit of the figure's last digit... plus the
 /// reading of "about".
 #[test]
@@ -185,7 +185,7 @@ fn sensitivity_to_a_matches_the_book() {
     assert!((dy - 2.6).abs() < 0.2, "dy = {dy}");
 }
 
-/// SPEC 4.3 / 6.1: the strip bends toward the anode. beam-uniform has the +y plate anodic.
+/// docs/physics.md §4.3 / 6.1: the strip bends toward the anode. beam-uniform has the +y plate anodic.
 #[test]
 fn beam_uniform_bends_toward_the_anode() {
     let r = run("beam-uniform", &[]);
@@ -197,14 +197,14 @@ fn beam_uniform_bends_toward_the_anode() {
     assert!(at(&r, "tip_y", 60.0) > 10.0);
     assert!(at(&r, "tip_angle", 60.0) > 1.5);
     assert_eq!(r.times.len(), 61);
-    // Snapshots every 10 s (SPEC 7: snapshots at 10 s intervals), 0..60.
+    // Snapshots every 10 s (docs/physics.md §7: snapshots at 10 s intervals), 0..60.
     let snaps: Vec<f64> = r.snapshots.iter().map(|s| s.time).collect();
     assert_eq!(snaps, vec![0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0]);
     assert_eq!(r.snapshots[3].points.len(), 17);
     assert_eq!(r.snapshots[3].values["adsorption"].len(), 16);
 }
 
-/// SPEC 7 / book section 3.3.2: with the polarity reversed at 60 s the strip turns back and
+/// docs/physics.md §7 / book section 3.3.2: with the polarity reversed at 60 s the strip turns back and
 /// bends the other way by 150 s. By the linear law it takes as long to undo the bend as to
 /// make it, so the tip crosses y = 0 near 60 + 60 s (the shape is not symmetric in time, so
 /// within 15 s).
@@ -229,7 +229,7 @@ fn beam_alternating_reverses_direction() {
     assert!(at(&r, "tip_y", 150.0) < -10.0);
 }
 
-/// SPEC 6.2 / book section 7.3: under a constant field the tip swings back and forth with
+/// docs/physics.md §6.2 / book section 7.3: under a constant field the tip swings back and forth with
 /// decreasing amplitude while extrema of curvature multiply, appearing at the tip and moving
 /// toward the root.
 #[test]
@@ -274,7 +274,7 @@ fn wave_formation_swings_and_multiplies_waves_from_the_tip() {
     }
 }
 
-/// SPEC 6.1 (tip-swing, book section 7.2): reversing at tip y = ±6 mm gives a stable symmetric
+/// docs/physics.md §6.1 (tip-swing, book section 7.2): reversing at tip y = ±6 mm gives a stable symmetric
 /// swing. The book reports +6 mm at 15 s, −6 mm at 30 s, +6 mm at 45 s; the linear law with
 /// the table 3.1 average a needs 23 s to the first +6 mm and then 45 s per half swing (undoing
 /// a bend takes as long as making it), see docs/VALIDATION.md. Asserted here: the events
@@ -393,7 +393,7 @@ fn runs_are_deterministic() {
     assert_eq!(a.snapshots, b.snapshots);
 }
 
-/// SPEC 6.2: each letter design (the best of 256 strings × 12 intervals found by
+/// docs/physics.md §6.2: each letter design (the best of 256 strings × 12 intervals found by
 /// examples/letters.rs) scores higher on its own letter's performance function than every
 /// other letter design does, and reproduces the score written in its comment to 1e-4.
 #[test]
@@ -434,7 +434,7 @@ fn letter_designs_score_best_on_their_own_letter() {
     }
 }
 
-/// SPEC 6.1 (book section 7.2.5): the tip-goal program (rise to y = 6 mm, ten oscillations in
+/// docs/physics.md §6.1 (book section 7.2.5): the tip-goal program (rise to y = 6 mm, ten oscillations in
 /// the band 5.5–6.0 mm) ends with the tip within 0.3 mm of the goal (9.5, 6.0) mm — the
 /// crossing the book chose; the book needed 416 s with its controller, see docs/VALIDATION.md.
 #[test]
@@ -455,7 +455,7 @@ fn tip_goal_ends_near_the_goal() {
     assert_eq!(reversals, 20);
 }
 
-/// SPEC 4.1 / 4.3 (book section 5.5.1): under the 4-channel array with [10, 0, 0, −10] V the
+/// docs/physics.md §4.1 / 4.3 (book section 5.5.1): under the 4-channel array with [10, 0, 0, −10] V the
 /// fixed-ended strip bends toward the anodes: the anode (electrode 1, above the root side at
 /// x = −9 mm) repels surfactant onto the face looking at the array, so the strip curls up
 /// toward the electrode plane and back toward the anode. With every electrode at 0 V nothing

@@ -1,4 +1,4 @@
-//! Self-contact of the lattice body (issue [lattice] item 2; SPEC 3.2: "gelcad's 3-D body
+//! Self-contact of the lattice body (issue [lattice] item 2; docs/physics.md §3.2: "gelcad's 3-D body
 //! collides with itself", where the book's 2-D model let the tips pass through each other).
 //!
 //! The check of non-intersection is independent of the contact code: every pair of surface
@@ -17,16 +17,16 @@ mod support;
 use std::path::Path;
 
 use gelcad::body::lattice::Scene;
-use gelcad::sim::simulate;
-use support::lattice;
 use gelcad::design::{LoadedDesign, Override};
-use gelcad::pipeline::{load_bytes, load_file};
 use gelcad::geometry::mesh::Mesh;
+use gelcad::pipeline::{load_bytes, load_file};
+use gelcad::sim::simulate;
 use gelcad::sim::{Silent, SimResult};
 use nalgebra::Vector3;
 use parry3d::math::{Pose, Vector};
 use parry3d::query::intersection_test;
 use parry3d::shape::Triangle;
+use support::lattice;
 
 fn shipped(name: &str, overrides: &[&str]) -> LoadedDesign {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -160,7 +160,7 @@ fn free_b_minus_folds_without_passing_through_itself() {
 
 #[test]
 fn width_4_folds_into_a_hairpin_without_passing_through_itself() {
-    // SPEC 5.1 (book section 6.1): a 4 mm wide beam under three cathodes folds into a hairpin.
+    // docs/physics.md §5.1 (book section 6.1): a 4 mm wide beam under three cathodes folds into a hairpin.
     // A hairpin, numerically: the two halves stand up facing each other, so at some instant the
     // centre is higher than 0.35 L (a half-circle arch of length L reaches only L/π = 0.32 L)
     // while the ends are closer than L/4 (the arch's ends are 2L/π = 0.64 L apart); L = 16 mm.
@@ -470,7 +470,7 @@ fn a_strip_dropped_onto_the_floor_is_caught_by_the_re_solve() {
 
 #[test]
 fn a_strip_rests_on_the_top_of_a_cylinder_electrode() {
-    // Reference: statics. An upright cylinder electrode (the anemone's carbon rod, SPEC 5.1;
+    // Reference: statics. An upright cylinder electrode (the anemone's carbon rod, docs/physics.md §5.1;
     // here radius 2.5 mm, 3 mm high, on the floor) is a solid body of the lattice world, as
     // the plates are. A free strip laid on its flat top with friction 0 is held by the rod's
     // normal reactions alone: they sum to the net weight (within Newton's k·τ, as above) with

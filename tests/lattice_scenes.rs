@@ -3,17 +3,17 @@
 //! The book's free-gel scenes (`designs/free-*.toml`) run under the 16-ch array with the
 //! charge-simulation field; the uniform-current strips below check the same mechanics — contact, friction, gravity less buoyancy and
 //! adsorption on the faces that see the current — in a uniform vertical current, which the
-//! sign rules of SPEC 4.3 decide as well: current flowing up (surfactant pulled up, as under
+//! sign rules of docs/physics.md §4.3 decide as well: current flowing up (surfactant pulled up, as under
 //! a central cathode) loads the lower face and the strip arches convex; current flowing down
 //! loads the upper face and its ends rise (concave).
 
 mod support;
 
+use gelcad::design::LoadedDesign;
+use gelcad::pipeline::load_bytes;
 use gelcad::sim::simulate;
-use support::lattice;
-use gelcad::design::{LoadedDesign};
-use gelcad::pipeline::{load_bytes};
 use gelcad::sim::{Silent, SimResult};
+use support::lattice;
 
 /// A free 16 × 4 × 1 mm strip on the floor (the book's free gel) in a uniform current along z,
 /// `current` mA/mm² (positive: the upper plate is the anode, the current flows down).
@@ -96,7 +96,7 @@ fn a_step_that_blows_up_is_a_numerical_error() {
     }
 }
 
-/// The book's scenes as shipped in designs/ (SPEC 8).
+/// The book's scenes as shipped in designs/ (docs/physics.md §8).
 fn shipped(name: &str) -> LoadedDesign {
     shipped_with(name, &[])
 }
@@ -137,7 +137,7 @@ fn free_a_minus() -> &'static SimResult {
 
 #[test]
 fn free_a_minus_central_cathode_is_convex() {
-    // Book section 5.5.2, SPEC 4.3: a central cathode pulls the surfactant up onto the lower
+    // Book section 5.5.2, docs/physics.md §4.3: a central cathode pulls the surfactant up onto the lower
     // face, the centre rises and the strip is convex there. Measured (this lattice, 70 s): the
     // centre's bottom at 0.85 mm, the bottom at |x| = 4–5.5 mm at 0.22 mm (the ends, under the
     // anodes, curl up again to ~1 mm: the book's simulation figures show the same wings).
@@ -159,7 +159,7 @@ fn free_a_minus_central_cathode_is_convex() {
 
 #[test]
 fn free_a_plus_central_anode_is_concave() {
-    // Book section 5.5.2, SPEC 4.3: a central anode loads the upper face; the centre stays on
+    // Book section 5.5.2, docs/physics.md §4.3: a central anode loads the upper face; the centre stays on
     // the floor and the ends rise. Measured: centre −0.002 mm, end mid-plane 0.81 mm (0.5 at rest).
     let r = simulate(&lattice(&shipped("free-a-plus")), None, &Silent).unwrap();
     let (centre, tip) = (last(&r, "center_height"), last(&r, "tip_z"));
@@ -236,7 +236,7 @@ fn free_a_plus_lopsidedness_is_the_arrays_not_the_models() {
 
 #[test]
 fn free_d_minus_offset_gel_bends_asymmetrically() {
-    // Book section 5.5.2, SPEC 4.3: a gel offset by 2 mm from the electrode centre takes an
+    // Book section 5.5.2, docs/physics.md §4.3: a gel offset by 2 mm from the electrode centre takes an
     // asymmetric shape. Measured: the end nearer the anode side at 2.4 mm, the other 0.25 mm.
     let r = simulate(&lattice(&shipped("free-d-minus")), None, &Silent).unwrap();
     let (left, right) = end_heights(final_points(&r));
@@ -248,7 +248,7 @@ fn free_d_minus_offset_gel_bends_asymmetrically() {
 
 #[test]
 fn free_b_minus_three_cathodes_bend_the_centre_more() {
-    // SPEC 4.3 (book simulation only): three central cathodes give a larger central curvature
+    // docs/physics.md §4.3 (book simulation only): three central cathodes give a larger central curvature
     // than one. Measured: end-to-end 1.6 mm against 15.6 mm, centre 1.41 against 0.95 mm. The
     // strip folds — the book's own simulation let the tips pass through each other here, and
     // so does this lattice until self-contact lands (docs/VALIDATION.md).
@@ -266,7 +266,10 @@ fn free_b_minus_three_cathodes_bend_the_centre_more() {
 #[test]
 fn mesh_files_are_written() {
     let files = gelcad::report::mesh_files(&free_strip(0.0, 1.0)).unwrap();
-    assert_eq!(files.names().collect::<Vec<_>>(), ["lattice.vtk", "surface.vtk"]);
+    assert_eq!(
+        files.names().collect::<Vec<_>>(),
+        ["lattice.vtk", "surface.vtk"]
+    );
     let surface = String::from_utf8(files.get("surface.vtk").unwrap().to_vec()).unwrap();
     // 17 × 5 columns × 2 layers; 64 top + 64 bottom + 40 side quads.
     assert!(surface.contains("POINTS 170 double"), "{}", &surface[..200]);
@@ -301,7 +304,7 @@ fn beam_turnover_converges_after_halving_steps() {
 
 #[test]
 fn curl_scenes_wrap_the_spacer() {
-    // SPEC 6.3 ("Curling around an object"): a fixed-ended strip under the array, left operator
+    // docs/physics.md §6.3 ("Curling around an object"): a fixed-ended strip under the array, left operator
     // with its boundary above the object, moved on with the point about to touch, touched points
     // kept touched; the book's M2 and M3 spacers were wrapped in about 180 s. The shipped designs
     // at full length (180 s, default dt and resolution; ~1 s each in release): the upright
@@ -355,7 +358,7 @@ fn curl_scenes_wrap_the_spacer() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Sea anemone (SPEC 5.1 "Thickness distribution"): the central rod against two plates.
+// Sea anemone (docs/physics.md §5.1 "Thickness distribution"): the central rod against two plates.
 
 /// A shipped design with `--set`-style overrides.
 fn shipped_with(name: &str, sets: &[&str]) -> LoadedDesign {
@@ -413,7 +416,7 @@ fn anemone_runs() -> &'static (SimResult, SimResult) {
 
 #[test]
 fn anemone_10v_bends_the_whole_tentacle_and_4v_does_not() {
-    // Reference: SPEC 5.1 — "10 V 0.1 Hz bends the whole tentacle". The anemone lies on the
+    // Reference: docs/physics.md §5.1 — "10 V 0.1 Hz bends the whole tentacle". The anemone lies on the
     // floor; while the rod is the anode the tentacles curl up off it. Criterion: at 10 V the
     // tips swing by more than 1 mm (measured 1.94) and the mid-length by more than a third of
     // that (measured 1.09, 0.56 of the tips'): the whole tentacle moves, not the tips alone.
@@ -444,7 +447,7 @@ fn anemone_10v_bends_the_whole_tentacle_and_4v_does_not() {
 #[test]
 #[ignore = "does not match the book: at 4 V, 0.5 Hz the model's tips do not swing (VALIDATION.md)"]
 fn anemone_4v_swings_the_thin_tips() {
-    // Reference: SPEC 5.1 — "4 V 0.5 Hz swings only the thin tips". Criterion: the tips swing
+    // Reference: docs/physics.md §5.1 — "4 V 0.5 Hz swings only the thin tips". Criterion: the tips swing
     // by more than 0.2 mm, and by more than their mid-length. Measured: the tips' mean height
     // does not move (range 0.0002 mm, the mid-length's 0.020 mm); the tentacles lie on the
     // floor, and 1 s of 4 V does not adsorb enough on the 0.5 mm tips to lift them against

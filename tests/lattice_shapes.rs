@@ -3,7 +3,7 @@
 //! and d, wave beams b1a vs b1c, wave plates b and d, the cross plate, the width series under a
 //! heavier gel.
 //!
-//! References: the behaviour SPEC 4.3 and 5.1 report from the book, decided by comparison with a
+//! References: the behaviour docs/physics.md §4.3 and 5.1 report from the book, decided by comparison with a
 //! control that differs only in the feature the book names (the gel's distance, a flat face, a
 //! flat plate, the centred gel), so a criterion measures that feature and not the lattice.
 //! Durations are shortened where the behaviour is decided earlier (each test says why); the
@@ -12,10 +12,10 @@
 
 mod support;
 
-use gelcad::sim::simulate;
-use support::lattice;
 use gelcad::design::{LoadedDesign, Override};
+use gelcad::sim::simulate;
 use gelcad::sim::{Silent, SimError, SimResult};
+use support::lattice;
 
 /// A shipped scene from designs/, with `--set` overrides.
 fn shipped(name: &str, overrides: &[&str]) -> LoadedDesign {
@@ -100,7 +100,7 @@ fn free_a_plus() -> &'static SimResult {
 
 #[test]
 fn free_c_minus_rises_faster_than_free_a_minus() {
-    // SPEC 4.3: the gel 5 mm below the array instead of 10 moves faster. free-c-minus runs 10 s
+    // docs/physics.md §4.3: the gel 5 mm below the array instead of 10 moves faster. free-c-minus runs 10 s
     // (its design says why: past ~13 s the adsorption leaves the law's small-α range), free-a-
     // minus its 70 s; "faster" is decided by c's centre at 10 s standing higher than a's at
     // 70 s. Measured: 2.63 mm against 0.94 mm (a's centre at 10 s: 0.03 mm).
@@ -125,7 +125,7 @@ fn free_c_minus_rises_faster_than_free_a_minus() {
 
 #[test]
 fn free_c_plus_lifts_its_ends_faster_than_free_a_plus() {
-    // SPEC 4.3, the concave (central anode) case 5 mm below: the centre stays on the floor and
+    // docs/physics.md §4.3, the concave (central anode) case 5 mm below: the centre stays on the floor and
     // the ends rise, faster than in case a. Measured: c's ends at 1.96 and 4.24 mm after 10 s,
     // a's at 0.54 and 0.81 mm after 70 s (mid-plane at rest: 0.5 mm); c's lower end must stand
     // above a's higher one.
@@ -166,7 +166,7 @@ fn free_c_minus_past_the_small_alpha_range_is_reported_with_its_cause() {
 
 #[test]
 fn free_b_plus_three_anodes_lift_the_ends_further_than_one() {
-    // SPEC 4.3 (book simulation only): three central electrodes give a larger curvature than
+    // docs/physics.md §4.3 (book simulation only): three central electrodes give a larger curvature than
     // one; in the plus case the centre stays down and the ends rise. 20 s suffice: by then the
     // ends stand at 5.9 and 4.9 mm, and later (~40 s) they fold over toward each other and pass
     // through one another until self-contact lands, as the book's simulation did. Control:
@@ -183,7 +183,7 @@ fn free_b_plus_three_anodes_lift_the_ends_further_than_one() {
 
 #[test]
 fn free_d_plus_offset_gel_is_asymmetric() {
-    // SPEC 4.3: the gel offset by 2 mm from the central electrode takes an asymmetric shape
+    // docs/physics.md §4.3: the gel offset by 2 mm from the central electrode takes an asymmetric shape
     // (the book's "6" for the concave case). The highest points on either side of the central
     // anode (world x = 0; the gel spans −6…10 mm) compared with those of the centred gel,
     // free-a-plus, whose own left/right ratio is the symmetric case's scatter (the lattice's;
@@ -204,7 +204,7 @@ fn free_d_plus_offset_gel_is_asymmetric() {
 
 #[test]
 fn wave_beam_b1a_and_b1c_differ_where_a_flat_beam_cannot() {
-    // SPEC 5.1: beam b1 (15 mm cut from plate b across its ditches), wave face toward the anode
+    // docs/physics.md §5.1: beam b1 (15 mm cut from plate b across its ditches), wave face toward the anode
     // (b1a) or the cathode (b1c), uniform 10 V field for 20 s, compared by root-to-tip distance.
     // A beam with two flat faces is mirror-symmetric between the two setups, so any difference
     // comes from which face carries the waves (the kinematic model cannot tell them apart).
@@ -226,13 +226,13 @@ fn wave_beam_b1a_and_b1c_differ_where_a_flat_beam_cannot() {
         d(&a),
         d(&c)
     );
-    // Both bend toward the anode (SPEC 4.3) — opposite world directions in the two setups.
+    // Both bend toward the anode (docs/physics.md §4.3) — opposite world directions in the two setups.
     assert!(last(&a, "tip_y") * last(&c, "tip_y") < 0.0);
 }
 
 #[test]
 fn wave_plate_b_bends_across_its_ditches_where_a_flat_plate_domes() {
-    // SPEC 5.1: plate (b) bends along its ditches (they run along y here: the fold lines follow
+    // docs/physics.md §5.1: plate (b) bends along its ditches (they run along y here: the fold lines follow
     // them, so the plate curves in x); plate (a), flat, shows no preferred direction. The book
     // compared curvatures along x and y at equal centre heights once h > 2 mm; here at 4 mm,
     // reached at 18.5 s by (b) and 23.3 s by (a) (the runs stop at 22 and 25 s: (a) buckles
@@ -259,7 +259,7 @@ fn wave_plate_b_bends_across_its_ditches_where_a_flat_plate_domes() {
 
 #[test]
 fn wave_plate_d_bends_convex_then_concave_when_the_polarity_reverses() {
-    // SPEC 5.1: plate (d) bends convex under the central cathode and, with the polarity
+    // docs/physics.md §5.1: plate (d) bends convex under the central cathode and, with the polarity
     // reversed, concave. The shipped design as it is: its steps end at the book's observed
     // states (step 1 when the centre passes 5 mm, folded in two; step 2 when the smallest
     // curvature passes −0.5 /mm), not at the book's 360 s, past which this model's plate leaves
@@ -289,7 +289,7 @@ fn wave_plate_d_bends_convex_then_concave_when_the_polarity_reverses() {
 
 #[test]
 fn cross_plate_domes_along_its_four_tentacles() {
-    // SPEC 5.1: a cross (four 6 × 4 mm tentacles) under a cathode deforms into a dome reliably.
+    // docs/physics.md §5.1: a cross (four 6 × 4 mm tentacles) under a cathode deforms into a dome reliably.
     // The dome: the centre rises, the four tentacle tips stay together (equal heights within
     // 0.02 mm) and the mid-surface curves equally along both tentacle axes. Measured after the
     // shipped 20 s: centre 3.78 mm, tips 0.371–0.372 mm, κx = κy = 0.165 /mm.
@@ -330,13 +330,13 @@ fn cross_plate_domes_along_its_four_tentacles() {
 
 #[test]
 fn a_heavier_gel_splits_the_width_series_into_hairpin_and_no_fold() {
-    // SPEC 5.1 "Widths": narrow beams fold into hairpins, wide ones into domes. In the lattice the
+    // docs/physics.md §5.1 "Widths": narrow beams fold into hairpins, wide ones into domes. In the lattice the
     // mode is selected by the gel's net weight against its bending stiffness (the elastogravity
     // length ℓ = (E h² / (12 Δρ g))^(1/3), 14.4 mm at the placeholder density 1.1 and 8.4 mm at
-    // 1.5): a beam wider than about ℓ bends across its width first and that locks it (SPEC 5.1's
+    // 1.5): a beam wider than about ℓ bends across its width first and that locks it (docs/physics.md §5.1's
     // second-moment argument), a narrower one folds along its length. At the placeholder density
     // width-10 folds like width-4 (docs/VALIDATION.md "Width series", open); this test pins the
-    // mechanism at density 1.5 (Δρ = 0.5 mg/mm³, inside SPEC 3.4's range 0 … 1.2), where the series
+    // mechanism at density 1.5 (Δρ = 0.5 mg/mm³, inside docs/physics.md §3.4's range 0 … 1.2), where the series
     // splits between 6 and 8 mm. Criteria, L = 16 mm: width-10 never folds (ends > L/2 apart
     // throughout), rises (centre > 3 mm) and is doubly convex when its centre first reaches 3 mm
     // (both quadric curvatures > 0.02 /mm: a dome, not a cylinder); width-4 folds into the hairpin

@@ -1,18 +1,18 @@
 //! Validation of the 3-D lattice model (issue [lattice], docs/VALIDATION.md "Lattice model"):
-//! the self-weight cantilever in air against the book's table (SPEC 3.4) and Euler–Bernoulli,
+//! the self-weight cantilever in air against the book's table (docs/physics.md §3.4) and Euler–Bernoulli,
 //! and active bending of a clamped strip in a uniform field against the multi-link model
-//! (SPEC 3.1).
+//! (docs/physics.md §3.1).
 
 mod support;
 
 use gelcad::body::lattice::Scene;
+use gelcad::design::{LoadedDesign, Override};
+use gelcad::pipeline::load_bytes;
+use gelcad::sim::Silent;
 use gelcad::sim::simulate;
 use support::lattice;
-use gelcad::design::{LoadedDesign, Override};
-use gelcad::pipeline::{load_bytes};
-use gelcad::sim::Silent;
 
-/// SPEC 3.4's table: thickness h, free length L, measured v_max (mm) and E (Pa).
+/// docs/physics.md §3.4's table: thickness h, free length L, measured v_max (mm) and E (Pa).
 const TABLE: [(f64, f64, f64, f64); 5] = [
     (1.31, 6.23, 0.80, 3.6e4),
     (1.34, 8.18, 2.51, 3.2e4),
@@ -20,9 +20,9 @@ const TABLE: [(f64, f64, f64, f64); 5] = [
     (1.36, 7.80, 1.76, 3.7e4),
     (1.15, 6.71, 1.58, 3.2e4),
 ];
-const RHO: f64 = 2.2; // mg/mm³, SPEC 3.4
+const RHO: f64 = 2.2; // mg/mm³, docs/physics.md §3.4
 const G: f64 = 9810.0; // mm/s²
-const WIDTH: f64 = 5.0; // strips for E were 5 mm wide (SPEC 3.4)
+const WIDTH: f64 = 5.0; // strips for E were 5 mm wide (docs/physics.md §3.4)
 
 /// A strip of free length `l` held horizontally in air, clamped over one cell at −x, with
 /// `n` cells along the free length and `layers` particle layers.
@@ -81,7 +81,7 @@ fn default_cells(l: f64) -> usize {
 
 #[test]
 fn cantilever_matches_the_book_table_at_default_resolution() {
-    // SPEC 3.4 / issue [lattice] item 4: within 10 % of the measured v_max on every row.
+    // docs/physics.md §3.4 / issue [lattice] item 4: within 10 % of the measured v_max on every row.
     for (h, l, v, e) in TABLE {
         let d = lattice_deflection(h, l, e, default_cells(l), 2);
         let rel = d / v - 1.0;
@@ -154,7 +154,7 @@ fn cantilever_table() {
 }
 
 /// The multi-link model's small-bend tip angle for a clamped strip of free length `l` and
-/// thickness `h` normal to a uniform current `i` (SPEC 3.1 continuum limit: every joint turns by
+/// thickness `h` normal to a uniform current `i` (docs/physics.md §3.1 continuum limit: every joint turns by
 /// 2 p_dv α / h per mm, α(t) = (a i / d)(1 − e^{−d t}) while the strip stays normal to the field).
 fn kinematic_tip_angle(t: f64, i: f64, a: f64, d: f64, p_dv: f64, l: f64, h: f64) -> f64 {
     let alpha = a * i / d * (1.0 - (-d * t).exp());

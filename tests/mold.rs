@@ -151,7 +151,7 @@ fn circle_radius(pts: &[(f64, f64)]) -> f64 {
 
 #[test]
 fn wave_plate_c_cavity_has_the_ditch_and_ridge_radii_at_mold_scale() {
-    // SPEC 5.1 (b)/(c): ditch radius 0.8 mm, ridge radius 2.1 mm, swollen; at mold scale
+    // docs/physics.md §5.1 (b)/(c): ditch radius 0.8 mm, ridge radius 2.1 mm, swollen; at mold scale
     // (swelling 1.4, isotropic) 0.5714 and 1.5 mm. Measured by fitting circles to the cavity
     // mesh's vertices along one sampling line, within each arc.
     let l = load("designs/wave-plate-c.toml", &[]);

@@ -1,8 +1,8 @@
-//! The kinematic multi-link model (SPEC 3.1, the book's [2.19]–[2.27]): a fixed-ended strip as
+//! The kinematic multi-link model (docs/physics.md §3.1, the book's [2.19]–[2.27]): a fixed-ended strip as
 //! a chain of rigid links whose joint angles follow the adsorption on the links, with no forces,
 //! gravity or contact — shape only, as the book uses it for clamped strips in electrode fields.
 //!
-//! Per time step, literally from SPEC 3.1 with p_ele = a, p_ads = 1 − d·dt (or its exact
+//! Per time step, literally from docs/physics.md §3.1 with p_ele = a, p_ads = 1 − d·dt (or its exact
 //! counterpart, see [`crate::chem`]) and p_dv = `material.curvature_normalisation` (= 1):
 //!
 //! ```text
@@ -17,7 +17,7 @@
 //!   (θ[0] = 0) and, shielded from the solution, never adsorbs (ads[0] = 0). The free part is
 //!   links 1..n; the joint at the clamp edge carries dv = 2·ads[1]/(h[0] + h[1]). With this the
 //!   model gives the book's sensitivity (a 1.5e-2 → 2.5e-2 moves the 16 mm tip 4.66 mm in x and
-//!   2.63 mm in y after 30 s at 0.1 mA/mm²; SPEC 3.1: about 4.7 and 2.6); fixing the first
+//!   2.63 mm in y after 30 s at 0.1 mA/mm²; docs/physics.md §3.1: about 4.7 and 2.6); fixing the first
 //!   *free* link instead gives 4.39 and 2.61.
 //! - *ν[j]* is the unit normal of link j on the gel's top (+z) face, in the bending plane
 //!   spanned by the strip's rest direction e_t and the top-face normal e_n: positive ads shrinks
@@ -39,7 +39,7 @@ use crate::control::Drive;
 use crate::design::{End, Fixture, LoadedDesign, Material};
 use crate::geometry::{Frame, GelShape};
 
-/// Time step used when the design gives none, s: the book's own (SPEC 3.1).
+/// Time step used when the design gives none, s: the book's own (docs/physics.md §3.1).
 pub const DEFAULT_DT: f64 = 1.0;
 
 /// Observables the model computes, in the order they are recorded: the first six a step's
@@ -66,7 +66,7 @@ pub struct StripGeometry {
 
 impl StripGeometry {
     /// A straight strip of `links` links along +x from the origin, top face toward +y, uniform
-    /// thickness — the book's basic setup (SPEC 6.1).
+    /// thickness — the book's basic setup (docs/physics.md §6.1).
     pub fn straight(links: usize, link_length: f64, thickness: f64) -> StripGeometry {
         StripGeometry {
             root: [0.0; 3],
@@ -449,10 +449,8 @@ impl KinematicScene {
                     .into(),
             ));
         };
-        let shape = GelShape::from_gel(&design.gel)
-            ?;
-        let frame = Frame::of(&design.gel.placement, &shape)
-            .map_err(BodyError::Placement)?;
+        let shape = GelShape::from_gel(&design.gel)?;
+        let frame = Frame::of(&design.gel.placement, &shape).map_err(BodyError::Placement)?;
         let (lo, hi) = shape.bounds();
         let centre = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
         // Clamp edge and free direction in the gel frame.
@@ -517,10 +515,7 @@ impl KinematicScene {
             thickness,
             root_thickness,
         };
-        let dt = design
-            .simulate
-            .dt
-            .unwrap_or(DEFAULT_DT);
+        let dt = design.simulate.dt.unwrap_or(DEFAULT_DT);
         Ok(KinematicScene {
             geometry,
             params: KinematicParams::from_material(&loaded.material, design.simulate.integrator),
@@ -663,7 +658,7 @@ impl Model for Kinematic {
         if turn > 0.5 {
             warnings.push(format!(
                 "a link turned by up to {turn:.2} rad in one step: the time step is coarse for \
-                 this field and material (SPEC 7: erratic responses from a·|i|·dt ~ 0.1); \
+                 this field and material (docs/physics.md §7: erratic responses from a·|i|·dt ~ 0.1); \
                  reduce simulate.dt"
             ));
         }

@@ -1,6 +1,6 @@
 //! Activeness: the adsorption law [2.7] turning the local current density into the local
-//! adsorption state α of a surface element, and its two time integrators (SPEC 2.2). Its
-//! parameters are identified from observed tip motion in `fit::identify` (SPEC 2.4).
+//! adsorption state α of a surface element, and its two time integrators (docs/physics.md §2.2). Its
+//! parameters are identified from observed tip motion in `fit::identify` (docs/physics.md §2.4).
 //!
 //! The law, per surface element with outward normal n:
 //!
@@ -8,7 +8,7 @@
 //!     dα/dt = −a · (i · n) − d · α
 //! ```
 //!
-//! α is signed (SPEC 2.2: the face toward the anode adsorbs and shrinks, the one toward the
+//! α is signed (docs/physics.md §2.2: the face toward the anode adsorbs and shrinks, the one toward the
 //! cathode gets negative α and expands). Over one time step the current density through the
 //! element is held constant, which makes the law a linear ODE with a constant source. Two
 //! updates are offered:
@@ -23,7 +23,7 @@
 pub use crate::design::Integrator;
 
 /// The parameters of [2.7]: `adsorption` a (per s per mA/mm², in the curvature units of
-/// SPEC 2.3) and `dissociation` d (1/s).
+/// docs/physics.md §2.3) and `dissociation` d (1/s).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AdsorptionLaw {
     pub adsorption: f64,

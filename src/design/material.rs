@@ -1,7 +1,7 @@
 //! Gel materials: the book's presets and the resolution of a design's overrides against them.
 //!
-//! PAMPS values are SPEC 2.4 (table 3.1 averages) and 3.4 (E). Poisson's ratio is not a
-//! material value: the lattice's springs fix ν = 1/4 (SPEC 3.2). The copolymer
+//! PAMPS values are docs/physics.md §2.4 (table 3.1 averages) and 3.4 (E). Poisson's ratio is not a
+//! material value: the lattice's springs fix ν = 1/4 (docs/physics.md §3.2). The copolymer
 //! (AMPS:SA:AA = 20:5:75) is only described as stronger and less swollen; its values here are
 //! assumptions, flagged as such in `docs/design-format.md`.
 
@@ -89,7 +89,7 @@ impl Preset {
                 youngs_modulus: 3.5e4,
                 // The book's 2.2 fits its cantilever table but would leave 55 % of the weight
                 // in solution; the gel is ~98.7 % water. 1.1 is a placeholder to calibrate on
-                // the turning-over scenes (SPEC 3.4).
+                // the turning-over scenes (docs/physics.md §3.4).
                 density: 1.1,
                 adsorption: 2.19e-2,
                 dissociation: 2.01e-3,
@@ -98,7 +98,7 @@ impl Preset {
             },
             Preset::PampsCopolymer => Material {
                 preset: self,
-                // Assumed: "stronger" with a swelling degree of 20 instead of 79 (SPEC 3.4).
+                // Assumed: "stronger" with a swelling degree of 20 instead of 79 (docs/physics.md §3.4).
                 youngs_modulus: 1.0e5,
                 density: 1.1,
                 adsorption: 2.19e-2,

@@ -46,7 +46,7 @@ pub struct Design {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Solution {
-    /// Electrical conductivity, S/m. 0.6 S/m is typical of 0.03 M Na2SO4 (SPEC 2.1; to be calibrated).
+    /// Electrical conductivity, S/m. 0.6 S/m is typical of 0.03 M Na2SO4 (docs/physics.md §2.1; to be calibrated).
     pub conductivity: f64,
     /// Density, mg/mm³ (= g/cm³).
     pub density: f64,
@@ -258,7 +258,7 @@ pub struct WaveThickness {
     pub bottom: Option<WaveFace>,
 }
 
-/// Ditches and ridges on one face (SPEC 5.1). The cross-section varies along `axis`, so the
+/// Ditches and ridges on one face (docs/physics.md §5.1). The cross-section varies along `axis`, so the
 /// ditches run perpendicular to it. Ridges stand at both ends; `ditches` ditches lie between.
 /// Depth and height are measured from the face's mean plane; arcs of the given radii are
 /// joined by their common tangent lines, as the book's milled molds were.

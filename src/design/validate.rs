@@ -652,7 +652,6 @@ fn check_electrodes(c: &mut Checker, e: &Electrodes) {
     }
 }
 
-
 fn check_program(c: &mut Checker, design: &Design) {
     let prog = &design.program;
     if prog.step.is_empty() {
@@ -891,5 +890,4 @@ fn check_simulate(c: &mut Checker, design: &Design) {
             "the kinematic model needs a clamped gel (gel.fixture = { kind = \"clamp\", ... }); a free gel needs model = \"lattice\"",
         );
     }
-
 }

@@ -98,13 +98,7 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
         c.within(&["field.rim_corner_reach"], v, 0.01, 10.0, "plate sides");
     }
     if let Some(n) = f.patch_order {
-        c.count(
-            &["field.patch_order"],
-            n,
-            0,
-            MAX_PATCH_ORDER,
-            "patch_order",
-        );
+        c.count(&["field.patch_order"], n, 0, MAX_PATCH_ORDER, "patch_order");
     }
     // The solver's own bounds (`Discretisation::validate`), named at the key.
     if let Some(n) = f.cylinder_points {
@@ -192,8 +186,7 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
     let ok = f.patch_size.is_none_or(|s| s.is_finite() && s > 0.0)
         && f.edge_levels.is_none_or(|n| n <= MAX_EDGE_LEVELS)
         && f.rim_layers.is_none_or(|n| n <= MAX_RIM_LAYERS)
-        && f.patch_order
-            .is_none_or(|n| n <= MAX_PATCH_ORDER);
+        && f.patch_order.is_none_or(|n| n <= MAX_PATCH_ORDER);
     let asked = (f.patch_size, f.edge_levels, f.rim_layers, f.patch_order);
     if !three_d || !ok || (asked == (None, None, None, None) && !least_squares) {
         return;
@@ -270,4 +263,3 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
         );
     }
 }
-

@@ -1,11 +1,11 @@
 //! One-point calibration of any positive scalar design parameter: the value of `parameter` for
 //! which a scene's observable takes an observed value at an observed time.
 //!
-//! This is SPEC 2.4's one-observation method (a read off one coordinate at one time through a
+//! This is docs/physics.md §2.4's one-observation method (a read off one coordinate at one time through a
 //! precomputed map), generalised to any parameter a `--set` path reaches and any model. Its
-//! first use is the solution's conductivity, which the book never states (SPEC 2.1): every
+//! first use is the solution's conductivity, which the book never states (docs/physics.md §2.1): every
 //! voltage-driven scene's speed scales with it, and the book's timings (the starfish's centre
-//! ~6 mm high after its 40 s preparation, SPEC 6.3) pin it. Each trial is a whole simulation,
+//! ~6 mm high after its 40 s preparation, docs/physics.md §6.3) pin it. Each trial is a whole simulation,
 //! so the search is a bracket on log(parameter) followed by bisection, ~10 runs; it assumes the
 //! observable is monotone in the parameter over the bracket and reports every trial so a user
 //! can see whether it was.
@@ -146,7 +146,7 @@ const JUMP: f64 = 0.05;
 /// `target.time` equals `target.value`. `load` turns extra overrides into a design (the caller
 /// adds its own `--set` values and the design file).
 ///
-/// As in SPEC 2.4 a map parameter → observable is computed first (here on a √2 grid around the
+/// As in docs/physics.md §2.4 a map parameter → observable is computed first (here on a √2 grid around the
 /// design's value, since every point is a simulation); each interval where it crosses the
 /// observation is refined by bisection on ln p, nearest the design's value first. A crossing
 /// that turns out to be a jump is skipped, and the crossings found are listed in the result.

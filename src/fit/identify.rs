@@ -1,4 +1,4 @@
-//! Parameter identification (SPEC 2.4, the book's section 3.2): the adsorption a and
+//! Parameter identification (docs/physics.md §2.4, the book's section 3.2): the adsorption a and
 //! dissociation d of the law [2.7] from an observed tip time series of a fixed-ended strip
 //! under a known field schedule, and the one-point calibration of a alone.
 //!
@@ -21,8 +21,8 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::control::ProgramRunner;
-use crate::design::{LoadedDesign, ModelChoice};
 use crate::design::validate::MAX_DURATION;
+use crate::design::{LoadedDesign, ModelChoice};
 use crate::num::num;
 use crate::sim::{Silent, SimError, SimResult};
 
@@ -284,7 +284,7 @@ pub struct FitReport {
     pub notes: Vec<String>,
 }
 
-/// d = ln 2 / T½ (SPEC 2.2).
+/// d = ln 2 / T½ (docs/physics.md §2.2).
 pub fn dissociation_from_half_life(half_life: f64) -> f64 {
     std::f64::consts::LN_2 / half_life
 }
@@ -694,7 +694,7 @@ fn snippet(a: f64, sa: f64, d: f64, sd: Option<f64>, source: &str) -> String {
     )
 }
 
-/// One-point calibration (SPEC 2.4): a from one coordinate at one time, d fixed at the
+/// One-point calibration (docs/physics.md §2.4): a from one coordinate at one time, d fixed at the
 /// design's value.
 pub fn fit_one_point(point: OnePoint, design: &LoadedDesign) -> Result<FitReport, FitError> {
     let d = design.material.dissociation;
@@ -707,7 +707,7 @@ pub fn fit_one_point(point: OnePoint, design: &LoadedDesign) -> Result<FitReport
         ))
     };
     // The precomputed map a → coordinate, log-spaced over 1e-3 … 0.3 (the book's range of
-    // interest, SPEC 7), then bisection inside the bracket nearest the design's a.
+    // interest, docs/physics.md §7), then bisection inside the bracket nearest the design's a.
     let grid: Vec<f64> = (0..=60)
         .map(|k| 1e-3 * 300f64.powf(k as f64 / 60.0))
         .collect();

@@ -7,7 +7,7 @@
 //! them less than half a cell and leaves every cell well shaped), so slanted edges such as star
 //! rays are followed rather than staircased. Through the thickness `layers` particle layers are
 //! spaced evenly between the real bottom and top faces at each node, so wave faces on either
-//! side are carried by the particles themselves (SPEC 5.1).
+//! side are carried by the particles themselves (docs/physics.md §5.1).
 //!
 //! Each in-plane cell and pair of neighbouring layers forms one hexahedron. Its 12 edges and 12
 //! face diagonals are springs (a cube whose faces are all triangulated is rigid, so no body

@@ -2,7 +2,7 @@
 //! the top and bottom faces over it (uniform, tapered, tabulated or wave-shaped thickness).
 //!
 //! One description serves both the simulation (meshing, link thickness) and the molds, as in the
-//! book's pipeline (SPEC 5.2). Lengths in mm; x along the body, y across, z through the thickness
+//! book's pipeline (docs/physics.md §5.2). Lengths in mm; x along the body, y across, z through the thickness
 //! with the mid plane at z = 0 for flat faces.
 
 mod frame;

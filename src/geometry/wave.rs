@@ -1,7 +1,7 @@
 //! Wave-shaped faces: ditches and ridges of circular cross-section joined by tangent lines.
 //!
 //! The book milled its wave plates with arcs larger than the 0.5 mm cutter joined by lines
-//! (SPEC 5.2); this is that curve. Ridges stand at both ends of the face, ditches between, so a
+//! (docs/physics.md §5.2); this is that curve. Ridges stand at both ends of the face, ditches between, so a
 //! face with n ditches has period L/n along its axis.
 
 use crate::design::{Axis, WaveFace};
@@ -120,7 +120,7 @@ mod tests {
     use super::*;
 
     fn plate_b() -> WaveProfile {
-        // SPEC 5.1 (b): 13 mm, 4 ditches, depth and height 0.2 mm, radii 0.8 and 2.1 mm.
+        // docs/physics.md §5.1 (b): 13 mm, 4 ditches, depth and height 0.2 mm, radii 0.8 and 2.1 mm.
         let face = WaveFace {
             axis: Axis::X,
             ditches: 4,

@@ -1,7 +1,7 @@
 //! The cavity: the gel's swollen shape shrunk to mold scale, with the sampling that follows its
 //! faces.
 //!
-//! The gel swells from mold to solution by `swelling = [sx, sy, sz]` (SPEC 5.2: 1.4 by default,
+//! The gel swells from mold to solution by `swelling = [sx, sy, sz]` (docs/physics.md §5.2: 1.4 by default,
 //! per axis when thickness swells more), so the cavity is the gel with x, y and z divided by
 //! those factors. Open molds need the gel's flat face on top; when that is the gel's bottom, the
 //! gel is turned over by a rotation of 180° about x — a rotation, never a mirror, or a chiral

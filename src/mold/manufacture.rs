@@ -1,4 +1,4 @@
-//! Manufacturability checks at mold scale (SPEC 5.2): tool radius against every concave radius
+//! Manufacturability checks at mold scale (docs/physics.md §5.2): tool radius against every concave radius
 //! of a machined surface, minimum wall thickness, features below a printer's resolution.
 //!
 //! Which radii are concave, face by face. The mold's material lies outside the gel. Where the

@@ -1,4 +1,4 @@
-//! Molds for casting a design's gel (SPEC 5.2): the cavity is the gel shrunk by its swelling
+//! Molds for casting a design's gel (docs/physics.md §5.2): the cavity is the gel shrunk by its swelling
 //! factors, surrounded by an open block, a two-part mold or a spacer frame; every part is checked
 //! to be a valid closed solid, the mold is checked for manufacture (tool radius, walls, printer
 //! resolution), and the parts are written as binary STL with `mold.json`.
@@ -234,8 +234,11 @@ struct Plan {
 /// a mold it cannot make before it simulates; the problem is reported at the key
 /// [`MoldError::Design`] names (`mold` for the others).
 pub fn preflight(design: &Design, c: &mut crate::design::Checker) {
-    if let Err(e) = plan(design, design.material.resolve().swelling, &MoldBuildOptions::default())
-    {
+    if let Err(e) = plan(
+        design,
+        design.material.resolve().swelling,
+        &MoldBuildOptions::default(),
+    ) {
         let key = match &e {
             MoldError::Design { key, .. } => key,
             _ => "mold",

@@ -79,7 +79,7 @@ pub fn snapshot_series(result: &SimResult, faces: &[SurfaceFace]) -> Vec<(String
     files
 }
 
-//// The lattice (hexahedra) as a legacy ASCII VTK unstructured grid, with optional per-node
+/// The lattice (hexahedra) as a legacy ASCII VTK unstructured grid, with optional per-node
 /// scalars.
 pub fn vtk_volume(
     title: &str,
@@ -195,7 +195,8 @@ mod tests {
             "name = \"t\"\n[gel]\n{gel}\n[electrodes]\nkind = \"uniform\"\n\
              [[program.step]]\ncurrent_density = 0.1\nduration = 1.0\n"
         );
-        let loaded = crate::design::load_bytes("t.toml", text.as_bytes(), &[]).expect("valid design");
+        let loaded =
+            crate::design::load_bytes("t.toml", text.as_bytes(), &[]).expect("valid design");
         GelShape::from_gel(&loaded.design.gel).expect("valid shape")
     }
 

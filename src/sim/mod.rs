@@ -1,4 +1,4 @@
-//! The one time loop: picks the model a scene requires (SPEC 3.3), builds its field once,
+//! The one time loop: picks the model a scene requires (docs/physics.md §3.3), builds its field once,
 //! steps the model through the design's program, and collects observables and snapshots into a
 //! [`SimResult`]. Program stepping, `until` events, snapshots, progress and the checks for
 //! non-finite values live here once; a model (`body::Model`) only advances its state.
@@ -23,9 +23,9 @@ pub use preflight::{check_links, preflight};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ModelKind {
-    /// The book's multi-link model: fixed-ended strips, shape only (SPEC 3.1).
+    /// The book's multi-link model: fixed-ended strips, shape only (docs/physics.md §3.1).
     Kinematic,
-    /// The 3-D mass-spring body in a rapier world: forces, gravity, contact (SPEC 3.2). The
+    /// The 3-D mass-spring body in a rapier world: forces, gravity, contact (docs/physics.md §3.2). The
     /// gel's elasticity is gelcad's own solver; rapier keeps the world — floor, obstacles and
     /// electrode plates as rigid bodies — and finds the contacts (`body::lattice::world`).
     Lattice,
@@ -48,7 +48,7 @@ impl ModelKind {
     }
 }
 
-/// Applies SPEC 3.3: a gel fixed at one end and touching nothing needs only its shape
+/// Applies docs/physics.md §3.3: a gel fixed at one end and touching nothing needs only its shape
 /// (kinematic); a free gel, or one on the floor or near an obstacle, needs forces (lattice).
 /// Returns the model and the reason, in words for the result file.
 pub fn choose_model(design: &Design) -> (ModelKind, String) {
@@ -69,7 +69,7 @@ pub fn choose_model(design: &Design) -> (ModelKind, String) {
                 (
                     ModelKind::Kinematic,
                     "auto: the gel is clamped at one end and touches nothing, so only its shape \
-                     is needed (SPEC 3.3) — the kinematic multi-link model"
+                     is needed (docs/physics.md §3.3) — the kinematic multi-link model"
                         .into(),
                 )
             } else {
@@ -83,7 +83,7 @@ pub fn choose_model(design: &Design) -> (ModelKind, String) {
                 (
                     ModelKind::Lattice,
                     format!(
-                        "auto: {why}, so forces, gravity and contact matter (SPEC 3.3) — the 3-D \
+                        "auto: {why}, so forces, gravity and contact matter (docs/physics.md §3.3) — the 3-D \
                          mass-spring lattice"
                     ),
                 )
@@ -344,11 +344,14 @@ impl<'a> Fields<'a> {
     }
 }
 
+type Solved<'a> = Box<dyn FieldSolver + 'a>;
+
 /// The solved field of the drive in force, rebuilt (a superposition, no refactorisation) only
 /// when the electrode potentials change.
 #[derive(Default)]
 struct Held<'a> {
-    field: Option<(Vec<Option<f64>>, Box<dyn FieldSolver + 'a>)>,
+    /// The potentials in force and their solved field.
+    field: Option<(Vec<Option<f64>>, Solved<'a>)>,
     /// Whether the previous step was driven by `field` (not by a uniform current).
     in_force: bool,
 }

@@ -1,11 +1,11 @@
 #![allow(dead_code)]
-//! The book's performance functions for shaping a fixed-ended strip (SPEC 6.2): scores of the
+//! The book's performance functions for shaping a fixed-ended strip (docs/physics.md §6.2): scores of the
 //! final tangent-angle profile θ(s) that are large for the letters C, S, E, J and L, and the
 //! polarity symbol strings that drive the search for them.
 
 use serde::Serialize;
 
-/// A target shape of SPEC 6.2.
+/// A target shape of docs/physics.md §6.2.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Letter {
     /// f1 = θ_0 − θ_1: one half-wave.
@@ -71,7 +71,7 @@ pub fn angle_at(theta: &[f64], s: f64) -> f64 {
 
 /// The symbols of an `len`-symbol polarity string coded in the bits of `code`, first symbol
 /// in the most significant bit: 0 = upper plate anodic (the strip bends up, θ grows),
-/// 1 = the other polarity (gelcad's convention, SPEC 6.2).
+/// 1 = the other polarity (gelcad's convention, docs/physics.md §6.2).
 pub fn symbols(code: u32, len: u32) -> Vec<u8> {
     (0..len)
         .map(|k| ((code >> (len - 1 - k)) & 1) as u8)

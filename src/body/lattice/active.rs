@@ -2,12 +2,12 @@
 //!
 //! Each surface face (top, bottom and side quads of the lattice) carries its own α, driven by
 //! the current density at its centre and its *current* outward normal, so a face that turns
-//! away from the field stops adsorbing (the book's cos θ, SPEC 3.1). Surface springs take the
+//! away from the field stops adsorbing (the book's cos θ, docs/physics.md §3.1). Surface springs take the
 //! α of the faces they lie in — the mean over faces of one tag (top, bottom, side), summed over
 //! tags, so an edge between the top and a side face carries both membranes' strain — and their
-//! rest lengths follow SPEC [2.32], `l0 = l0_init (1 − p_l α)`.
+//! rest lengths follow docs/physics.md [2.32], `l0 = l0_init (1 − p_l α)`.
 //!
-//! Calibration of p_l (SPEC 3.2): in a two-layer lattice the in-plane springs lie on the faces,
+//! Calibration of p_l (docs/physics.md §3.2): in a two-layer lattice the in-plane springs lie on the faces,
 //! so a strain −p_l α on the top and +p_l α on the bottom bends the strip to κ = 2 p_l α / h
 //! exactly — the multi-link model's 2 p_dv α / h with p_l = p_dv. With more layers the inner
 //! ones resist; [`rest_strain_factor`] compensates from the same lumped second moments as the
@@ -27,13 +27,13 @@ use crate::field::FieldSolver;
 use crate::geometry::mesh::{FaceTag, Mesh};
 
 /// Current density in the solution, mA/mm², at world point `p`, held over one model step (the
-/// program runner's drive over that step: SPEC 2.2, each held pattern is quasi-static).
+/// program runner's drive over that step: docs/physics.md §2.2, each held pattern is quasi-static).
 pub trait SurfaceDrive {
     fn current_density(&self, p: &Point3<f64>) -> Vector3<f64>;
 }
 
 /// The same current density everywhere: the ideal uniform field of `electrodes.kind =
-/// "uniform"` (SPEC 2.1), or zero when the program is off.
+/// "uniform"` (docs/physics.md §2.1), or zero when the program is off.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HeldCurrent(pub Vector3<f64>);
 
@@ -147,7 +147,7 @@ impl Surface {
         }
     }
 
-    /// Advances every face's α over one step of the adsorption law (`crate::chem`, SPEC [2.7])
+    /// Advances every face's α over one step of the adsorption law (`crate::chem`, docs/physics.md [2.7])
     /// with the drive held over that step, on the body at `x` (the step's start: the flux
     /// through a face follows its current normal, the book's cos θ).
     pub fn update(

@@ -1,4 +1,4 @@
-//! Self-contact of the gel's surface: a folding body must not pass through itself (SPEC 3.2: the
+//! Self-contact of the gel's surface: a folding body must not pass through itself (docs/physics.md §3.2: the
 //! book's 2-D model let the tips pass through each other; gelcad's 3-D body does not).
 //!
 //! Every surface node is kept off every surface triangle (each surface quad split along one

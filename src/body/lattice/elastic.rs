@@ -28,7 +28,7 @@
 //! represent the gel's 1/2). A lattice with few layers lumps its in-plane stiffness on the
 //! layers, which overstates bending stiffness (two layers at ±h/2 give 3× b h³/12); the in-plane
 //! springs of each cell are scaled so that the lumped second moment of the cell's column equals
-//! the continuum's (`bending_scale`). The self-weight cantilever of SPEC 3.4 checks the result
+//! the continuum's (`bending_scale`). The self-weight cantilever of docs/physics.md §3.4 checks the result
 //! (`tests/lattice_validation.rs`, docs/VALIDATION.md).
 
 use nalgebra::{Matrix3, Point3, Vector3};

@@ -1,4 +1,4 @@
-//! The 3-D mass-spring gel body (SPEC 3.2): a particle lattice following the real faces,
+//! The 3-D mass-spring gel body (docs/physics.md §3.2): a particle lattice following the real faces,
 //! springs from E and density, adsorption on every surface element, gravity less buoyancy,
 //! viscous drag, the tank floor, obstacles and the electrode plates with friction, and a clamp.
 //!
@@ -134,12 +134,12 @@ pub struct Observables {
     pub principal_curvatures: [f64; 2],
     /// Mean over the body's columns of the cosine between the column's thickness direction
     /// (bottom → top particle) and the gel's initial top normal: 1 as placed, ~0 for a closed
-    /// hairpin or a body on its side, −1 upside down (SPEC 6.3's turning over).
+    /// hairpin or a body on its side, −1 upside down (docs/physics.md §6.3's turning over).
     pub orientation: f64,
     /// Particles touching a design obstacle (within [`TOUCH_DISTANCE`] of its surface).
     pub obstacle_contacts: f64,
     /// Angle spanned about the first cylinder obstacle's axis by the particles touching it,
-    /// rad: the arc of a strip curled around a spacer (SPEC 6.3).
+    /// rad: the arc of a strip curled around a spacer (docs/physics.md §6.3).
     pub wrap_angle: f64,
 }
 
@@ -560,7 +560,7 @@ fn newton_warning(unconverged: u64, taken: u64, first: f64, lag: f64, body: &Bod
 }
 
 /// Largest surface strain p_l·|α| the scenes are read at: the adsorption law is the book's for
-/// small α (SPEC 2.2), and a face whose rest lengths change by more than ~30 % bends a 1 mm
+/// small α (docs/physics.md §2.2), and a face whose rest lengths change by more than ~30 % bends a 1 mm
 /// cell to a radius near its own thickness, where the lattice's cells turn inside out (free-c-*
 /// at 5 mm below the array: inverted at strains 0.5–1.0, whatever simulate.dt).
 pub const SMALL_ALPHA_STRAIN: f64 = 0.3;
@@ -584,7 +584,7 @@ impl SurfaceStrain {
     fn beyond(&self) -> String {
         format!(
             "the surface strain p_l·|α| reached {:.2} (above {SMALL_ALPHA_STRAIN} from t = {:.1} s): \
-             adsorption beyond the small-α range of the law (SPEC 2.2); lower the voltages or \
+             adsorption beyond the small-α range of the law (docs/physics.md §2.2); lower the voltages or \
              current, move the electrodes further from the gel, or shorten the program",
             self.peak,
             self.exceeded_at.unwrap_or(f64::NAN)

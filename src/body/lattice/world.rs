@@ -361,7 +361,7 @@ impl World {
     /// How the particles at `x` touch the design's obstacles: how many lie within `distance`
     /// of one (or inside it), and the angle the touching ones span about the axis of the first
     /// cylinder obstacle (rad, 0 with fewer than two) — the arc a strip curled around a spacer
-    /// lies on (SPEC 6.3). The span is 2π less the largest empty gap between the touching
+    /// lies on (docs/physics.md §6.3). The span is 2π less the largest empty gap between the touching
     /// particles' polar angles, so an arc across the angle's branch cut is measured whole.
     pub fn obstacle_touch(&self, x: &[Vector3<f64>], distance: f64) -> ObstacleTouch {
         let mut touching = 0usize;
