@@ -1,4 +1,4 @@
-//! One-point calibration of a design parameter (`gelcad calibrate`, `sim::calibrate`): it must
+//! One-point calibration of a design parameter (`gelcad calibrate`, `fit::calibrate`): it must
 //! recover a known value from a synthetic observation of the same model, refuse what it cannot
 //! reach, and report bad input as input errors.
 //!

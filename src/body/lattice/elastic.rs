@@ -1,6 +1,6 @@
 //! The gel's elasticity and motion: springs from E and density, stepped by implicit Euler.
 //!
-//! Why not rapier's soft bodies or spring joints: measured before this work (issue [lattice]),
+//! Why not rapier's soft bodies or spring joints: measured when the lattice was built,
 //! both soften with the step and cost 0.7 µs per joint per step or 2–4 ms per step, while the
 //! book's scenes want 0.1–1 s steps of a body that is stiff against its own weight. Backward
 //! Euler over the particles is stable at any step, and in the quasi-static regime of these

@@ -639,17 +639,22 @@ mod tests {
         out
     }
 
-    /// `orientation` by construction: 1 for the strip as placed, −1 turned upside down about its
-    /// length (a rigid half turn), 0 for a strip stood on its side (a quarter turn).
-    #[test]
-    fn orientation_follows_rigid_turns() {
+    /// The shipped free-a-minus strip's scene.
+    fn free_a_minus() -> Scene {
         let loaded = crate::design::load_bytes(
             "free-a-minus",
             include_str!("../../../designs/free-a-minus.toml").as_bytes(),
             &[],
         )
         .unwrap();
-        let mut scene = Scene::new(&loaded).unwrap();
+        Scene::new(&loaded).unwrap()
+    }
+
+    /// `orientation` by construction: 1 for the strip as placed, −1 turned upside down about its
+    /// length (a rigid half turn), 0 for a strip stood on its side (a quarter turn).
+    #[test]
+    fn orientation_follows_rigid_turns() {
+        let mut scene = free_a_minus();
         assert!((scene.observables(None).orientation - 1.0).abs() < 1e-12);
         let x0 = scene.body.x.clone();
         for (angle, expected) in [
@@ -661,6 +666,19 @@ mod tests {
             let o = scene.observables(None).orientation;
             assert!((o - expected).abs() < 1e-9, "turned by {angle}: {o}");
         }
+    }
+
+    /// The names a step's `until` may watch (the design format's list) are exactly the
+    /// lattice's observables, in its order; the kinematic model has the first six.
+    #[test]
+    fn until_observables_are_the_lattices() {
+        let scene = free_a_minus();
+        let names: Vec<&str> = scene.observables(None).named().map(|(n, _)| n).to_vec();
+        assert_eq!(names, crate::design::validate::UNTIL_OBSERVABLES);
+        assert_eq!(
+            crate::body::kinematic::OBSERVABLES,
+            &crate::design::validate::UNTIL_OBSERVABLES[..6]
+        );
     }
 
     #[test]
