@@ -378,45 +378,31 @@ pub fn default_plane(design: &Design) -> PlotPlane {
             hi[k] = hi[k].max(gh[k]);
         }
     }
+    // A field along `a`: the plane spanned by `a` and the first world axis across it, through
+    // the gel's middle along the third axis (`fallback(third)` without a gel).
+    let across = |a: Vector3<f64>, fallback: &dyn Fn(usize) -> f64| {
+        let ia = a.iamax();
+        let iu = (0..3).find(|&k| k != ia).unwrap_or(0);
+        let mut u = Vector3::zeros();
+        u[iu] = 1.0;
+        let third = 3 - ia - iu;
+        let origin = gel
+            .map(|(l, h)| 0.5 * (l[third] + h[third]))
+            .unwrap_or_else(|| fallback(third));
+        (u, a, iu, ia, third, origin)
+    };
     let (u, v, iu, iv, origin_k, origin) = match &design.electrodes {
         Electrodes::Uniform(un) => {
-            let a = Vector3::from(un.axis.unit());
+            let plane = across(Vector3::from(un.axis.unit()), &|_| 0.0);
+            let (iu, ia) = (plane.2, plane.3);
             let half = un.gap.unwrap_or(30.0) / 2.0;
-            let ia = a.iamax();
-            let iu = if ia == 0 { 1 } else { 0 };
-            lo[ia] = lo[ia].min(-half);
-            hi[ia] = hi[ia].max(half);
-            lo[iu] = lo[iu].min(-half);
-            hi[iu] = hi[iu].max(half);
-            let mut u = Vector3::zeros();
-            u[iu] = 1.0;
-            let third = 3 - ia - iu;
-            (
-                u,
-                a,
-                iu,
-                ia,
-                third,
-                gel.map(|(l, h)| 0.5 * (l[third] + h[third])).unwrap_or(0.0),
-            )
+            for k in [ia, iu] {
+                lo[k] = lo[k].min(-half);
+                hi[k] = hi[k].max(half);
+            }
+            plane
         }
-        Electrodes::Parallel(p) => {
-            let a = Vector3::from(p.axis.unit());
-            let ia = a.iamax();
-            let iu = (0..3).find(|&k| k != ia).unwrap_or(0);
-            let mut u = Vector3::zeros();
-            u[iu] = 1.0;
-            let third = 3 - ia - iu;
-            (
-                u,
-                a,
-                iu,
-                ia,
-                third,
-                gel.map(|(l, h)| 0.5 * (l[third] + h[third]))
-                    .unwrap_or(p.center[third]),
-            )
-        }
+        Electrodes::Parallel(p) => across(Vector3::from(p.axis.unit()), &|k| p.center[k]),
         _ => {
             let want = gel.map(|(l, h)| 0.5 * (l[1] + h[1])).unwrap_or(0.0);
             let y = plates
