@@ -869,7 +869,7 @@ impl ChargeSystem<MacroKernel> {
         let z_odd = !planes.is_free_space() || !coplanar(&plates);
         let mut responses: Vec<Arc<PlateResponse>> = Vec::new();
         let mut d = Discretised::default();
-        let gx = super::csm3d::order::gauss_nodes(SAMPLES);
+        let gx = gauss_nodes(SAMPLES);
         for (e, p) in plates.iter().enumerate() {
             let half = [p.half_u.norm(), p.half_v.norm(), 0.5 * p.thickness];
             let r = match responses.iter().find(|r| {
@@ -930,9 +930,54 @@ impl ChargeSystem<MacroKernel> {
     }
 }
 
+/// The n Gauss–Legendre nodes on [−1, 1], ascending (Newton on the Legendre recurrence): the
+/// fit points of every plate, [`SAMPLES`] per axis.
+pub(crate) fn gauss_nodes(n: usize) -> Vec<f64> {
+    let legendre = |x: f64| -> (f64, f64) {
+        // P_n(x) and P_n'(x).
+        let (mut p0, mut p1) = (1.0, x);
+        if n == 0 {
+            return (1.0, 0.0);
+        }
+        for k in 2..=n {
+            let kf = k as f64;
+            (p0, p1) = (p1, ((2.0 * kf - 1.0) * x * p1 - (kf - 1.0) * p0) / kf);
+        }
+        let dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
+        (p1, dp)
+    };
+    let mut nodes: Vec<f64> = (0..n)
+        .map(|i| {
+            let mut x = -(std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+            for _ in 0..100 {
+                let (p, dp) = legendre(x);
+                let dx = p / dp;
+                x -= dx;
+                if dx.abs() < 1e-15 {
+                    break;
+                }
+            }
+            x
+        })
+        .collect();
+    if n % 2 == 1 {
+        nodes[n / 2] = 0.0;
+    }
+    nodes
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Gauss–Legendre nodes against their closed forms (2 and 3 points).
+    #[test]
+    fn gauss_nodes_are_legendre_roots() {
+        let g2 = gauss_nodes(2);
+        assert!((g2[1] - 1.0 / 3f64.sqrt()).abs() < 1e-14 && (g2[0] + g2[1]).abs() < 1e-14);
+        let g3 = gauss_nodes(3);
+        assert!((g3[2] - 0.6f64.sqrt()).abs() < 1e-14 && g3[1] == 0.0);
+    }
 
     /// The Chebyshev far form against the fine panels: within TOL-ish at points the level
     /// chooser sends to it, for one response with and one without net charge.

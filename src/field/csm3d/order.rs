@@ -12,6 +12,7 @@
 //! basis functions on one patch add up to one patch again (`PatchKernel::merge`), so the
 //! evaluation still visits one source per patch.
 
+use super::super::macro_basis::gauss_nodes;
 use super::{Patch, SUB, strips};
 
 /// The binomial coefficient C(n, k).
@@ -30,41 +31,6 @@ fn bernstein(p: u32, k: u32, t: f64) -> f64 {
 fn bernstein_mean(p: u32, k: u32, t0: f64, t1: f64) -> f64 {
     let anti = |t: f64| (k + 1..=p + 1).map(|j| bernstein(p + 1, j, t)).sum::<f64>();
     (anti(t1) - anti(t0)) / ((t1 - t0) * f64::from(p + 1))
-}
-
-/// The n Gauss–Legendre nodes on [−1, 1], ascending (Newton on the Legendre recurrence).
-pub(crate) fn gauss_nodes(n: usize) -> Vec<f64> {
-    let legendre = |x: f64| -> (f64, f64) {
-        // P_n(x) and P_n'(x).
-        let (mut p0, mut p1) = (1.0, x);
-        if n == 0 {
-            return (1.0, 0.0);
-        }
-        for k in 2..=n {
-            let kf = k as f64;
-            (p0, p1) = (p1, ((2.0 * kf - 1.0) * x * p1 - (kf - 1.0) * p0) / kf);
-        }
-        let dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
-        (p1, dp)
-    };
-    let mut nodes: Vec<f64> = (0..n)
-        .map(|i| {
-            let mut x = -(std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
-            for _ in 0..100 {
-                let (p, dp) = legendre(x);
-                let dx = p / dp;
-                x -= dx;
-                if dx.abs() < 1e-15 {
-                    break;
-                }
-            }
-            x
-        })
-        .collect();
-    if n % 2 == 1 {
-        nodes[n / 2] = 0.0;
-    }
-    nodes
 }
 
 /// The basis functions of `shape` at degree `p` along the axes `along` (e1, e2): the shape's
@@ -158,15 +124,6 @@ pub(super) fn fit_fractions(p: u32, along: [bool; 2]) -> Vec<[f64; 2]> {
 mod tests {
     use super::*;
     use nalgebra::{Point3, Vector3};
-
-    /// Gauss–Legendre nodes against their closed forms (2 and 3 points).
-    #[test]
-    fn gauss_nodes_are_legendre_roots() {
-        let g2 = gauss_nodes(2);
-        assert!((g2[1] - 1.0 / 3f64.sqrt()).abs() < 1e-14 && (g2[0] + g2[1]).abs() < 1e-14);
-        let g3 = gauss_nodes(3);
-        assert!((g3[2] - 0.6f64.sqrt()).abs() < 1e-14 && g3[1] == 0.0);
-    }
 
     /// The basis functions are positive unit charges on the patch; on a uniform patch, where
     /// every Bernstein polynomial carries the same charge (its integral is 1/(p + 1)), their sum
