@@ -1,11 +1,8 @@
-//! Field solver speed (issue "[field]", item 2): factorising the 4 × 4 matrix at the default
-//! discretisation, and the current density at 1,000 points for a new voltage pattern (also
-//! reported as points/s for the 16-electrode matrix); the same with the edge-profile and the
-//! uniform patches the default's edge-wrap basis replaced; the opt-in least-squares
-//! collocation; 3.34 mm and 2.5 mm patches with the corner cut-off (480 and 768
-//! unknowns); the default mesh with `patch_order = 1` (768 unknowns); and the sea anemone's layout (two plates and the cylinder electrode's point
-//! charges, 1,485 unknowns).
-//! The macro basis, the design default for layouts of plates, comes first (`_macro`).
+//! Field solver speed (issue "[field]", item 2): factorising the 4 × 4 matrix and the current
+//! density at 1,000 points for a new voltage pattern (also reported as points/s for the
+//! 16-electrode matrix), on the macro basis, the design default for layouts of plates
+//! (`_macro`), and on the default patches (the edge-wrap basis); and the sea anemone's layout
+//! (two plates and the cylinder electrode's point charges, 1,485 unknowns).
 //! `cargo bench --bench field`; numbers in docs/PERFORMANCE.md.
 
 #[path = "../tests/support/cases.rs"]
@@ -23,50 +20,8 @@ fn bench(c: &mut Criterion) {
     bench_system(c, "_macro", |l| {
         Macro3d::macro_plates(l, ImagePlanes::none()).unwrap()
     });
-    // The default patches (edge-wrap patches), the edge-profile patches it replaced and the uniform
-    // patches before those, same 256 unknowns (VALIDATION.md has the accuracy of each).
+    // The default patches (the edge-wrap basis), 256 unknowns.
     bench_discretisation(c, "", &Discretisation::default());
-    let profile = Discretisation {
-        edge_wrap: false,
-        ..Discretisation::default()
-    };
-    bench_discretisation(c, "_edge_profile", &profile);
-    let uniform = Discretisation {
-        edge_profile: false,
-        edge_wrap: false,
-        ..Discretisation::default()
-    };
-    bench_discretisation(c, "_uniform_patches", &uniform);
-    // The opt-in least-squares collocation on the default basis (five rows per unknown).
-    let lsq = Discretisation {
-        least_squares: true,
-        ..Discretisation::default()
-    };
-    bench_discretisation(c, "_least_squares", &lsq);
-    // The finer candidate measured for a new default and not adopted (VALIDATION.md, "3-D
-    // finer default after the fast set-up"): 3.34 mm patches (480 unknowns), the corner factor
-    // cut off at the plate thickness, rim reach 0.18 plate sides.
-    let fine = Discretisation {
-        patch_size: 3.34,
-        corner_cutoff: 1.0,
-        rim_corner_reach: 0.18,
-        ..Discretisation::default()
-    };
-    bench_discretisation(c, "_480_cutoff", &fine);
-    // The same knobs at 2.5 mm (768 unknowns), the next finer mesh.
-    let finer = Discretisation {
-        patch_size: 2.5,
-        ..fine
-    };
-    bench_discretisation(c, "_768_cutoff", &finer);
-    // p-refinement (VALIDATION.md, "3-D p-refinement"): the default mesh with patch_order = 1,
-    // 768 unknowns; a pattern's four (rims: two) basis functions per patch are merged into one
-    // source, so the 1,000 points still visit 256.
-    let order1 = Discretisation {
-        patch_order: 1,
-        ..Discretisation::default()
-    };
-    bench_discretisation(c, "_patch_order_1", &order1);
 }
 
 /// [`bench_system`] on the patches of `disc`.

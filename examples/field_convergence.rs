@@ -1,6 +1,7 @@
 //! Prints the field solver's convergence tables for docs/VALIDATION.md:
-//! `cargo run --release --example field_convergence [order]` (`order`: only the 3-D references
-//! and the `patch_order` rows).
+//! `cargo run --release --example field_convergence`. The 3-D rows are the edge-wrap patches
+//! over their discretisation numbers, against the finest of them (self-convergence; the
+//! converged reference is `field_reference matrix`).
 
 #[path = "../tests/support/cases.rs"]
 mod cases;
@@ -18,12 +19,7 @@ fn strip(label: &str, x: f64, z: f64, w: f64, len: f64) -> Electrode {
 }
 
 fn main() {
-    // `order`: only the references and the p-refinement rows (VALIDATION.md, "3-D
-    // p-refinement").
-    let only_order = std::env::args().skip(1).any(|a| a == "order");
-    if !only_order {
-        two_d();
-    }
+    two_d();
     println!(
         "\n### 3-D: 4 × 4 matrix at z = 15 mm, checkerboard ±10 V, current density on the floor plane z = 0 (21 × 21 points, ±35 mm)\n"
     );
@@ -48,145 +44,43 @@ fn main() {
     let reference = Discretisation {
         patch_size: 2.5,
         edge_levels: 2,
-        box_faces: true,
         rim_layers: 2,
         far_ratio: 8.0,
-        edge_wrap: false,
         ..Default::default()
     };
     let (nr, tr, ra, rb) = run(&reference);
     println!(
-        "Reference: patch 2.5 mm, edge levels 2, both faces, two-layer rims, far ratio 8: {nr} unknowns, set-up {tr:.0} ms.\n"
-    );
-    // A second reference with the edge-profile basis: the two references' difference bounds
-    // the reference's own error.
-    let reference_p = Discretisation {
-        patch_size: 2.5,
-        edge_levels: 2,
-        rim_layers: 1,
-        far_ratio: 8.0,
-        edge_profile: true,
-        edge_wrap: false,
-        ..Default::default()
-    };
-    let (np, tp, pa, pb) = run(&reference_p);
-    println!(
-        "Edge-profile reference: patch 2.5 mm, edge levels 2, one-layer rims, far ratio 8: {np} unknowns, set-up {tp:.0} ms; differs from the reference by {:.4} (z = 0) and {:.4} (z = 10 mm).\n",
-        cases::max_relative_difference(&pa, &ra),
-        cases::max_relative_difference(&pb, &rb)
+        "Reference: edge wrap, patch 2.5 mm, edge levels 2, two-layer rims, far ratio 8: {nr} unknowns, set-up {tr:.0} ms.\n"
     );
     println!(
-        "| patch mm | patch order | corner cut-off (t) | rim reach (sides) | unknowns | set-up ms (wall) | max Δi / max i at z = 0 | at z = 10 mm | vs edge-profile reference, z = 0 | z = 10 mm |"
+        "| rim layers | patch mm | edge levels | far ratio | unknowns | set-up ms (wall) | max Δi / max i at z = 0 | at z = 10 mm (5 mm below) |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
-    for (ps, order, cut, reach) in [
-        (5.0, 0, 0.0, 0.09),
-        (5.0, 1, 0.0, 0.09),
-        (5.0, 1, 2.0, 0.72),
-        (5.0, 2, 0.0, 0.09),
-        (3.34, 0, 0.0, 0.09),
-        (3.34, 1, 0.0, 0.09),
-        (3.34, 1, 2.0, 0.72),
-    ] {
-        let d = Discretisation {
-            patch_size: ps,
-            patch_order: order,
-            corner_cutoff: cut,
-            rim_corner_reach: reach,
-            ..Default::default()
-        };
-        let (n, el, a, b) = run(&d);
-        println!(
-            "| {ps} | {order} | {cut} | {reach} | {n} | {el:.0} | {:.4} | {:.4} | {:.4} | {:.4} |",
-            cases::max_relative_difference(&a, &ra),
-            cases::max_relative_difference(&b, &rb),
-            cases::max_relative_difference(&a, &pa),
-            cases::max_relative_difference(&b, &pb)
-        );
-    }
-    if only_order {
-        return;
-    }
-    println!();
-    println!(
-        "| faces | rim layers | patch mm | edge levels | far ratio | edge profile | unknowns | set-up ms (wall) | max Δi / max i at z = 0 | at z = 10 mm (5 mm below) | vs edge-profile reference, z = 0 | z = 10 mm |"
-    );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
-    for (bx, rim, ps, lv, far, prof) in [
-        (false, 0, 5.0, 1, 4.0, 0u8),
-        (false, 0, 2.0, 1, 4.0, 0u8),
-        (false, 1, 5.0, 1, 4.0, 0u8),
-        (false, 1, 2.0, 1, 4.0, 0u8),
-        (true, 1, 5.0, 0, 4.0, 0u8),
-        (true, 1, 5.0, 0, 4.0, 1),
-        (true, 1, 5.0, 0, 8.0, 0u8),
-        (true, 2, 5.0, 0, 4.0, 0u8),
-        (true, 1, 3.4, 0, 4.0, 0u8),
-        (true, 1, 3.4, 0, 4.0, 1),
-        (true, 1, 5.0, 1, 4.0, 0u8),
-        (true, 1, 5.0, 1, 4.0, 1),
-        (true, 2, 5.0, 1, 4.0, 0u8),
-        (true, 1, 3.4, 1, 4.0, 0u8),
-        (true, 1, 3.4, 1, 4.0, 1),
-        (true, 2, 5.0, 2, 4.0, 0u8),
-        (true, 1, 5.0, 0, 4.0, 2),
-        (true, 1, 3.4, 0, 4.0, 2),
-        (true, 1, 5.0, 1, 4.0, 2),
-        (true, 1, 4.0, 0, 4.0, 2),
-        (true, 1, 5.0, 0, 4.0, 3),
-        (true, 1, 4.0, 0, 4.0, 3),
-        (true, 1, 3.4, 0, 4.0, 3),
-        (true, 1, 5.0, 1, 4.0, 3),
-        // The corner factor cut off at the plate thickness (`corner_cutoff` = 1), with the
-        // rims' reach 0.09 (4, 6) or 0.18 plate sides (5, 7), square (4, 5) or least squares
-        // (6, 7): VALIDATION.md, "3-D finer default after the fast set-up".
-        (true, 1, 5.0, 0, 4.0, 4),
-        (true, 1, 5.0, 0, 4.0, 5),
-        (true, 1, 4.0, 0, 4.0, 4),
-        (true, 1, 4.0, 0, 4.0, 5),
-        (true, 1, 3.34, 0, 4.0, 4),
-        (true, 1, 3.34, 0, 4.0, 5),
-        (true, 1, 2.5, 0, 4.0, 4),
-        (true, 1, 2.5, 0, 4.0, 5),
-        (true, 1, 4.0, 0, 4.0, 6),
-        (true, 1, 4.0, 0, 4.0, 7),
-        (true, 1, 3.34, 0, 4.0, 6),
-        (true, 1, 3.34, 0, 4.0, 7),
-        (true, 1, 2.5, 0, 4.0, 6),
-        (true, 1, 2.5, 0, 4.0, 7),
+    println!("|---|---|---|---|---|---|---|---|");
+    for (rim, ps, lv, far) in [
+        (0, 5.0, 0, 4.0),
+        (1, 5.0, 0, 4.0),
+        (1, 5.0, 0, 8.0),
+        (2, 5.0, 0, 4.0),
+        (1, 4.0, 0, 4.0),
+        (1, 3.34, 0, 4.0),
+        (1, 2.5, 0, 4.0),
+        (1, 5.0, 1, 4.0),
+        (2, 5.0, 1, 4.0),
+        (1, 3.34, 1, 4.0),
+        (2, 5.0, 2, 4.0),
     ] {
         let d = Discretisation {
             patch_size: ps,
             edge_levels: lv,
             rim_layers: rim,
-            box_faces: bx,
             far_ratio: far,
-            edge_profile: prof > 0,
-            edge_wrap: prof >= 2,
-            least_squares: prof == 3 || prof >= 6,
-            corner_cutoff: if prof >= 4 { 1.0 } else { 0.0 },
-            rim_corner_reach: if prof == 5 || prof == 7 { 0.18 } else { 0.09 },
             ..Default::default()
         };
         let (n, el, a, b) = run(&d);
         println!(
-            "| {} | {} | {ps} | {lv} | {far} | {} | {n} | {el:.0} | {:.4} | {:.4} | {:.4} | {:.4} |",
-            if bx { "both" } else { "mid" },
-            rim,
-            [
-                "no",
-                "yes",
-                "wrap",
-                "wrap + least squares",
-                "wrap + cut-off",
-                "wrap + cut-off, rim reach 0.18",
-                "wrap + least squares + cut-off",
-                "wrap + least squares + cut-off, rim reach 0.18"
-            ][prof as usize],
+            "| {rim} | {ps} | {lv} | {far} | {n} | {el:.0} | {:.4} | {:.4} |",
             cases::max_relative_difference(&a, &ra),
-            cases::max_relative_difference(&b, &rb),
-            cases::max_relative_difference(&a, &pa),
-            cases::max_relative_difference(&b, &pb)
+            cases::max_relative_difference(&b, &rb)
         );
     }
 
@@ -194,23 +88,6 @@ fn main() {
         &layout,
         &Discretisation::default(),
         "the default discretisation (edge wrap)",
-    );
-    speed(
-        &layout,
-        &Discretisation {
-            edge_wrap: false,
-            ..Default::default()
-        },
-        "the default with edge_profile (no edge wrap)",
-    );
-    speed(
-        &layout,
-        &Discretisation {
-            edge_profile: false,
-            edge_wrap: false,
-            ..Default::default()
-        },
-        "the default with uniform patches",
     );
 }
 

@@ -164,13 +164,12 @@ fn matrix(ns: &[usize], rim: Option<usize>, power: f64, with_thirds: bool) {
             },
         ),
         (
-            "field_convergence reference (uniform, 2.5 mm, 2 levels, 2 rim layers)",
+            "field_convergence reference (edge wrap, 2.5 mm, 2 levels, 2 rim layers)",
             Discretisation {
                 patch_size: 2.5,
                 edge_levels: 2,
                 rim_layers: 2,
                 far_ratio: 8.0,
-                edge_wrap: false,
                 ..Default::default()
             },
         ),

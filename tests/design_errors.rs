@@ -1,8 +1,8 @@
 //! Bad design input: every case must be rejected with the file, line, column, the offending
 //! key and what was expected (issue [foundation] item 3).
 
-use gelcad::pipeline;
 use gelcad::design::{self, Override};
+use gelcad::pipeline;
 
 /// A valid fixed-ended strip; each test breaks one thing in it.
 const BASE: &str = r#"name = "strip"
@@ -618,131 +618,38 @@ fn matrix_field_with(lines: &str) -> String {
     )
 }
 
-/// `collocation`: accepted as "square" or "least-squares"; an unknown value, least squares on
-/// the set-back points (no patch to fit) and least squares on more unknowns than its lower
-/// bound each name their line, column and key.
+/// The keys removed with their modes (least-squares collocation, the plate-corner cut-off and
+/// its rim reach, p-refinement) are unknown keys, and the removed bases unknown values: each
+/// names its line, column and key, as any unknown key does.
 #[test]
-fn field_collocation_is_checked() {
-    let with = |v: &str| matrix_field_with(&format!("collocation = {v}"));
-    let d = pipeline::load_bytes("matrix.toml", with("\"least-squares\"").as_bytes(), &[]).unwrap();
-    assert_eq!(
-        d.design.field.collocation,
-        Some(design::FieldCollocation::LeastSquares)
-    );
-    let d = pipeline::load_bytes("matrix.toml", with("\"square\"").as_bytes(), &[]).unwrap();
-    assert_eq!(
-        d.design.field.collocation,
-        Some(design::FieldCollocation::Square)
-    );
-    let msg = error(&with("\"lsq\""));
-    assert_has(
-        &msg,
-        &[
-            "bad.toml:21:15",
-            "`field.collocation`",
-            "unknown value `lsq`",
-            "`square`, `least-squares`",
-        ],
-    );
-    let points = replaced(&with("\"least-squares\""), "\"edge-wrap\"", "\"points\"");
-    assert_has(
-        &error(&points),
-        &[
-            "bad.toml:21:15",
-            "`field.collocation`",
-            "needs a patch basis",
-        ],
-    );
-    // 1.5 mm patches with one edge level: 9 × 9 per face plus the rims, 198 per plate, 3,168
-    // in all: accepted square, refused with least squares.
-    let fine = replaced(MATRIX, "patch_size = 2.5", "patch_size = 1.5");
-    pipeline::load_bytes("matrix.toml", fine.as_bytes(), &[]).unwrap();
-    let fine_lsq = replaced(
-        &with("\"least-squares\""),
-        "patch_size = 2.5",
-        "patch_size = 1.5",
-    );
-    assert_has(
-        &error(&fine_lsq),
-        &[
-            "bad.toml:17:14",
-            "give 3168 unknowns",
-            "accepts with least-squares collocation (2000)",
-        ],
-    );
-}
-
-/// `field.corner_cutoff` and `field.rim_corner_reach`: parsed, bounded, and an out-of-range or
-/// mistyped value names its line, column and key.
-#[test]
-fn field_corner_cutoff_is_checked() {
-    let with = matrix_field_with;
-    let d = pipeline::load_bytes(
-        "matrix.toml",
-        with("corner_cutoff = 1.0\nrim_corner_reach = 0.18").as_bytes(),
-        &[],
-    )
-    .unwrap();
-    assert_eq!(d.design.field.corner_cutoff, Some(1.0));
-    assert_eq!(d.design.field.rim_corner_reach, Some(0.18));
-    assert_has(
-        &error(&with("corner_cutoff = -0.5")),
-        &[
-            "bad.toml:21:",
-            "`field.corner_cutoff`",
-            "between 0 and 10 (plate thicknesses), got -0.5",
-        ],
-    );
-    assert_has(
-        &error(&with("rim_corner_reach = 0.0")),
-        &["bad.toml:21:", "`field.rim_corner_reach`", "got 0"],
-    );
-    assert_has(
-        &error(&with("corner_cutoff = \"thick\"")),
-        &["bad.toml:21:", "`field.corner_cutoff`"],
-    );
-}
-
-/// `field.patch_order`: parsed, bounded (0..=3), refused on the set-back points (no charge
-/// shape to modulate), and counted in the unknowns the 3-D solver accepts: each names its
-/// line, column and key.
-#[test]
-fn field_patch_order_is_checked() {
-    let with = matrix_field_with;
-    let d = pipeline::load_bytes("matrix.toml", with("patch_order = 1").as_bytes(), &[]).unwrap();
-    assert_eq!(d.design.field.patch_order, Some(1));
-    assert_has(
-        &error(&with("patch_order = 4")),
-        &[
-            "bad.toml:21:15",
-            "`field.patch_order`",
-            "patch_order must be between 0 and 3, got 4",
-        ],
-    );
-    assert_has(
-        &error(&with("patch_order = \"high\"")),
-        &["bad.toml:21:15", "`field.patch_order`"],
-    );
-    let points = replaced(&with("patch_order = 1"), "\"edge-wrap\"", "\"points\"");
-    assert_has(
-        &error(&points),
-        &[
-            "bad.toml:21:15",
-            "`field.patch_order`",
-            "needs a patch basis",
-        ],
-    );
-    // The test matrix's 2.5 mm patches with one edge level at degree 3: 16 unknowns per face
-    // patch and 4 per rim patch.
-    assert_has(
-        &error(&with("patch_order = 3")),
-        &[
-            "bad.toml:21:15",
-            "`field.patch_order`",
-            "patch_order 3 give",
-            "more than the 3-D solver accepts (6000)",
-        ],
-    );
+fn removed_field_keys_are_unknown() {
+    for key in [
+        "collocation",
+        "corner_cutoff",
+        "rim_corner_reach",
+        "patch_order",
+    ] {
+        let msg = error(&matrix_field_with(&format!("{key} = 1")));
+        assert_has(
+            &msg,
+            &[
+                "bad.toml:21:1",
+                &format!("`field.{key}`"),
+                &format!("unknown key `{key}`"),
+            ],
+        );
+    }
+    for basis in ["edge-profile", "uniform", "points"] {
+        let msg = error(&replaced(MATRIX, "\"edge-wrap\"", &format!("\"{basis}\"")));
+        assert_has(
+            &msg,
+            &[
+                "bad.toml:20:9",
+                "`field.basis`",
+                &format!("unknown value `{basis}`"),
+            ],
+        );
+    }
 }
 
 /// `field.cylinder_points`, `field.cylinder_setback`, `field.cylinder_levels`: parsed, and a
@@ -824,7 +731,7 @@ fn field_3d_discretisation_is_bounded() {
             "bad.toml:20:9",
             "`field.basis`",
             "unknown value `wrap`",
-            "`edge-wrap`, `edge-profile`, `uniform`, `points`",
+            "`macro`, `edge-wrap`",
         ],
     );
     // 0.5 mm patches with one edge level: 22 × 22 per face plus the rims, 1,056 per plate.
@@ -983,7 +890,8 @@ fn steps_snapshots_and_links_that_would_never_end_are_rejected() {
         "simulate.link_length=0.01",
     ] {
         let ov = [Override::parse(ok).unwrap()];
-        pipeline::load_bytes("ok.toml", BASE.as_bytes(), &ov).unwrap_or_else(|e| panic!("{ok}: {e}"));
+        pipeline::load_bytes("ok.toml", BASE.as_bytes(), &ov)
+            .unwrap_or_else(|e| panic!("{ok}: {e}"));
     }
 }
 

@@ -178,19 +178,14 @@ fn patch_size_sets_the_3d_discretisation() {
     );
 }
 
-/// `field.collocation = "least-squares"` reaches the 3-D solver: the probe 3 mm below an
-/// electrode moves by more than 1e-3 relative (the two fits differ there by a few tenths of
-/// a per cent, VALIDATION.md "3-D least-squares collocation") and by less than 20 % (the same
-/// field); "square" is the default, to the last byte. With the set-back points it is refused,
-/// exit 2 naming the key. `field.corner_cutoff` and `field.patch_order` reach the solver the
-/// same way (0 gives the default's bytes; `patch_order` is refused on the points too).
+/// `field.basis` reaches the 3-D solver: a matrix takes the macro basis by default, the same
+/// bytes as `basis = "macro"` spelled out; the edge-wrap patches move the probe 3 mm below an
+/// electrode by more than 1e-4 relative (two discretisations of one field, VALIDATION.md "3-D
+/// macro basis") and by less than 5 %.
 #[test]
-fn collocation_key_selects_least_squares() {
+fn basis_key_selects_the_3d_basis() {
     let probe = checkerboard_probe;
-    // Any patch option selects the patches (a matrix's default is the macro basis), so the
-    // patches' defaults give the edge wrap's bytes.
     let base = probe(&["field.basis=edge-wrap"]);
-    assert_eq!(probe(&["field.collocation=square"]), base);
     let macro_basis = probe(&[]);
     assert_eq!(probe(&["field.basis=macro"]), macro_basis);
     let rel = (macro_basis[6] - base[6]).abs() / base[6].abs();
@@ -200,47 +195,42 @@ fn collocation_key_selects_least_squares() {
         macro_basis[6],
         base[6]
     );
-    let lsq = probe(&["field.collocation=least-squares"]);
-    let rel = (lsq[6] - base[6]).abs() / base[6].abs();
-    assert!(rel > 1e-3 && rel < 0.2, "iz {} vs {}", lsq[6], base[6]);
+}
 
-    // The corner cut-off reaches the solver too: it moves the field a little, not much.
-    assert_eq!(probe(&["field.corner_cutoff=0"]), base);
-    let cut = probe(&["field.corner_cutoff=1", "field.rim_corner_reach=0.18"]);
-    let rel = (cut[6] - base[6]).abs() / base[6].abs();
-    assert!(rel > 1e-5 && rel < 0.1, "iz {} vs {}", cut[6], base[6]);
-
-    // So does the patch order (p-refinement): 0 is the default's bytes; 1 moves the field at
-    // the gel by its error, ~1 % (VALIDATION.md, "3-D p-refinement"), not more than 20 %.
-    assert_eq!(probe(&["field.patch_order=0"]), base);
-    let p1 = probe(&["field.patch_order=1"]);
-    let rel = (p1[6] - base[6]).abs() / base[6].abs();
-    assert!(rel > 1e-4 && rel < 0.2, "iz {} vs {}", p1[6], base[6]);
-    let bad = checkerboard_bad_input(&[
-        "--set",
-        "field.patch_order=1",
-        "--set",
-        "field.basis=points",
-        "--probe",
-        "0,0,0",
-    ]);
-    assert!(
-        bad.contains("`field.patch_order`: patch_order modulates"),
-        "{bad}"
-    );
-
-    let bad = checkerboard_bad_input(&[
-        "--set",
-        "field.collocation=least-squares",
-        "--set",
-        "field.basis=points",
-        "--probe",
-        "0,0,0",
-    ]);
-    assert!(
-        bad.contains("`field.collocation`: least-squares collocation"),
-        "{bad}"
-    );
+/// The `[field]` keys and bases that were removed with their modes (least-squares
+/// collocation, the plate-corner cut-off and rim reach, p-refinement; the edge-profile,
+/// uniform and point-charge bases): a design file that still has one is bad input, exit 2
+/// with the file, line and column of the key (or value), nothing on stdout.
+#[test]
+fn removed_field_keys_are_unknown() {
+    let base = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/starfish-checkerboard.toml"),
+    )
+    .unwrap();
+    assert!(!base.contains("[field]"), "the design has a [field] table");
+    let dir = tempfile::tempdir().unwrap();
+    let line = base.lines().count() + 3;
+    for (entry, expected) in [
+        ("collocation = \"square\"", "unknown key `collocation`"),
+        ("corner_cutoff = 0.0", "unknown key `corner_cutoff`"),
+        ("rim_corner_reach = 0.09", "unknown key `rim_corner_reach`"),
+        ("patch_order = 0", "unknown key `patch_order`"),
+        ("basis = \"edge-profile\"", "unknown value `edge-profile`"),
+        ("basis = \"uniform\"", "unknown value `uniform`"),
+        ("basis = \"points\"", "unknown value `points`"),
+    ] {
+        let path = dir.path().join("old.toml");
+        std::fs::write(&path, format!("{base}\n[field]\n{entry}\n")).unwrap();
+        let o = gelcad(&["field", path.to_str().unwrap(), "--probe", "0,0,0"]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{entry}: {err}");
+        assert!(stdout(&o).is_empty(), "{entry}: {}", stdout(&o));
+        let at = format!("old.toml:{line}:");
+        assert!(
+            err.contains(&at) && err.contains(expected),
+            "{entry}: {err}"
+        );
+    }
 }
 
 /// `field.cylinder_points` reaches the cylinder's discretisation: 1 mm from the anemone's rod

@@ -88,119 +88,37 @@ fn boundary_condition_2d_within_1_percent() {
     }
 }
 
-/// Largest |φ − V| over the 4 × 4 checkerboard's test points (every patch corner and mid-edge
-/// of the upper faces, between the collocation points at the patch centres), V: everywhere, and
-/// away from the rim (the plate edges, where the surface charge is singular).
-fn plate_errors_3d(d: &Discretisation) -> (f64, f64) {
-    let sys = Csm3d::plates(cases::matrix_4x4(15.0), d, ImagePlanes::none()).unwrap();
-    let f = sys.with_pattern(&cases::checkerboard()).unwrap();
-    let v = f.electrode_potentials().to_vec();
-    let layout = sys.layout();
-    let (mut worst, mut interior): (f64, f64) = (0.0, 0.0);
-    for (e, p) in &sys.discretised().test_points {
-        let plate = layout.electrodes[*e].as_plate().expect("a plate");
-        let d = p - plate.center;
-        let err = (f.try_potential(p).unwrap() - v[*e]).abs();
-        worst = worst.max(err);
-        let on_rim = (d.x.abs() - plate.half_u.norm()).abs() < 1e-9
-            || (d.y.abs() - plate.half_v.norm()).abs() < 1e-9;
-        if !on_rim {
-            interior = interior.max(err);
-        }
-    }
-    (worst, interior)
-}
-
-/// Reference: φ = V on the plate. The 3-D patches are collocated at their centres; between
-/// them, on the plate's face, the error is largest next to the rim, where the surface charge is
-/// singular and uniformly charged patches cannot follow it (VALIDATION.md: 13 % of |V| inside
-/// the faces, 32 % at the plate corners with uniform patches at the default size; the issue's
-/// 1 % is not met in 3-D).
-/// Here, for uniform patches: at patch corners and mid-edges away from the rim of the 4 × 4
-/// checkerboard the error shrinks under refinement and is within 2.5 % of |V| at 2.5 mm patches
-/// with two edge levels.
-#[test]
-fn boundary_condition_3d_interior_converges() {
-    let (_, coarse) = plate_errors_3d(&uniform_patches());
-    let (_, fine) = plate_errors_3d(&Discretisation {
-        patch_size: 2.5,
-        edge_levels: 2,
-        ..uniform_patches()
-    });
-    assert!(
-        fine < 0.5 * coarse,
-        "no convergence: {coarse} V -> {fine} V"
-    );
-    assert!(
-        fine <= 0.025 * 10.0,
-        "3-D interior boundary error {fine} V > 2.5 % of 10 V"
-    );
-}
-
-/// Reference: φ = V on the plate, test points at every patch corner and mid-edge of the upper
-/// faces (between the collocation points at the patch centres, including the points on the
-/// plate edges and the plate corners, where the charge is singular). At the default's 256
-/// unknowns the edge-profile basis without the edge wrap (face patches ∝ (d + 1 mm)^(-1/2)
-/// toward the plate edge, rims ∝ (h − |x| + δ)^(-1/3) across the thickness) must halve the
-/// worst error of uniform patches
-/// and bring the face interior within 3 % of |V| (VALIDATION.md measures 31.6 % → 10.3 % worst,
-/// 12.9 % → 2.6 % interior), which made it the default before the edge wrap
-/// (`boundary_condition_3d_at_default`). The issue's 1 % is still not met.
-#[test]
-fn edge_profile_lowers_3d_boundary_error() {
-    let (uniform, _) = plate_errors_3d(&uniform_patches());
-    let (worst, interior) = plate_errors_3d(&Discretisation {
-        edge_wrap: false,
-        ..Discretisation::default()
-    });
-    assert!(
-        worst < 0.5 * uniform,
-        "edge profile {worst} V vs uniform {uniform} V"
-    );
-    assert!(
-        interior <= 0.03 * 10.0,
-        "interior error {interior} V > 3 % of 10 V"
-    );
-}
-
 /// The largest |φ − V| / max |V| on the 4 × 4 checkerboard at the corners and mid-edges of
 /// every patch (both faces and the rims; the collocation points are the patch centres), split
 /// as `field_probe3d` splits them: face interior, face edge lines (face meets rim), rim, and
 /// the plates' corners.
 fn plate_errors_by_class(d: &Discretisation) -> [f64; 4] {
-    plate_errors_at(d, &[-1.0, 0.0, 1.0]).0
+    plate_errors_at(d, &[-1.0, 0.0, 1.0])
 }
 
-/// [`plate_errors_by_class`] at the patch-local fractions `at` × `at` of every patch (without
-/// those at a collocation point: the centre at order 0), and the smallest distance (mm) of
-/// the others from any fit point (collocation or least-squares fit point).
-fn plate_errors_at(d: &Discretisation, at: &[f64]) -> ([f64; 4], f64) {
+/// [`plate_errors_by_class`] at the patch-local fractions `at` × `at` of every patch, without
+/// those at a collocation point (the patch centre).
+fn plate_errors_at(d: &Discretisation, at: &[f64]) -> [f64; 4] {
     let sys = Csm3d::plates(cases::matrix_4x4(15.0), d, ImagePlanes::none()).unwrap();
     let f = sys.with_pattern(&cases::checkerboard()).unwrap();
     let v = f.electrode_potentials().to_vec();
     let vmax = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let disc = sys.discretised();
-    let (fit, _) = disc.rows();
-    let mut nearest = f64::INFINITY;
     let mut out = [0.0f64; 4];
     for (j, s) in disc.sources.iter().enumerate() {
-        // A patch of `patch_order` ≥ 1 carries several basis functions: check it once.
-        if j > 0 && disc.sources[j - 1].center == s.center {
-            continue;
-        }
         let e = disc.owner[j];
         let plate = sys.layout().electrodes[e].as_plate().expect("a plate");
         for &su in at {
             for &sv in at {
                 let p = s.center + s.e1 * (su * s.a) + s.e2 * (sv * s.b);
-                let near = fit
+                let near = disc
+                    .collocation
                     .iter()
                     .map(|q| (q - p).norm())
                     .fold(f64::INFINITY, f64::min);
                 if near < 1e-9 {
-                    continue; // a collocation point (the patch centre at order 0)
+                    continue; // a collocation point (the patch centre)
                 }
-                nearest = nearest.min(near);
                 let err = (f.try_potential(&p).unwrap() - v[e]).abs() / vmax;
                 let d = p - plate.center;
                 let ex = (d.x.abs() - plate.half_u.norm()).abs() < 1e-9;
@@ -218,141 +136,7 @@ fn plate_errors_at(d: &Discretisation, at: &[f64]) -> ([f64; 4], f64) {
             }
         }
     }
-    (out, nearest)
-}
-
-/// Least-squares collocation (`Discretisation::least_squares`, opt-in; VALIDATION.md "3-D
-/// least-squares collocation"), at the default's 256 unknowns.
-/// Reference 1: φ = V on every plate of the 4 × 4 checkerboard (±10 V) at points that are not
-/// fit points: the patch corners and mid-sides, and a denser set at thirds of every patch.
-/// None may lie within 10 µm of a fit point (the fit points are the patch centres and the
-/// centres of their quarters), so the check cannot be met by construction. Tolerances, with a
-/// margin over the measurement: at the thirds, edge lines and rims below 0.8 × the square
-/// collocation's (measured 6.0 / 6.6 % against 8.8 / 9.5 %), the plate corners at most 7 %
-/// (6.2 %, against the square's 3.2 %: the reason it is not the default).
-/// Reference 2: the field at the gel, the current density on the floor (21 × 21 points,
-/// ±35 mm) against the 2,560-unknown edge-profile reference of `field_convergence`: below
-/// 0.8 × the square collocation's error (measured 0.59 % against 0.94 % of max |i|).
-#[test]
-fn least_squares_collocation_3d() {
-    let lsq = Discretisation {
-        least_squares: true,
-        ..Discretisation::default()
-    };
-    let third = 1.0 / 3.0;
-    let thirds = [-1.0, -2.0 * third, -third, 0.0, third, 2.0 * third, 1.0];
-    let (square_err, _) = plate_errors_at(&Discretisation::default(), &thirds);
-    let (lsq_err, nearest) = plate_errors_at(&lsq, &thirds);
-    let (_, nearest_std) = plate_errors_at(&lsq, &[-1.0, 0.0, 1.0]);
-    assert!(
-        nearest.min(nearest_std) > 0.01,
-        "a check point {:.4} mm from a fit point",
-        nearest.min(nearest_std)
-    );
-    for (k, name) in [(1, "face edge lines"), (2, "rim")] {
-        assert!(
-            lsq_err[k] < 0.8 * square_err[k],
-            "{name}: least squares {:.2} % vs square {:.2} %",
-            100.0 * lsq_err[k],
-            100.0 * square_err[k]
-        );
-    }
-    assert!(
-        lsq_err[3] <= 0.07,
-        "plate corners {:.2} %",
-        100.0 * lsq_err[3]
-    );
-
-    let [e_square, e_lsq] = gel_field_errors([&Discretisation::default(), &lsq]);
-    assert!(
-        e_lsq < 0.8 * e_square,
-        "field at the gel: least squares {:.3} % vs square {:.3} %",
-        100.0 * e_lsq,
-        100.0 * e_square
-    );
-}
-
-/// The field at the gel for each discretisation: max |Δi| / max |i| of the current density on
-/// the floor (21 × 21 points, ±35 mm) under the 4 × 4 checkerboard, against the 2,560-unknown
-/// edge-profile reference of `field_convergence` (2.5 mm patches, two edge levels, far ratio 8).
-fn gel_field_errors<const N: usize>(ds: [&Discretisation; N]) -> [f64; N] {
-    let (floor, _) = cases::gel_points();
-    let field = |d: &Discretisation| -> Vec<Vector3<f64>> {
-        let sys = Csm3d::plates(cases::matrix_4x4(15.0), d, ImagePlanes::none()).unwrap();
-        let f = sys.with_pattern(&cases::checkerboard()).unwrap();
-        floor
-            .iter()
-            .map(|p| f.try_current_density(p).unwrap())
-            .collect()
-    };
-    let reference = field(&Discretisation {
-        patch_size: 2.5,
-        edge_levels: 2,
-        far_ratio: 8.0,
-        edge_wrap: false,
-        ..Discretisation::default()
-    });
-    ds.map(|d| cases::max_relative_difference(&field(d), &reference))
-}
-
-/// p-refinement (`Discretisation::patch_order = 1`, opt-in; VALIDATION.md "3-D p-refinement"):
-/// the default mesh with four unknowns per face patch and two per rim patch, 768 unknowns.
-/// Reference 1: φ = V on every plate of the 4 × 4 checkerboard (±10 V), at the patch corners +
-/// mid-sides and at the thirds of every patch (no check point is a collocation point). Measured
-/// 0.3 / 1.2 / 1.2 / 10.7 % and 0.9 / 1.2 / 1.6 / 10.7 % (interior / edge lines / rim / plate
-/// corners); asserted ≤ 0.5 / 1.5 / 1.5 % and ≤ 1.2 / 1.5 / 2.0 % for the first three classes,
-/// each below 0.6 × the default's (0.9 / 2.3 / 3.2 and 3.7 / 8.8 / 9.5 %). The plate corners
-/// are worse than the default's 3.2 % (the reason it is not the default): asserted ≤ 12 %, and
-/// above 2 × the default's, so that a fix shows here and the docs get updated.
-/// Reference 2: the field at the gel against the 2,560-unknown reference (`gel_field_errors`),
-/// measured 0.26 % against the default's 0.95 %: asserted below 0.5 × the default's.
-/// And the evaluation visits one source per patch (256), not one per unknown.
-#[test]
-fn patch_order_1_at_default_mesh() {
-    let p1 = Discretisation {
-        patch_order: 1,
-        ..Discretisation::default()
-    };
-    let third = 1.0 / 3.0;
-    let thirds = [-1.0, -2.0 * third, -third, 0.0, third, 2.0 * third, 1.0];
-    let names = ["face interior", "face edge lines", "rim", "plate corners"];
-    for (at, bounds) in [
-        (&[-1.0, 0.0, 1.0][..], [0.005, 0.015, 0.015]),
-        (&thirds[..], [0.012, 0.015, 0.02]),
-    ] {
-        let (order0, _) = plate_errors_at(&Discretisation::default(), at);
-        let (order1, nearest) = plate_errors_at(&p1, at);
-        assert!(
-            nearest > 0.01,
-            "a check point {nearest} mm from a collocation point"
-        );
-        for k in 0..3 {
-            assert!(
-                order1[k] <= bounds[k] && order1[k] < 0.6 * order0[k],
-                "{}: {:.2} % (order 0: {:.2} %)",
-                names[k],
-                100.0 * order1[k],
-                100.0 * order0[k]
-            );
-        }
-        assert!(
-            order1[3] <= 0.12 && order1[3] > 2.0 * order0[3],
-            "plate corners: {:.2} % (order 0: {:.2} %)",
-            100.0 * order1[3],
-            100.0 * order0[3]
-        );
-    }
-    let [e0, e1] = gel_field_errors([&Discretisation::default(), &p1]);
-    assert!(
-        e1 < 0.5 * e0,
-        "field at the gel: order 1 {:.3} % vs order 0 {:.3} %",
-        100.0 * e1,
-        100.0 * e0
-    );
-    let sys = Csm3d::plates(cases::matrix_4x4(15.0), &p1, ImagePlanes::none()).unwrap();
-    assert_eq!(sys.unknowns(), 768);
-    let f = sys.with_pattern(&cases::checkerboard()).unwrap();
-    assert_eq!(f.sources_evaluated(), 256);
+    out
 }
 
 /// The boundary condition in 3-D on the patches' default discretisation (edge-wrap basis, 256
@@ -361,11 +145,9 @@ fn patch_order_1_at_default_mesh() {
 /// the 4 × 4 checkerboard (±10 V), at the corners and mid-edges of every patch. The issue asks
 /// for 1 % of max |V| at every test point; the patches meet it on the face interiors only. This test asserts what is achieved, with a margin over
 /// VALIDATION.md's measurement (0.9 % interior, 2.3 % edge lines, 3.2 % rim, 3.2 % plate
-/// corners): interior ≤ 1.2 %, edge lines ≤ 3 %, rim and corners ≤ 4 %; and that the edge wrap
-/// beats the edge-profile basis it replaced (worst 10.3 %) at every class but the corners
-/// (7.4 %, against which it must not be worse). The corners and mid-edges flatter the square
-/// collocation (VALIDATION.md, "3-D least-squares collocation"): at the thirds of every patch
-/// it measures 3.7 / 8.8 / 9.5 / 3.2 %, asserted ≤ 4.5 / 10 / 11 / 4 %.
+/// corners): interior ≤ 1.2 %, edge lines ≤ 3 %, rim and corners ≤ 4 %. The corners and
+/// mid-edges flatter the collocation at the patch centres: at the thirds of every patch it
+/// measures 3.7 / 8.8 / 9.5 / 3.2 %, asserted ≤ 4.5 / 10 / 11 / 4 %.
 #[test]
 fn boundary_condition_3d_at_default() {
     let wrap = plate_errors_by_class(&Discretisation::default());
@@ -373,7 +155,7 @@ fn boundary_condition_3d_at_default() {
     let names = ["face interior", "face edge lines", "rim", "plate corners"];
     let third = 1.0 / 3.0;
     let thirds = [-1.0, -2.0 * third, -third, 0.0, third, 2.0 * third, 1.0];
-    let (at_thirds, _) = plate_errors_at(&Discretisation::default(), &thirds);
+    let at_thirds = plate_errors_at(&Discretisation::default(), &thirds);
     for k in 0..4 {
         assert!(
             wrap[k] <= bounds[k],
@@ -391,100 +173,6 @@ fn boundary_condition_3d_at_default() {
             100.0 * bound
         );
     }
-    let profile = plate_errors_by_class(&Discretisation {
-        edge_wrap: false,
-        ..Discretisation::default()
-    });
-    for k in 0..4 {
-        assert!(
-            wrap[k] <= profile[k],
-            "{}: edge wrap {:.2} % vs edge profile {:.2} %",
-            names[k],
-            100.0 * wrap[k],
-            100.0 * profile[k]
-        );
-    }
-}
-
-/// The opt-in corner cut-off (`corner_cutoff = 1` plate thickness, `rim_corner_reach = 0.18`
-/// plate sides; VALIDATION.md, "3-D finer default after the fast set-up") at 3.34 mm patches
-/// (480 unknowns), corners and mid-sides of every patch: it measures 0.8 / 1.0 / 1.7 / 2.7 %
-/// (interior / edge lines / rim / plate corners), asserted ≤ 1.2 / 1.5 / 2.2 / 3.5 %, and the
-/// plate corners must be below half of the same mesh without the cut-off (8.9 %). At the
-/// default 5 mm patches it is worse at the plate corners than no cut-off (11.6 against 3.2 %),
-/// which is why it is not the default; that is asserted too, so a change that makes it win at
-/// the default shows up here.
-#[test]
-fn corner_cutoff_helps_the_480_unknown_mesh() {
-    let cut = Discretisation {
-        corner_cutoff: 1.0,
-        rim_corner_reach: 0.18,
-        ..Discretisation::default()
-    };
-    let fine = |d: &Discretisation| {
-        plate_errors_by_class(&Discretisation {
-            patch_size: 3.34,
-            ..*d
-        })
-    };
-    let (with, without) = (fine(&cut), fine(&Discretisation::default()));
-    let names = ["face interior", "face edge lines", "rim", "plate corners"];
-    for (k, bound) in [0.012, 0.015, 0.022, 0.035].into_iter().enumerate() {
-        assert!(
-            with[k] <= bound,
-            "{} with the cut-off at 480 unknowns: {:.2} % > {:.1} %",
-            names[k],
-            100.0 * with[k],
-            100.0 * bound
-        );
-    }
-    assert!(
-        with[3] < 0.5 * without[3],
-        "plate corners at 480 unknowns: cut-off {:.2} % vs none {:.2} %",
-        100.0 * with[3],
-        100.0 * without[3]
-    );
-    let at_default = plate_errors_by_class(&cut);
-    let default = plate_errors_by_class(&Discretisation::default());
-    assert!(
-        at_default[3] > default[3],
-        "plate corners at 256 unknowns: cut-off {:.2} % vs none {:.2} %",
-        100.0 * at_default[3],
-        100.0 * default[3]
-    );
-}
-
-/// Reference: φ = V on the plate (the book's boundary condition, SPEC 4.2). The issue asks for
-/// point charges set back from the patch centres; a 0.2 mm plate cannot hold the set-back they
-/// need (the ripple between points of spacing h at depth s is ~exp(−2πs/h), and s < t/2). At the
-/// default's 256 unknowns, set-back 1.2 × the patch side capped at 0.45 t, the largest error at
-/// patch corners and mid-edges of the upper faces is compared with the uniform patches':
-/// the points must be worse than the patches by at least 2× (VALIDATION.md measures 95 % vs
-/// 32 %), which is why the patches are the method.
-#[test]
-fn set_back_point_charges_fail_on_thin_plates() {
-    let patches = Csm3d::plates(
-        cases::matrix_4x4(15.0),
-        &uniform_patches(),
-        ImagePlanes::none(),
-    )
-    .unwrap();
-    let points = Csm3d::plates(
-        cases::matrix_4x4(15.0),
-        &Discretisation {
-            point_charges: true,
-            ..uniform_patches()
-        },
-        ImagePlanes::none(),
-    )
-    .unwrap();
-    assert_eq!(points.unknowns(), patches.unknowns());
-    let on_patches = boundary_error(&patches, &cases::checkerboard());
-    let on_points = boundary_error(&points, &cases::checkerboard());
-    assert!(
-        on_points > 2.0 * on_patches && on_points > 0.5 * 10.0,
-        "set-back points {on_points} V, patches {on_patches} V"
-    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1029,17 +717,6 @@ fn bad_image_planes_are_rejected() {
         err.to_string(),
         "bad image planes: electrode E11 reaches down to z = 14.9 mm, at or below the floor (z = 16)"
     );
-}
-
-/// The default's 256 unknowns as uniformly charged patches (the 3-D default before the
-/// edge-profile basis; the tests above document that basis's convergence and its comparison with
-/// set-back point charges).
-fn uniform_patches() -> Discretisation {
-    Discretisation {
-        edge_profile: false,
-        edge_wrap: false,
-        ..Discretisation::default()
-    }
 }
 
 // ---------------------------------------------------------------------------------------------

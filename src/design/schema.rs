@@ -678,20 +678,9 @@ pub struct FieldOptions {
     pub edge_levels: Option<u32>,
     /// 3-D: layers of patches across each plate's thickness (its side faces); 0 = none.
     pub rim_layers: Option<u32>,
-    /// 3-D: the charge each patch carries (solver default when absent).
+    /// 3-D: the charge basis on the plates (when absent: the macro basis for plates, the
+    /// edge-wrap patches with a cylinder electrode or a patch option).
     pub basis: Option<FieldBasis>,
-    /// 3-D: how the patch charges are fitted to the electrode potentials (solver default,
-    /// square, when absent).
-    pub collocation: Option<FieldCollocation>,
-    /// 3-D edge wrap: the plate-corner factor cut off at this many plate thicknesses
-    /// (0, none, when absent); opt-in, for finer meshes (VALIDATION.md, "3-D finer default
-    /// after the fast set-up").
-    pub corner_cutoff: Option<f64>,
-    /// 3-D edge wrap: the corner factor's reach along the rims, plate sides (0.09 when absent).
-    pub rim_corner_reach: Option<f64>,
-    /// 3-D patches: polynomial degree of each patch's charge, p-refinement (0 when absent);
-    /// opt-in (VALIDATION.md, "3-D p-refinement").
-    pub patch_order: Option<u32>,
     /// 3-D cylinder electrodes: contour points round the circumference (24 when absent).
     pub cylinder_points: Option<u32>,
     /// 3-D cylinder electrodes: charge set-back, × the cell's width (0.6 when absent).
@@ -715,10 +704,6 @@ impl Default for FieldOptions {
             edge_levels: None,
             rim_layers: None,
             basis: None,
-            collocation: None,
-            corner_cutoff: None,
-            rim_corner_reach: None,
-            patch_order: None,
             cylinder_points: None,
             cylinder_setback: None,
             cylinder_levels: None,
@@ -736,17 +721,13 @@ impl FieldOptions {
             ("patch_size", self.patch_size.is_some()),
             ("edge_levels", self.edge_levels.is_some()),
             ("rim_layers", self.rim_layers.is_some()),
-            ("collocation", self.collocation.is_some()),
-            ("corner_cutoff", self.corner_cutoff.is_some()),
-            ("rim_corner_reach", self.rim_corner_reach.is_some()),
-            ("patch_order", self.patch_order.is_some()),
         ]
         .into_iter()
         .find_map(|(key, set)| set.then_some(key))
     }
 }
 
-/// The 3-D solver's charge basis on each patch.
+/// The 3-D solver's charge basis on the plates (`field::layout::PlateBasis`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum FieldBasis {
@@ -758,24 +739,6 @@ pub enum FieldBasis {
     /// plate corners a corner factor (the default with a cylinder electrode or a patch
     /// option).
     EdgeWrap,
-    /// Patches along the plate edges follow analytic edge singularities.
-    EdgeProfile,
-    /// Uniformly charged patches.
-    Uniform,
-    /// Point charges set back behind the patch centres (kept for comparison).
-    Points,
-}
-
-/// The 3-D solver's collocation: where the potential is imposed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum FieldCollocation {
-    /// One point per unknown, the patch centres (the default).
-    Square,
-    /// The patch centres and the centres of each patch's four quarters, fitted in the
-    /// least-squares sense with charge neutrality exact: a better field at the gel, a worse
-    /// potential at the plate corners, ~3× the set-up (5.5 → 15 ms at the default) (VALIDATION.md).
-    LeastSquares,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -1,5 +1,6 @@
-//! The unit solutions of a charge simulation: square collocation (the book's bordered system)
-//! or least-squares collocation (more potential rows than unknowns).
+//! The unit solutions of a charge simulation: square collocation (the book's bordered system;
+//! the 2-D solver and the patches) or least-squares collocation (more potential rows than
+//! unknowns; the macro basis, fitted at Gauss points on every plate).
 //!
 //! Both solve for x = [q; φ0] and one right-hand side per electrode (1 V on it, 0 V
 //! elsewhere). Row i of B = [P  −1] asks φ(row i) − φ0 = V of its electrode; the last
@@ -8,8 +9,9 @@
 //! - Least squares (m > n): min ‖B x − V‖² subject to Σq = 0 exactly. Neutrality is not one
 //!   more residual to trade: a net charge would change the far field of every pattern. The
 //!   constrained minimum solves the KKT system [BᵀB c; cᵀ 0] [x; λ] = [BᵀV; 0] with
-//!   c = (1, …, 1, 0). Forming BᵀB squares B's condition number (2.95e2 for the default 3-D
-//!   plates, so ~9e4 for BᵀB, far from trouble in f64); the pivot check guards against worse.
+//!   c = (1, …, 1, 0). Forming BᵀB squares B's condition number (2.95e2 for the 3-D patches
+//!   on the 4 × 4 matrix, so ~9e4 for BᵀB, far from trouble in f64); the pivot check guards
+//!   against worse.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::{factor, solve};

@@ -92,8 +92,8 @@ pub trait Kernel: std::fmt::Debug {
         None
     }
 
-    /// Whether sources `a` and `b` share their support (the same patch with a different charge
-    /// shape on it), so that a combination of them may be one source ([`Kernel::merge`]).
+    /// Whether sources `a` and `b` share their support (one plate's macro responses), so that a
+    /// combination of them may be one source ([`Kernel::merge`]).
     /// Consecutive sources that share a support are merged for each voltage pattern, so the
     /// evaluation loop visits one source per support however many unknowns it carries. The
     /// default never merges.
@@ -143,45 +143,6 @@ impl Anchor {
         let (mid2, quad) = kernel.quadrupole_zone(s).unwrap_or((far2, [0.0; 6]));
         Anchor {
             at: [a.x, a.y, a.z],
-            far2,
-            mid2,
-            quad,
-        }
-    }
-
-    /// The anchor of Σ q·s over sources sharing a support, from theirs: moments add, so the
-    /// merged charge's centroid is the strength-weighted mean of the parts' and its traceless
-    /// quadrupole about it the parts' shifted there (parallel axes: Q += 3ddᵀ − |d|²I), the
-    /// same as the merged source's own to rounding, without working its moments out again
-    /// for every pattern. The zones are the widest of the parts'. `total` is Σ q (≠ 0).
-    fn merged(parts: &[Anchor], q: &[f64], total: f64) -> Anchor {
-        let mut at = [0.0; 3];
-        for (a, &w) in parts.iter().zip(q) {
-            for (c, x) in at.iter_mut().zip(a.at) {
-                *c += w / total * x;
-            }
-        }
-        let mut quad = [0.0; 6];
-        let (mut far2, mut mid2) = (0.0f64, 0.0f64);
-        for (a, &w) in parts.iter().zip(q) {
-            let d = [a.at[0] - at[0], a.at[1] - at[1], a.at[2] - at[2]];
-            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            let shift = [
-                3.0 * d[0] * d[0] - d2,
-                3.0 * d[0] * d[1],
-                3.0 * d[0] * d[2],
-                3.0 * d[1] * d[1] - d2,
-                3.0 * d[1] * d[2],
-                3.0 * d[2] * d[2] - d2,
-            ];
-            for ((m, x), s) in quad.iter_mut().zip(a.quad).zip(shift) {
-                *m += w / total * (x + s);
-            }
-            far2 = far2.max(a.far2);
-            mid2 = mid2.max(a.mid2);
-        }
-        Anchor {
-            at,
             far2,
             mid2,
             quad,
@@ -469,11 +430,7 @@ impl<K: Kernel> ChargeSystem<K> {
             parts.clear();
             parts.extend((start..next).map(|i| (&self.copy_sources[i], copy_q[i])));
             if let Some((s, q)) = self.kernel.merge(&parts) {
-                anchors.push(Anchor::merged(
-                    &self.anchors[start..next],
-                    &copy_q[start..next],
-                    q,
-                ));
+                anchors.push(Anchor::of(&self.kernel, &s));
                 sources.push(s);
                 strength.push(q);
             } else {
@@ -643,47 +600,26 @@ pub fn graded_cuts(len: f64, h: f64, levels: u32) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::graded_cuts;
-    use super::{Anchor, Kernel};
-    use crate::field::{Csm3d, Discretisation, Electrode, ImagePlanes, Layout, Plate, Potential};
+    use crate::field::{Electrode, ImagePlanes, Layout, Macro3d, Plate, Potential};
     use nalgebra::Point3;
 
-    /// The merging of sources that share a support (`Kernel::merge`, p-refinement): two plates
-    /// at `patch_order = 1` (48 unknowns each) are evaluated through one source per patch (16
-    /// each), and every merged anchor (centroid, quadrupole, zones), formed from the parts'
-    /// anchors, equals the anchor of the merged source itself to 1e-12 of the patch size.
+    /// The merging of sources that share a support (`Kernel::merge`, the macro basis): two
+    /// plates' 42 responses are evaluated through one source per plate.
     #[test]
-    fn merged_anchors_match_the_merged_sources() {
+    fn merged_runs_are_one_source_per_support() {
         let plate = |l: &str, x: f64| {
             Electrode::plate(
                 l,
                 Plate::axis_aligned(Point3::new(x, 0.0, 15.0), [10.0, 10.0], 2),
             )
         };
-        let disc = Discretisation {
-            patch_order: 1,
-            ..Discretisation::default()
-        };
         let layout = Layout::new(vec![plate("1", 0.0), plate("2", 15.0)]);
-        let sys = Csm3d::plates(layout, &disc, ImagePlanes::none()).unwrap();
-        assert_eq!(sys.unknowns(), 96);
+        let sys = Macro3d::macro_plates(layout, ImagePlanes::none()).unwrap();
+        assert_eq!(sys.unknowns(), 42);
         let f = sys
             .with_pattern(&[Potential::Fixed(10.0), Potential::Fixed(-10.0)])
             .unwrap();
-        assert_eq!(f.sources_evaluated(), 32);
-        for (s, a) in f.sources.iter().zip(f.anchors.iter()) {
-            let own = Anchor::of(sys.kernel(), s);
-            let size = s.a.max(s.b);
-            let d = (0..3)
-                .map(|i| (own.at[i] - a.at[i]).abs())
-                .fold(0.0, f64::max);
-            assert!(d < 1e-12 * size, "centroid off by {d:e}");
-            let dq = (0..6)
-                .map(|i| (own.quad[i] - a.quad[i]).abs())
-                .fold(0.0, f64::max);
-            assert!(dq < 1e-12 * size * size, "quadrupole off by {dq:e}");
-            assert_eq!((own.far2, own.mid2), (a.far2, a.mid2));
-            assert!(sys.kernel().far_radius2(s) == a.far2);
-        }
+        assert_eq!(f.sources_evaluated(), 2);
     }
 
     /// The cuts span the edge exactly, increase, and the corner segments are h / 2^levels.

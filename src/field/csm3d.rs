@@ -7,34 +7,25 @@
 //! The book's point charges set back behind the surface do not fit a 0.2 mm plate: the ripple
 //! of the potential between contour points decays like exp(−2π·setback/spacing), and the
 //! set-back cannot exceed the thickness, so spacings of ~0.15 mm (thousands of unknowns per
-//! 10 mm square) would be needed. Instead the plate's surface is divided into patches carrying
-//! uniform surface charge, collocated at the patch centres: both faces and the rims (the
-//! 0.2 mm side faces, two layers). A uniformly charged rectangle has a closed-form potential and
-//! field, so nothing is singular on the plate; further away a point charge with the patch's quadrupole,
-//! and beyond `far_ratio` diagonals a single point charge at its centre (the 1/r kernel).
-//! `Discretisation::edge_profile` gives the patches touching a plate edge a density that follows
-//! the edge singularity (integrated exactly per sub-strip, evaluated by summation by parts over
-//! the sub-strip grid), with the point + quadrupole forms anchored at the charge centroid.
-//! `Discretisation::edge_wrap` (the default) takes those across-edge shapes from a 2-D
-//! cross-section of the plate solved once with the book's 2-D solver, and gives plate-corner
-//! patches a corner factor on a full sub-strip grid (VALIDATION.md, "3-D edge wrap").
-//! `Discretisation::patch_order` gives each patch several unknowns, its shape times Bernstein
-//! polynomials (p-refinement, [`order`]), merged back into one source per patch for each
-//! voltage pattern.
-//! `Discretisation::point_charges` switches to the set-back point charges, kept so the
-//! comparison can be re-run (VALIDATION.md: same unknowns, boundary error, condition number).
-//! Modelling the plate as its mid-surface alone is cheaper but misses the charge on the rims,
-//! which moves the field near a 2 mm gap by 4–7 % (VALIDATION.md); `box_faces = false` keeps
-//! that option.
+//! 10 mm square) would be needed (VALIDATION.md). Instead the plate's surface is divided into
+//! patches carrying surface charge, collocated at the patch centres: both faces and the rims
+//! (the 0.2 mm side faces; without them the field near a 2 mm gap moves by 4–7 %). A uniformly
+//! charged rectangle has a closed-form potential and field, so nothing is singular on the
+//! plate; further away a point charge with the patch's quadrupole, and beyond `far_ratio`
+//! diagonals a single point charge at its centre (the 1/r kernel). The patches touching a plate
+//! edge carry the edge-wrap basis ([`PlateBasis::EdgeWrap`]): their across-edge shape is taken
+//! from a 2-D cross-section of the plate solved once with the book's 2-D solver, plate-corner
+//! patches get a corner factor on a full sub-strip grid (VALIDATION.md, "3-D edge wrap"), and
+//! rims of more than one layer follow the analytic edge profiles. A shaped patch's charge is
+//! integrated exactly per sub-strip and evaluated by summation by parts over the sub-strip
+//! grid, with the point + quadrupole forms anchored at the charge centroid.
 
 use nalgebra::{Point3, Vector3};
 
 use super::FieldError;
 use super::csm::{ChargeSystem, Discretised, Kernel, graded_cuts};
 use super::images::{ImagePlanes, Mirror, ZMap};
-use super::layout::{Cylinder, Discretisation, Layout, MAX_CYLINDER_UNKNOWNS, Shape};
-
-pub(crate) mod order;
+use super::layout::{Cylinder, Discretisation, Layout, MAX_CYLINDER_UNKNOWNS, PlateBasis, Shape};
 
 /// Below this many patch diagonals the closed form is used.
 const MIDDLE_RATIO: f64 = 1.5;
@@ -51,18 +42,16 @@ pub struct Patch {
     pub b: f64,
     /// Per axis (e1, e2): 0 = uniform; ±1 = density ∝ (d + delta)^(-1/2), d the distance from
     /// the patch's side at ±a (±b), the plate edge; 2 = ∝ (half − |x| + delta)^(-1/3) toward both
-    /// sides (a rim across the plate's thickness, between two 90° box edges); 5 = uniform on
-    /// equal sub-strips (an axis along which only a `grid` varies, `Discretisation::patch_order`).
+    /// sides (a rim across the plate's thickness, between two 90° box edges).
     pub sing: [i8; 2],
     /// Per axis, the profile's regularisation δ, mm.
     pub delta: [f64; 2],
     /// Per axis whose `sing` is ±3 (face, toward the edge at ±) or 4 (rim, across the
     /// thickness): the charge fraction of each sub-strip, measured on a 2-D cross-section of
-    /// the plate (`Discretisation::edge_wrap`).
+    /// the plate (the edge-wrap basis).
     pub weights: [[f64; SUB]; 2],
     /// When set, the sub-strip charges are `grid[k][l]` (a plate-corner patch: the product of
-    /// the two edge profiles times the corner factor; a patch of order ≥ 1: its shape times
-    /// one polynomial) instead of the product of `weights`.
+    /// the two edge profiles times the corner factor) instead of the product of `weights`.
     pub grid: Option<[[f64; SUB]; SUB]>,
 }
 
@@ -100,14 +89,6 @@ fn strips(half: f64, sing: i8, delta: f64, weights: &[f64; SUB]) -> ([[f64; 3]; 
     if sing == 0 {
         out[0] = [0.0, half, 1.0];
         return (out, 1);
-    }
-    if sing == 5 {
-        // Uniform, but on SUB equal sub-strips, so that a `grid` can vary along the axis.
-        let w = 2.0 * half / SUB as f64;
-        for (k, o) in out.iter_mut().enumerate() {
-            *o = [-half + w * (k as f64 + 0.5), 0.5 * w, 1.0 / SUB as f64];
-        }
-        return (out, SUB);
     }
     if sing == 4 || sing.abs() == 3 {
         // Measured weights on the same cuts as the analytic profiles.
@@ -580,100 +561,30 @@ impl Kernel for PatchKernel {
             } == *a
     }
 
-    /// A patch's basis functions (`Discretisation::patch_order`) differ in their grid alone.
-    fn same_support(&self, a: &Patch, b: &Patch) -> bool {
-        a.grid.is_some()
-            && b.grid.is_some()
-            && Patch { grid: None, ..*a } == Patch { grid: None, ..*b }
-    }
-
-    /// The grids add: Σ q·grid over the parts, over the net charge Q. Merged only when that is
-    /// of one sign on every sub-strip cell: the anchor (the centroid), the point + quadrupole
-    /// form and its zones are those of a positive unit charge on the patch, and a mixed-sign
-    /// sum could have Q near zero and its centroid off the patch.
-    fn merge(&self, parts: &[(&Patch, f64)]) -> Option<(Patch, f64)> {
-        let q: f64 = parts.iter().map(|p| p.1).sum();
-        if q == 0.0 || !q.is_finite() {
-            return None;
-        }
-        let mut g = [[0.0; SUB]; SUB];
-        for (s, w) in parts {
-            for (row, part) in g.iter_mut().zip(s.grid.as_ref()?) {
-                for (x, y) in row.iter_mut().zip(part) {
-                    *x += w / q * y;
-                }
-            }
-        }
-        if g.iter().flatten().any(|x| *x < 0.0) {
-            return None;
-        }
-        Some((
-            Patch {
-                grid: Some(g),
-                ..*parts[0].0
-            },
-            q,
-        ))
-    }
-
     /// One column of the collocation matrix: the centroid, quadrupole and sub-strip grid are
     /// worked out once for the source instead of once per row (they took ~25 % of the set-up).
-    /// Same zones and formulas as [`Kernel::potential`].
+    /// Same zones and formulas as [`Kernel::potential`], so every entry has its bytes.
     fn add_potentials(&self, s: &Patch, pts: &[Point3<f64>], out: &mut [f64]) {
-        self.add_potentials_shared(&[s], pts, out);
-    }
-
-    /// The columns of sources sharing a support (a patch's basis functions at
-    /// `Discretisation::patch_order` ≥ 1): their sub-strip grids have the same vertices, so at a
-    /// near point the 49 vertex antiderivatives are worked out once for all of them; only the
-    /// jumps that weight them differ. Each source keeps its own zones (its own centroid), and
-    /// each sum runs in the order of [`PatchKernel::grid_potential`], so every entry has the
-    /// bytes of the one-column path.
-    fn add_potentials_shared(&self, group: &[&Patch], pts: &[Point3<f64>], out: &mut [f64]) {
-        let n = pts.len();
-        let zones: Vec<_> = group
-            .iter()
-            .map(|s| {
-                let mid2 = MIDDLE_RATIO * MIDDLE_RATIO * 4.0 * (s.a * s.a + s.b * s.b);
-                (s.centroid(), self.far2(s), mid2, s.local_quadrupole())
-            })
-            .collect();
-        let mut jumps: Vec<Option<Jumps>> = vec![None; group.len()];
-        for (i, p) in pts.iter().enumerate() {
-            let mut g: Option<[[f64; SUB + 1]; SUB + 1]> = None;
-            for (k, (s, &(c, far2, mid2, q))) in group.iter().zip(&zones).enumerate() {
-                let d = p - c;
-                let d2 = d.norm_squared();
-                out[k * n + i] += if d2 > far2 {
-                    1.0 / d2.sqrt()
-                } else if d2 > mid2 {
-                    Self::quadrupole_with(s, q, &d, false).0
+        let c = s.centroid();
+        let far2 = self.far2(s);
+        let mid2 = MIDDLE_RATIO * MIDDLE_RATIO * 4.0 * (s.a * s.a + s.b * s.b);
+        let q = s.local_quadrupole();
+        let mut jumps: Option<Jumps> = None;
+        for (p, o) in pts.iter().zip(out.iter_mut()) {
+            let d = p - c;
+            let d2 = d.norm_squared();
+            *o += if d2 > far2 {
+                1.0 / d2.sqrt()
+            } else if d2 > mid2 {
+                Self::quadrupole_with(s, q, &d, false).0
+            } else {
+                let (x, y, z) = Self::local(s, p);
+                if s.sing == [0, 0] {
+                    Self::rect_potential(s.a, s.b, x, y, z)
                 } else {
-                    let (x, y, z) = Self::local(s, p);
-                    if s.sing == [0, 0] {
-                        Self::rect_potential(s.a, s.b, x, y, z)
-                    } else {
-                        let (xs, nu, ys, nv, j) = jumps[k].get_or_insert_with(|| s.jumps());
-                        let g = g.get_or_insert_with(|| {
-                            let eps2 = 1e-18 * (s.a * s.a + s.b * s.b);
-                            let mut g = [[0.0; SUB + 1]; SUB + 1];
-                            for (a, row) in g.iter_mut().enumerate().take(*nu) {
-                                for (b, v) in row.iter_mut().enumerate().take(*nv) {
-                                    *v = corner_g(xs[a] - x, ys[b] - y, z, eps2);
-                                }
-                            }
-                            g
-                        });
-                        let mut sum = 0.0;
-                        for a in 0..*nu {
-                            for b in 0..*nv {
-                                sum += j[a][b] * g[a][b];
-                            }
-                        }
-                        sum
-                    }
-                };
-            }
+                    Self::grid_potential(s, jumps.get_or_insert_with(|| s.jumps()), x, y, z)
+                }
+            };
         }
     }
 
@@ -717,7 +628,8 @@ impl Kernel for PatchKernel {
 pub type Csm3d = ChargeSystem<PatchKernel>;
 
 impl ChargeSystem<PatchKernel> {
-    /// Factorises a layout of plates and cylinders in 3-D.
+    /// Factorises a layout of plates and cylinders in 3-D on the edge-wrap patches; refuses
+    /// `basis = PlateBasis::Macro`, which is [`super::Macro3d::macro_plates`].
     pub fn plates(
         layout: Layout,
         disc: &Discretisation,
@@ -725,6 +637,12 @@ impl ChargeSystem<PatchKernel> {
     ) -> Result<Csm3d, FieldError> {
         layout.validate()?;
         disc.validate()?;
+        if disc.basis != PlateBasis::EdgeWrap {
+            return Err(FieldError::BadDiscretisation(
+                "the patches take the edge-wrap basis; the macro basis is Macro3d::macro_plates"
+                    .into(),
+            ));
+        }
         planes.validate(&layout)?;
         let d = discretise(&layout, disc, &planes)?;
         ChargeSystem::new(
@@ -849,20 +767,18 @@ const CORNER_NU: f64 = 0.2966;
 /// The corner factor's reach on the faces and along the rims, in plate sides: the factor is
 /// (r / (r + r_c))^ν, r^ν near the corner and 1 far from it. Chosen by the boundary error of
 /// the 4 × 4 matrix at 5 mm cells (VALIDATION.md, "3-D edge wrap").
-/// The rims' reach is `Discretisation::rim_corner_reach` (0.09 sides by default).
 const CORNER_REACH_FACE: f64 = 0.15;
+const CORNER_REACH_RIM: f64 = 0.09;
 
-/// The corner factor at distance `r` from the plate corner; `cut` (mm) is the cut-off
-/// `Discretisation::corner_cutoff` × the plate thickness: r → r + cut.
+/// The corner factor at distance `r` from the plate corner.
 #[inline]
-fn corner_factor(r: f64, reach: f64, cut: f64) -> f64 {
-    let r = r + cut;
+fn corner_factor(r: f64, reach: f64) -> f64 {
     (r / (r + reach)).powf(CORNER_NU)
 }
 
 /// A plate-corner face patch's sub-strip charges: the two measured edge profiles times the
 /// corner factor, r the distance of each sub-strip cell's centre from the plate corner.
-fn corner_grid(p: &Patch, side: f64, cut: f64) -> [[f64; SUB]; SUB] {
+fn corner_grid(p: &Patch, side: f64) -> [[f64; SUB]; SUB] {
     let (su, _) = strips(p.a, p.sing[0], p.delta[0], &p.weights[0]);
     let (sv, _) = strips(p.b, p.sing[1], p.delta[1], &p.weights[1]);
     let (cu, cv) = (
@@ -874,7 +790,7 @@ fn corner_grid(p: &Patch, side: f64, cut: f64) -> [[f64; SUB]; SUB] {
     for k in 0..SUB {
         for l in 0..SUB {
             let r = (su[k][0] - cu).hypot(sv[l][0] - cv);
-            g[k][l] = su[k][2] * sv[l][2] * corner_factor(r, CORNER_REACH_FACE * side, cut);
+            g[k][l] = su[k][2] * sv[l][2] * corner_factor(r, CORNER_REACH_FACE * side);
             total += g[k][l];
         }
     }
@@ -887,12 +803,12 @@ fn corner_grid(p: &Patch, side: f64, cut: f64) -> [[f64; SUB]; SUB] {
 }
 
 /// A rim patch at a plate corner: its along-edge profile times the corner factor.
-fn corner_factor_along(p: &mut Patch, reach: f64, cut: f64) {
+fn corner_factor_along(p: &mut Patch, reach: f64) {
     let (su, _) = strips(p.a, p.sing[0], p.delta[0], &p.weights[0]);
     let c = f64::from(p.sing[0].signum()) * p.a;
     let mut total = 0.0;
     for (k, w) in p.weights[0].iter_mut().enumerate() {
-        *w *= corner_factor((su[k][0] - c).abs(), reach, cut);
+        *w *= corner_factor((su[k][0] - c).abs(), reach);
         total += *w;
     }
     for w in p.weights[0].iter_mut() {
@@ -909,50 +825,18 @@ fn side_cuts(len: f64, disc: &Discretisation) -> Vec<f64> {
     graded_cuts(len, disc.patch_size.min(half), disc.edge_levels)
 }
 
-/// The unknowns of one `size_u × size_v` plate: both faces plus the rim layers, (p + 1)² per
-/// face patch and p + 1 per rim patch at `patch_order` p (point charges: one each).
+/// The unknowns of one `size_u × size_v` plate: both faces plus the rim layers.
 pub fn plate_unknowns(size_u: f64, size_v: f64, disc: &Discretisation) -> usize {
     let nu = side_cuts(size_u, disc).len() - 1;
     let nv = side_cuts(size_v, disc).len() - 1;
-    let sheets = if disc.box_faces { 2 } else { 1 };
-    let k = if disc.point_charges {
-        1
-    } else {
-        disc.patch_order as usize + 1
-    };
-    sheets * nu * nv * k * k + 2 * disc.rim_layers as usize * (nu + nv) * k
+    2 * nu * nv + 2 * disc.rim_layers as usize * (nu + nv)
 }
 
-/// Pushes one patch of electrode `e`: its basis functions at `Discretisation::patch_order`
-/// (modulated along the axes `along`, [`order::basis`]) with their collocation points, and with
-/// least-squares collocation its fit points.
-fn push_patch(
-    out: &mut Discretised<Patch>,
-    e: usize,
-    shape: &Patch,
-    along: [bool; 2],
-    disc: &Discretisation,
-) {
-    let at =
-        |f: &[f64; 2]| shape.center + shape.e1 * (f[0] * shape.a) + shape.e2 * (f[1] * shape.b);
-    for (s, f) in order::basis(shape, disc.patch_order, along) {
-        out.sources.push(s);
-        out.collocation.push(at(&f));
-        out.owner.push(e);
-    }
-    if disc.least_squares {
-        // Degree 0: besides its centre, every patch (faces and rims) is fitted at the centres
-        // of its four quarters, (±a/2, ±b/2). Never at the patch corners and mid-sides where
-        // the boundary is checked (`test_points`, the probe), so the check cannot be met by
-        // construction. Of the sets tried (VALIDATION.md, "3-D least-squares collocation")
-        // this one gave the best field at the gel and the fewest rows.
-        let fits = if disc.patch_order == 0 {
-            vec![[-0.5, -0.5], [-0.5, 0.5], [0.5, -0.5], [0.5, 0.5]]
-        } else {
-            order::fit_fractions(disc.patch_order, along)
-        };
-        out.fit.extend(fits.iter().map(|f| (e, at(f))));
-    }
+/// Pushes one patch of electrode `e`, collocated at its centre.
+fn push_patch(out: &mut Discretised<Patch>, e: usize, patch: Patch) {
+    out.collocation.push(patch.center);
+    out.sources.push(patch);
+    out.owner.push(e);
 }
 
 fn discretise(
@@ -983,18 +867,14 @@ fn discretise(
             }
         };
         let (lu, lv) = (p.half_u.norm(), p.half_v.norm());
-        let wrap = if disc.edge_wrap && disc.edge_profile && !disc.point_charges {
-            // A wide plate's cross-section is cut to WRAP_MAX_WIDTH (or two patches): the
-            // profile is only read within one patch of the edge, and the 2-D unknowns grow
-            // with the width (~20 per mm).
-            let width = |side: f64| side.min(WRAP_MAX_WIDTH.max(2.0 * disc.patch_size));
-            Some([
-                wrap_of(width(2.0 * lu), p.thickness)?,
-                wrap_of(width(2.0 * lv), p.thickness)?,
-            ])
-        } else {
-            None
-        };
+        // A wide plate's cross-section is cut to WRAP_MAX_WIDTH (or two patches): the profile
+        // is only read within one patch of the edge, and the 2-D unknowns grow with the width
+        // (~20 per mm).
+        let width = |side: f64| side.min(WRAP_MAX_WIDTH.max(2.0 * disc.patch_size));
+        let wrap = [
+            wrap_of(width(2.0 * lu), p.thickness)?,
+            wrap_of(width(2.0 * lv), p.thickness)?,
+        ];
         let (e1, e2) = (p.half_u / lu, p.half_v / lv);
         // Cuts on [−1, 1] along each side.
         // At least two patches per side, so a narrow strip still resolves its two edges.
@@ -1007,68 +887,33 @@ fn discretise(
         let (eu, ev) = (cuts(lu), cuts(lv));
         let half_t = p.thickness / 2.0;
         let n = p.normal();
-        // The point charges sit `setback_ratio` × the patch's shorter side behind its
-        // centre, but inside the metal: at most 0.45 t, so the two faces' charges stay apart.
-        let setback =
-            |a: f64, b: f64| (disc.setback_ratio * 2.0 * a.min(b)).min(0.45 * p.thickness);
-        let point = |center: Point3<f64>| Patch::uniform(center, e1, e2, 0.0, 0.0);
-        // Edge profile toward a cell's side that lies on the plate edge (cuts run over [−1, 1]);
-        // a cell spanning the whole side stays uniform.
-        let edge_sing = |w: &[f64]| -> i8 {
-            if !disc.edge_profile {
-                return 0;
-            }
+        // Toward a cell's side that lies on the plate edge (cuts run over [−1, 1]): the
+        // analytic edge profile (±1) or the measured one (±3); a cell spanning the whole side
+        // stays uniform.
+        let toward_edge = |w: &[f64]| -> i8 {
             match (w[0] <= -1.0 + 1e-12, w[1] >= 1.0 - 1e-12) {
                 (true, false) => -1,
                 (false, true) => 1,
                 _ => 0,
             }
         };
-        let wrap_sing = |w: &[f64]| -> i8 {
-            match (w[0] <= -1.0 + 1e-12, w[1] >= 1.0 - 1e-12) {
-                (true, false) => -3,
-                (false, true) => 3,
-                _ => 0,
-            }
-        };
-        let sheets: &[f64] = if disc.box_faces { &[-1.0, 1.0] } else { &[0.0] };
-        for &sheet in sheets {
+        let wrap_sing = |w: &[f64]| 3 * toward_edge(w);
+        for sheet in [-1.0, 1.0] {
             for wu in eu.windows(2) {
                 for wv in ev.windows(2) {
                     let (cu, cv) = (0.5 * (wu[0] + wu[1]) * lu, 0.5 * (wv[0] + wv[1]) * lv);
                     let center = p.center + e1 * cu + e2 * cv + n * (sheet * half_t);
                     let (a, b) = (0.5 * (wu[1] - wu[0]) * lu, 0.5 * (wv[1] - wv[0]) * lv);
-                    if disc.point_charges {
-                        // Mid-surface model: the charge on the mid-plane, collocated on the face.
-                        let (src, col) = if sheet == 0.0 {
-                            (center, center + n * half_t)
-                        } else {
-                            (center - n * (sheet * setback(a, b)), center)
-                        };
-                        out.sources.push(point(src));
-                        out.collocation.push(col);
-                    } else {
-                        let mut patch = Patch {
-                            sing: [edge_sing(wu), edge_sing(wv)],
-                            delta: [EDGE_DELTA * 2.0 * a, EDGE_DELTA * 2.0 * b],
-                            ..Patch::uniform(center, e1, e2, a, b)
-                        };
-                        if let Some(wr) = &wrap {
-                            patch.sing = [wrap_sing(wu), wrap_sing(wv)];
-                            patch.weights =
-                                [wr[0].face_weights(2.0 * a), wr[1].face_weights(2.0 * b)];
-                            if patch.sing[0] != 0 && patch.sing[1] != 0 {
-                                patch.grid = Some(corner_grid(
-                                    &patch,
-                                    2.0 * lu.min(lv),
-                                    disc.corner_cutoff * p.thickness,
-                                ));
-                            }
-                        }
-                        push_patch(&mut out, e, &patch, [true, true], disc);
-                        continue;
+                    let mut patch = Patch {
+                        sing: [wrap_sing(wu), wrap_sing(wv)],
+                        delta: [EDGE_DELTA * 2.0 * a, EDGE_DELTA * 2.0 * b],
+                        weights: [wrap[0].face_weights(2.0 * a), wrap[1].face_weights(2.0 * b)],
+                        ..Patch::uniform(center, e1, e2, a, b)
+                    };
+                    if patch.sing[0] != 0 && patch.sing[1] != 0 {
+                        patch.grid = Some(corner_grid(&patch, 2.0 * lu.min(lv)));
                     }
-                    out.owner.push(e);
+                    push_patch(&mut out, e, patch);
                 }
             }
         }
@@ -1091,40 +936,34 @@ fn discretise(
                                 + along * (0.5 * (w[0] + w[1]) * len_along)
                                 + n * (layer * half_t);
                             let a = 0.5 * (w[1] - w[0]) * len_along;
-                            if disc.point_charges {
-                                out.sources
-                                    .push(point(center - across * (side * setback(a, rim_b))));
-                                out.collocation.push(center);
-                                out.owner.push(e);
-                                continue;
-                            }
-                            let patch = if let (Some(wr), 1) = (&wrap, nl) {
+                            let patch = if nl == 1 {
                                 // Along the edge the face profile of the other side (toward
                                 // the plate corner), across the thickness the 2-D rim.
                                 let k = if along == e2 { 1 } else { 0 };
                                 let mut patch = Patch {
                                     sing: [wrap_sing(w), 4],
-                                    weights: [wr[k].face_weights(2.0 * a), wr[1 - k].rim_weights()],
+                                    weights: [
+                                        wrap[k].face_weights(2.0 * a),
+                                        wrap[1 - k].rim_weights(),
+                                    ],
                                     ..Patch::uniform(center, along, n, a, rim_b)
                                 };
                                 if patch.sing[0] != 0 {
                                     corner_factor_along(
                                         &mut patch,
-                                        disc.rim_corner_reach * 2.0 * lu.min(lv),
-                                        disc.corner_cutoff * p.thickness,
+                                        CORNER_REACH_RIM * 2.0 * lu.min(lv),
                                     );
                                 }
                                 patch
                             } else {
+                                // Thicker rims are not measured: the analytic profiles.
                                 Patch {
-                                    sing: [edge_sing(w), if disc.edge_profile { 2 } else { 0 }],
+                                    sing: [toward_edge(w), 2],
                                     delta: [EDGE_DELTA * 2.0 * a, RIM_DELTA * p.thickness],
                                     ..Patch::uniform(center, along, n, a, rim_b)
                                 }
                             };
-                            // Modulated along the edge only: across the 0.2 mm thickness the
-                            // shape is the 2-D cross-section's (or the analytic one).
-                            push_patch(&mut out, e, &patch, [true, false], disc);
+                            push_patch(&mut out, e, patch);
                         }
                     }
                 }
@@ -1349,18 +1188,13 @@ mod tests {
 
     /// The block reuse of `assembly.rs` against the plain sum over copies, entry by entry: six
     /// plates, one of them 2 mm higher (so not every pair is a translate, and with a floor its
-    /// pairs are not reused), free space with square rows, an insulating floor with the
-    /// least-squares fit rows, and the floor at `patch_order = 1` (the shared columns of
-    /// `add_potentials_shared`). Every entry within 1e-10 of the largest.
+    /// pairs are not reused), in free space and over an insulating floor. Every entry within
+    /// 1e-10 of the largest.
     #[test]
     fn assembly_reuse_matches_direct_sum() {
         use super::super::assembly::assemble;
         use super::super::layout::{Electrode, Plate};
-        for (floor, lsq, order) in [
-            (None, false, 0),
-            (Some(0.0), true, 0),
-            (Some(0.0), false, 1),
-        ] {
+        for floor in [None, Some(0.0)] {
             let els = (0..6)
                 .map(|k| {
                     let (x, y) = (15.0 * (k % 3) as f64, 15.0 * (k / 3) as f64);
@@ -1372,11 +1206,7 @@ mod tests {
                 })
                 .collect();
             let layout = Layout::new(els);
-            let disc = Discretisation {
-                least_squares: lsq,
-                patch_order: order,
-                ..Discretisation::default()
-            };
+            let disc = Discretisation::default();
             let planes = ImagePlanes {
                 floor,
                 ..ImagePlanes::default()
@@ -1391,10 +1221,10 @@ mod tests {
                 .flat_map(|m| d.sources.iter().enumerate().map(|(j, s)| (j, s.map_z(m))))
                 .collect();
             let (rows, owner) = d.rows();
-            // 16 unknowns per plate, 48 at order 1 (4 per face patch, 2 per rim patch).
-            let n = if order == 1 { 288 } else { 96 };
+            // 16 unknowns per plate.
+            let n = 96;
             assert_eq!(d.sources.len(), n);
-            assert_eq!(rows.len(), if lsq { 5 * n } else { n });
+            assert_eq!(rows.len(), n);
             let p = assemble(
                 &kernel,
                 &d,
@@ -1635,7 +1465,7 @@ mod tests {
                 2.5,
             )
         };
-        s.grid = Some(corner_grid(&s, 10.0, 0.0));
+        s.grid = Some(corner_grid(&s, 10.0));
         s
     }
 
@@ -1686,86 +1516,6 @@ mod tests {
             let (phi2, e2) = PatchKernel::quadrupole(&s, &d, true);
             assert!((phi2 - phi).abs() < 1e-12 * phi && (e2 - e).norm() < 1e-12 * e.norm());
         }
-    }
-
-    /// p-refinement's merge (`PatchKernel::merge`): the basis functions of one plate-corner
-    /// patch at degree 1, with positive strengths, merge into one patch whose near-field φ and
-    /// E equal the strength-weighted sum of the parts' to 1e-12 (the closed forms are linear in
-    /// the grid), and whose point + quadrupole form at 1.5 diagonals (the zone's inner edge)
-    /// agrees with the parts' own forms within the bounds every patch meets (0.5 % of φ,
-    /// 1.5 % of E). The assembly's shared columns (`add_potentials_shared`) equal each part's
-    /// `potential` bit for bit. Strengths that leave a sub-strip cell negative are not merged.
-    #[test]
-    fn merged_patch_is_the_sum_of_its_parts() {
-        let wrap = EdgeWrap::measure(10.0, 0.2).unwrap();
-        let shape = wrap_corner_patch(&wrap);
-        let parts = order::basis(&shape, 1, [true, true]);
-        let k = PatchKernel { far_ratio: 4.0 };
-        assert!(parts.windows(2).all(|w| k.same_support(&w[0].0, &w[1].0)));
-        let q = [1.0, 0.7, 0.4, 0.9];
-        let weighted: Vec<(&Patch, f64)> = parts.iter().map(|p| &p.0).zip(q).collect();
-        let (merged, total) = k.merge(&weighted).expect("positive strengths merge");
-        assert!((total - q.iter().sum::<f64>()).abs() < 1e-12);
-        let sum = |p: &Point3<f64>| {
-            weighted
-                .iter()
-                .fold((0.0, Vector3::zeros()), |(f, e), (s, w)| {
-                    let (x, y, z) = PatchKernel::local(s, p);
-                    (
-                        f + w * PatchKernel::near_potential(s, x, y, z),
-                        e + PatchKernel::near_field(s, x, y, z) * *w,
-                    )
-                })
-        };
-        for p in [
-            Point3::new(2.4, -2.4, 15.1),
-            Point3::new(4.9, -0.2, 15.3),
-            Point3::new(-1.0, 1.0, 14.0),
-        ] {
-            let (x, y, z) = PatchKernel::local(&merged, &p);
-            let phi = total * PatchKernel::near_potential(&merged, x, y, z);
-            let e = PatchKernel::near_field(&merged, x, y, z) * total;
-            let (phi_sum, e_sum) = sum(&p);
-            assert!(
-                (phi - phi_sum).abs() < 1e-12 * phi_sum,
-                "{phi} vs {phi_sum}"
-            );
-            assert!(
-                (e - e_sum).norm() < 1e-12 * e_sum.norm(),
-                "{e:?} vs {e_sum:?}"
-            );
-        }
-        let dirs = [
-            Vector3::new(1.0, 1.0, 0.2),
-            Vector3::new(-1.0, 0.5, -0.3),
-            Vector3::new(0.0, 0.0, 1.0),
-        ];
-        check_quadrupole_zone(&k, &merged, merged.centroid(), &dirs);
-        // The assembly's shared columns have the bytes of `Kernel::potential` (the one-source
-        // closed form, `grid_potential`), in all three zones.
-        let group: Vec<&Patch> = parts.iter().map(|p| &p.0).collect();
-        let pts = [
-            Point3::new(2.4, -2.4, 15.1),
-            Point3::new(-1.0, 1.0, 14.0),
-            Point3::new(12.0, 3.0, 15.0),
-            Point3::new(40.0, 0.0, 15.0),
-        ];
-        let mut cols = vec![0.0; group.len() * pts.len()];
-        k.add_potentials_shared(&group, &pts, &mut cols);
-        for (s, col) in group.iter().zip(cols.chunks(pts.len())) {
-            for (p, v) in pts.iter().zip(col) {
-                assert_eq!(v.to_bits(), k.potential(s, p).to_bits(), "{p:?}");
-            }
-        }
-        let mixed: Vec<(&Patch, f64)> = parts
-            .iter()
-            .map(|p| &p.0)
-            .zip([1.0, -1.0, -1.0, 0.5])
-            .collect();
-        assert!(
-            k.merge(&mixed).is_none(),
-            "a mixed-sign sum is not one patch"
-        );
     }
 
     /// The anemone's rod gets 1,273 charges in free space and fewer standing on an insulating

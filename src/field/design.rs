@@ -6,13 +6,11 @@ use nalgebra::{Point3, Vector3};
 use super::csm2d::Csm2d;
 use super::csm3d::Csm3d;
 use super::images::ImagePlanes;
-use super::layout::{Cylinder, Discretisation, Electrode, Layout, Plate, Potential};
+use super::layout::{Cylinder, Discretisation, Electrode, Layout, Plate, PlateBasis, Potential};
 use super::macro_basis::Macro3d;
 use super::uniform::UniformField;
 use super::{FieldError, FieldSolver};
-use crate::design::{
-    Design, Electrodes, FieldBasis, FieldCollocation, FieldSolverChoice, Level, WorldAxis,
-};
+use crate::design::{Design, Electrodes, FieldBasis, FieldSolverChoice, Level, WorldAxis};
 
 fn unit(a: WorldAxis) -> Vector3<f64> {
     Vector3::from(a.unit())
@@ -108,9 +106,13 @@ fn step(design: &Design, index: usize) -> Result<&crate::design::Step, FieldErro
 }
 
 /// `[field]` discretisation over the solver defaults: `spacing` and `setback` for the 2-D
-/// contour, `patch_size`, `edge_levels`, `rim_layers`, `basis`, `collocation`, `corner_cutoff`,
-/// `rim_corner_reach` and `patch_order` for the 3-D patches, `cylinder_points`, `cylinder_setback` and
-/// `cylinder_levels` for cylinder electrodes.
+/// contour, `patch_size`, `edge_levels` and `rim_layers` for the 3-D patches,
+/// `cylinder_points`, `cylinder_setback` and `cylinder_levels` for cylinder electrodes, and
+/// `basis` for the plates in 3-D. Without `basis`, a layout of plates takes the macro basis
+/// unless the design sets a patch option; a cylinder electrode takes the edge-wrap patches
+/// (the macro basis has none). The macro basis meets the boundary condition to 1 % of |V|
+/// everywhere on the plates where the patches leave 2–20 % (VALIDATION.md, "3-D macro basis":
+/// the 4 × 4 matrix, the sea butterfly's facing pair, the 16-strip array in 3-D).
 pub fn discretisation_from_design(design: &Design) -> Discretisation {
     let f = &design.field;
     let mut d = Discretisation::default();
@@ -129,33 +131,6 @@ pub fn discretisation_from_design(design: &Design) -> Discretisation {
     if let Some(n) = f.rim_layers {
         d.rim_layers = n;
     }
-    match f.basis {
-        None | Some(FieldBasis::Macro) => {}
-        Some(FieldBasis::EdgeWrap) => {
-            (d.edge_profile, d.edge_wrap, d.point_charges) = (true, true, false);
-        }
-        Some(FieldBasis::EdgeProfile) => {
-            (d.edge_profile, d.edge_wrap, d.point_charges) = (true, false, false);
-        }
-        Some(FieldBasis::Uniform) => {
-            (d.edge_profile, d.edge_wrap, d.point_charges) = (false, false, false);
-        }
-        Some(FieldBasis::Points) => {
-            (d.edge_profile, d.edge_wrap, d.point_charges) = (false, false, true);
-        }
-    }
-    if let Some(c) = f.collocation {
-        d.least_squares = c == FieldCollocation::LeastSquares;
-    }
-    if let Some(c) = f.corner_cutoff {
-        d.corner_cutoff = c;
-    }
-    if let Some(r) = f.rim_corner_reach {
-        d.rim_corner_reach = r;
-    }
-    if let Some(n) = f.patch_order {
-        d.patch_order = n;
-    }
     if let Some(n) = f.cylinder_points {
         d.cylinder_points = n;
     }
@@ -165,6 +140,14 @@ pub fn discretisation_from_design(design: &Design) -> Discretisation {
     if let Some(n) = f.cylinder_levels {
         d.cylinder_levels = n;
     }
+    d.basis = match f.basis {
+        Some(FieldBasis::Macro) => PlateBasis::Macro,
+        Some(FieldBasis::EdgeWrap) => PlateBasis::EdgeWrap,
+        None if design.electrodes.has_cylinder() || f.patch_option().is_some() => {
+            PlateBasis::EdgeWrap
+        }
+        None => PlateBasis::Macro,
+    };
     d
 }
 
@@ -235,17 +218,28 @@ impl DesignField {
                     Ok(DesignField::Csm2d(Box::new(Csm2d::strips(
                         layout, axis, &disc, planes,
                     )?)))
-                } else if macro_basis(design, e) {
-                    Ok(DesignField::Macro3d(Box::new(Macro3d::macro_plates(
-                        layout, planes,
-                    )?)))
                 } else {
-                    Ok(DesignField::Csm3d(Box::new(Csm3d::plates(
-                        layout, &disc, planes,
-                    )?)))
+                    DesignField::three_d(layout, &disc, planes)
                 }
             }
         }
+    }
+
+    /// Factorises `layout` in 3-D on the basis `disc` names: the macro basis
+    /// ([`Macro3d::macro_plates`], plates only) or the edge-wrap patches ([`Csm3d::plates`]).
+    pub fn three_d(
+        layout: Layout,
+        disc: &Discretisation,
+        planes: ImagePlanes,
+    ) -> Result<DesignField, FieldError> {
+        Ok(match disc.basis {
+            PlateBasis::Macro => {
+                DesignField::Macro3d(Box::new(Macro3d::macro_plates(layout, planes)?))
+            }
+            PlateBasis::EdgeWrap => {
+                DesignField::Csm3d(Box::new(Csm3d::plates(layout, disc, planes)?))
+            }
+        })
     }
 
     pub fn name(&self) -> &'static str {
@@ -356,20 +350,6 @@ impl DesignField {
                 s.with_pattern(&pattern_from_step(design, index)?)?,
             )),
         }
-    }
-}
-
-/// Whether the 3-D field takes the macro basis: when `[field] basis = "macro"`, and for any
-/// layout of plates unless the design asks for the patches (a patch basis or a patch option).
-/// It meets the boundary condition to 1 % of |V| everywhere on the plates where the patches
-/// leave 2–20 % (VALIDATION.md, "3-D macro basis": the 4 × 4 matrix, the sea butterfly's
-/// facing pair, the 16-strip array in 3-D); cylinders have no macro basis and keep the patches.
-fn macro_basis(design: &Design, e: &Electrodes) -> bool {
-    let f = &design.field;
-    match f.basis {
-        Some(FieldBasis::Macro) => true,
-        Some(_) => false,
-        None => !e.has_cylinder() && f.patch_option().is_none(),
     }
 }
 

@@ -407,6 +407,25 @@ pub enum Potential {
     Floating,
 }
 
+/// The charge basis on the plates in 3-D: the design file's `[field] basis`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlateBasis {
+    /// Each plate's charge is a combination of one finely meshed isolated plate's responses to
+    /// polynomial excitations ([`super::Macro3d`], `field::macro_basis`): within 1 % of |V|
+    /// everywhere on the plates (VALIDATION.md, "3-D macro basis"). Plates only; its mesh is
+    /// its own ([`super::macro_basis::MacroMesh`]), none of the patch settings apply. A
+    /// design's default for 3-D layouts of plates.
+    Macro,
+    /// Patches on both faces and the rims of every plate ([`super::Csm3d`]); those along a
+    /// plate edge take their across-edge shape from a 2-D cross-section of the plate solved
+    /// once per plate size (face density by distance from the edge, rim density across the
+    /// thickness; one-layer rims, thicker ones the analytic profiles), plate-corner patches a
+    /// corner factor (r/(r + r_c))^0.2966 (VALIDATION.md, "3-D edge wrap"). Cylinder
+    /// electrodes take point charges beside them. A design's default with a cylinder electrode
+    /// or a patch setting; [`Discretisation::default`]'s, the patches' own.
+    EdgeWrap,
+}
+
 /// Discretisation of the charge simulations.
 ///
 /// 2-D defaults are the book's (SPEC 4.2: spacing 0.1, set-back 0.12, read as mm) plus five
@@ -418,43 +437,29 @@ pub enum Potential {
 /// unknowns for the matrix, with the edge-wrap basis. The current density 14–15 mm below is
 /// then within ~1 % of a converged run. On the plates the boundary error is 0.9 % of |V| on
 /// the face interiors and up to 3.2 % on the edge lines, rims and plate corners: the issue's
-/// 1 % is not met there (VALIDATION.md).
+/// 1 % is not met there (VALIDATION.md); the macro basis ([`PlateBasis::Macro`]) meets it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Discretisation {
+    /// 3-D: the charge basis on the plates. [`super::Csm3d::plates`] builds the edge-wrap
+    /// patches and refuses the macro basis, which is [`super::Macro3d::macro_plates`];
+    /// `DesignField::three_d` takes the solver the basis names.
+    pub basis: PlateBasis,
     /// 2-D: contour point spacing along every edge of a strip's cross-section, mm.
     pub spacing: f64,
-    /// Set-back of each fictitious charge behind its contour point, as a ratio of the local
-    /// spacing: 2-D line charges, and 3-D point charges when `point_charges` is on.
+    /// 2-D: set-back of each line charge behind its contour point, as a ratio of the local
+    /// spacing (the design's `setback`).
     pub setback_ratio: f64,
     /// 2-D: the spacing halves this many times toward every corner of a cross-section.
     pub corner_levels: u32,
-    /// 3-D: largest patch side, mm.
+    /// 3-D patches: largest patch side, mm.
     pub patch_size: f64,
-    /// 3-D: the patch size halves this many times toward every plate edge.
+    /// 3-D patches: the patch size halves this many times toward every plate edge.
     pub edge_levels: u32,
-    /// 3-D: layers of patches across each plate's side faces (its thickness); 0 = none.
+    /// 3-D patches: layers of patches across each plate's side faces (its thickness); 0 = none.
     pub rim_layers: u32,
-    /// 3-D: patches on both faces of each plate instead of its mid-surface.
-    pub box_faces: bool,
-    /// 3-D: beyond this many patch diagonals a patch acts as a point charge at its centre.
+    /// 3-D patches: beyond this many patch diagonals a patch acts as a point charge at its
+    /// centre.
     pub far_ratio: f64,
-    /// 3-D: the issue's point charges set back from the patch centres (by `setback_ratio` ×
-    /// the patch's shorter side, capped inside the 0.2 mm plate) instead of uniform patches.
-    /// Kept for comparison: on thin plates it fails the boundary condition (VALIDATION.md).
-    pub point_charges: bool,
-    /// 3-D: patches touching a plate edge carry a density that follows the thin-plate edge
-    /// profile, ∝ (d + δ)^(-1/2) at distance d from the edge (δ = 0.2 × the cell width), and rims one ∝ (h − |x| +
-    /// 0.005t)^(-1/3) across the thickness, instead of uniform ones. Same unknowns, ~3× the
-    /// boundary accuracy and ~2× the field accuracy at the gel, ~10× the set-up (VALIDATION.md);
-    /// the default since 2026-12-14 (set-up ~30 ms for the 4 × 4 matrix, within its 50 ms).
-    pub edge_profile: bool,
-    /// 3-D, with `edge_profile`: patches touching a plate edge take their across-edge shape
-    /// from a 2-D cross-section of the plate solved once per plate size (face density by
-    /// distance from the edge, rim density across the thickness; one-layer rims only) instead
-    /// of the analytic guesses, and plate-corner patches a corner factor (r/(r + r_c))^0.2966.
-    /// Same unknowns; at the default worst boundary error 10.3 → 3.2 % of |V|, field at the gel
-    /// 1.5/2.4 → 0.9/1.0 % (VALIDATION.md, "3-D edge wrap"); the default since 2026-12-14.
-    pub edge_wrap: bool,
     /// 3-D: point charges around a cylinder electrode's circumference at the nominal contour
     /// spacing h = 2πr/n, kept along the side and on the end caps; a cylinder needing more
     /// than [`MAX_CYLINDER_UNKNOWNS`] charges is meshed coarser. With the defaults (24, set-back
@@ -471,35 +476,7 @@ pub struct Discretisation {
     /// charge density is singular; each halving takes the rim error down by only ~0.63 (the
     /// 90° edge's d^(-1/3) density): 8.0, 5.1, 3.2, 2.0 % for 0–3 levels at 24 points round.
     pub cylinder_levels: u32,
-    /// 3-D patches: least-squares collocation, fitting the potential at the centres of every
-    /// patch's four quarters besides its centre (5 rows per unknown, charge neutrality kept
-    /// exact). At the default: field at the gel 0.94/1.03 → 0.59/0.74 %, worst boundary error
-    /// at the thirds of every patch 9.5 → 6.6 %, but the plate corners 3.2 → 6.2 %; set-up
-    /// 5.5 → 15 ms (VALIDATION.md, "3-D least-squares collocation"). Off by default; ignored
-    /// with `point_charges`.
-    pub least_squares: bool,
-    /// 3-D edge wrap: the plate-corner factor (r/(r + r_c))^0.2966 is cut off at this many
-    /// plate thicknesses, r → r + c·t: the thin quarter-plane's r^ν holds only for r ≫ t, and
-    /// without the cut-off finer meshes underload the plate corners (VALIDATION.md, "3-D plate
-    /// corners, second attempt" and "3-D finer default after the fast set-up"). 0 = none.
-    pub corner_cutoff: f64,
-    /// 3-D edge wrap: the corner factor's reach r_c along the rims, in plate sides (on the
-    /// faces it is 0.15 sides).
-    pub rim_corner_reach: f64,
-    /// 3-D patches: the polynomial degree p of each patch's charge (p-refinement). A patch
-    /// carries (p + 1)² unknowns on the faces and p + 1 on the rims (along the edge): its
-    /// charge shape times each Bernstein polynomial of degree p in the patch coordinates,
-    /// collocated at the (p + 1)-point Gauss–Legendre nodes. 0 = one unknown per patch. At
-    /// p = 1 on the default mesh (768 unknowns): face interior, edge lines and rims within
-    /// 0.9 / 1.2 / 1.6 % of |V| at the thirds of every patch (3.7 / 8.8 / 9.5 % at p = 0), the
-    /// field at the gel 0.94 → 0.26 %, set-up ~4×, the same evaluation (one merged source per
-    /// patch); but the plate corners 3.2 → 10.7 %, so opt-in (VALIDATION.md, "3-D p-refinement").
-    pub patch_order: u32,
 }
-
-/// Highest `Discretisation::patch_order`: degree 2 already has 9 unknowns per face patch
-/// (1,536 for the 4 × 4 matrix at the default mesh).
-pub const MAX_PATCH_ORDER: u32 = 3;
 
 /// Most point charges one cylinder electrode gets (its spacing grows to stay within).
 pub const MAX_CYLINDER_UNKNOWNS: usize = 3000;
@@ -507,24 +484,17 @@ pub const MAX_CYLINDER_UNKNOWNS: usize = 3000;
 impl Default for Discretisation {
     fn default() -> Self {
         Discretisation {
+            basis: PlateBasis::EdgeWrap,
             spacing: 0.1,
             setback_ratio: 1.2,
             corner_levels: 5,
             patch_size: 5.0,
             edge_levels: 0,
             rim_layers: 1,
-            box_faces: true,
             far_ratio: 4.0,
-            point_charges: false,
-            edge_profile: true,
-            edge_wrap: true,
             cylinder_points: 24,
             cylinder_setback: 0.6,
             cylinder_levels: 2,
-            least_squares: false,
-            corner_cutoff: 0.0,
-            rim_corner_reach: 0.09,
-            patch_order: 0,
         }
     }
 }
@@ -576,29 +546,6 @@ impl Discretisation {
                 "cylinder_points must be 8..512, got {}",
                 self.cylinder_points
             )));
-        }
-        if !(self.corner_cutoff.is_finite() && (0.0..=10.0).contains(&self.corner_cutoff)) {
-            return Err(FieldError::BadDiscretisation(format!(
-                "corner_cutoff must be in [0, 10] plate thicknesses, got {}",
-                self.corner_cutoff
-            )));
-        }
-        if !(self.rim_corner_reach.is_finite() && self.rim_corner_reach > 0.0) {
-            return Err(FieldError::BadDiscretisation(format!(
-                "rim_corner_reach must be positive, got {}",
-                self.rim_corner_reach
-            )));
-        }
-        if self.patch_order > MAX_PATCH_ORDER {
-            return Err(FieldError::BadDiscretisation(format!(
-                "patch_order must be at most {MAX_PATCH_ORDER}, got {}",
-                self.patch_order
-            )));
-        }
-        if self.patch_order > 0 && self.point_charges {
-            return Err(FieldError::BadDiscretisation(
-                "patch_order needs patches: point charges carry no charge shape to modulate".into(),
-            ));
         }
         if !(self.far_ratio.is_finite() && self.far_ratio >= 2.0) {
             return Err(FieldError::BadDiscretisation(format!(

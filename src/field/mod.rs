@@ -1,12 +1,14 @@
 //! The electric field in the solution: potential φ and current density i = σE at arbitrary
 //! points, for a given electrode layout and voltage pattern (SPEC 2.1, 4.2).
 //!
-//! Three solvers share one contract, [`FieldSolver`]:
+//! Four solvers share one contract, [`FieldSolver`]:
 //! - [`UniformField`]: a galvanostatic current density, or a voltage over a gap;
 //! - [`Csm2d`]: the book's 2-D charge simulation method, line charges for long strips;
-//! - [`Csm3d`]: 3-D charge simulation with uniformly charged rectangular patches.
+//! - [`Csm3d`]: 3-D charge simulation on rectangular patches shaped toward the plate edges
+//!   (the edge-wrap basis), and point charges on cylinder electrodes;
+//! - [`Macro3d`]: 3-D charge simulation of plates on macro basis functions.
 //!
-//! Both charge simulations run on one generic core ([`csm::ChargeSystem`]) parametrised by a
+//! The charge simulations run on one generic core ([`csm::ChargeSystem`]) parametrised by a
 //! [`csm::Kernel`]; insulating planes ([`ImagePlanes`]) are applied generically by mirroring
 //! sources. The field is linear in the electrode voltages: a [`csm::ChargeSystem`] is factorised
 //! once per layout and keeps one unit solution per electrode; [`csm::ChargeSystem::with_pattern`]
@@ -32,7 +34,7 @@ pub use csm3d::{Csm3d, PatchKernel};
 pub use design::{DesignField, layout_from_design, pattern_from_step};
 pub use error::FieldError;
 pub use images::ImagePlanes;
-pub use layout::{Discretisation, Electrode, Layout, Plate, Potential};
+pub use layout::{Discretisation, Electrode, Layout, Plate, PlateBasis, Potential};
 pub use macro_basis::{Macro3d, MacroKernel};
 pub use preflight::preflight;
 pub use uniform::UniformField;

@@ -3,11 +3,9 @@
 //! design's value checks (`design::validate`), reporting at the keys.
 
 use super::csm3d::plate_unknowns;
-use super::layout::{Discretisation, MAX_PATCH_ORDER};
+use super::layout::Discretisation;
 use crate::design::validate::p;
-use crate::design::{
-    Checker, Design, Electrodes, FieldBasis, FieldCollocation, FieldSolverChoice, WorldAxis,
-};
+use crate::design::{Checker, Design, Electrodes, FieldBasis, FieldSolverChoice, WorldAxis};
 use crate::num::num;
 
 /// The `[field]` section's problems with `design`, into `c`.
@@ -77,9 +75,6 @@ pub const MAX_UNKNOWNS_3D: usize = 6000;
 /// Most 2-D contour points (the dense matrix of 20,000 is 3.2 GB; the default 16-strip array
 /// has ~1,600).
 pub const MAX_UNKNOWNS_2D: usize = 20000;
-/// The same with least-squares collocation: five rows per unknown, so the dense 5n × n matrix
-/// and its normal equations cost what 6,000 square unknowns do at about 2,000.
-pub const MAX_UNKNOWNS_3D_LEAST_SQUARES: usize = 2000;
 
 /// `[field]` 3-D discretisation: bounded counts, a patch no larger than the plates, and a
 /// total number of unknowns the dense solver can factorise.
@@ -90,21 +85,6 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
     }
     if let Some(n) = f.rim_layers {
         c.count(&["field.rim_layers"], n, 0, MAX_RIM_LAYERS, "rim_layers");
-    }
-    if let Some(v) = f.corner_cutoff {
-        c.within(&["field.corner_cutoff"], v, 0.0, 10.0, "plate thicknesses");
-    }
-    if let Some(v) = f.rim_corner_reach {
-        c.within(&["field.rim_corner_reach"], v, 0.01, 10.0, "plate sides");
-    }
-    if let Some(n) = f.patch_order {
-        c.count(
-            &["field.patch_order"],
-            n,
-            0,
-            MAX_PATCH_ORDER,
-            "patch_order",
-        );
     }
     // The solver's own bounds (`Discretisation::validate`), named at the key.
     if let Some(n) = f.cylinder_points {
@@ -144,23 +124,6 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
             return;
         }
     }
-    if f.patch_order.is_some_and(|n| n > 0) && f.basis == Some(FieldBasis::Points) {
-        c.fail(
-            p(&["field.patch_order"]),
-            "patch_order modulates the patches' charge shape and needs a patch basis; \
-             `basis = \"points\"` has none (use `patch_order = 0` or another basis)",
-        );
-        return;
-    }
-    let least_squares = f.collocation == Some(FieldCollocation::LeastSquares);
-    if least_squares && f.basis == Some(FieldBasis::Points) {
-        c.fail(
-            p(&["field.collocation"]),
-            "least-squares collocation fits the patches' charge and needs a patch basis; \
-             `basis = \"points\"` has none (use `collocation = \"square\"` or another basis)",
-        );
-        return;
-    }
     if f.basis == Some(FieldBasis::Macro) {
         if design.electrodes.has_cylinder() {
             c.fail(
@@ -191,38 +154,15 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
     };
     let ok = f.patch_size.is_none_or(|s| s.is_finite() && s > 0.0)
         && f.edge_levels.is_none_or(|n| n <= MAX_EDGE_LEVELS)
-        && f.rim_layers.is_none_or(|n| n <= MAX_RIM_LAYERS)
-        && f.patch_order
-            .is_none_or(|n| n <= MAX_PATCH_ORDER);
-    let asked = (f.patch_size, f.edge_levels, f.rim_layers, f.patch_order);
-    if !three_d || !ok || (asked == (None, None, None, None) && !least_squares) {
+        && f.rim_layers.is_none_or(|n| n <= MAX_RIM_LAYERS);
+    if !three_d || !ok || f.patch_option().is_none() {
         return;
     }
     let mut disc = Discretisation::default();
     disc.patch_size = f.patch_size.unwrap_or(disc.patch_size);
     disc.edge_levels = f.edge_levels.unwrap_or(disc.edge_levels);
     disc.rim_layers = f.rim_layers.unwrap_or(disc.rim_layers);
-    disc.patch_order = f.patch_order.unwrap_or(disc.patch_order);
-    let (max, how) = if least_squares {
-        (
-            MAX_UNKNOWNS_3D_LEAST_SQUARES,
-            " with least-squares collocation",
-        )
-    } else {
-        (MAX_UNKNOWNS_3D, "")
-    };
-    // The mesh alone fits: the order is what asks too much.
-    let mesh_fits = || {
-        let order0 = Discretisation {
-            patch_order: 0,
-            ..disc
-        };
-        sides
-            .iter()
-            .map(|&[a, b]| plate_unknowns(a, b, &order0))
-            .sum::<usize>()
-            <= max
-    };
+    let max = MAX_UNKNOWNS_3D;
     // Counting the unknowns lists every patch cut: at patch_size = 1e-9 mm that list alone
     // exhausted the memory of `gelcad check`. Each side has at least side / patch_size
     // patches (and two), so refuse far beyond the limit on that bound before counting (near
@@ -234,7 +174,7 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
             p(&["field.patch_size"]),
             format!(
                 "{} mm patches give at least {lower:.1e} unknowns on these plates, more than \
-                 the 3-D solver accepts{how} ({max}); use larger patches",
+                 the 3-D solver accepts ({max}); use larger patches",
                 num(disc.patch_size)
             ),
         );
@@ -245,29 +185,18 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
         .map(|&[a, b]| plate_unknowns(a, b, &disc))
         .sum();
     if unknowns > max {
-        let key = if disc.patch_order > 0 && mesh_fits() {
-            "field.patch_order"
-        } else if f.patch_size.is_some() {
-            "field.patch_size"
-        } else if f.edge_levels.is_some() {
-            "field.edge_levels"
-        } else if f.rim_layers.is_some() {
-            "field.rim_layers"
-        } else {
-            "field.collocation"
-        };
+        // The first patch option set (one is: `patch_option` above).
+        let key = f.patch_option().unwrap_or("patch_size");
         c.fail(
-            p(&[key]),
+            p(&["field", key]),
             format!(
-                "patch_size {} mm, edge_levels {}, rim_layers {}, patch_order {} give \
-                 {unknowns} unknowns on these plates, more than the 3-D solver accepts{how} \
-                 ({max}); use larger patches, fewer levels or a lower order",
+                "patch_size {} mm, edge_levels {}, rim_layers {} give {unknowns} unknowns on \
+                 these plates, more than the 3-D solver accepts ({max}); use larger patches or \
+                 fewer levels",
                 num(disc.patch_size),
                 disc.edge_levels,
                 disc.rim_layers,
-                disc.patch_order
             ),
         );
     }
 }
-
