@@ -652,6 +652,50 @@ fn removed_field_keys_are_unknown() {
     }
 }
 
+/// Every `[field]` bound the design checks is the solver's own (`Discretisation`'s
+/// [`Bound`](gelcad::field::layout::Bound)s): at and just beyond the ends of each range, the
+/// design is accepted exactly when the bound accepts the value, and refused at the key.
+#[test]
+fn field_bounds_are_the_solvers() {
+    use gelcad::field::Discretisation as D;
+    use gelcad::field::layout::Range;
+    for bound in [
+        D::SETBACK,
+        D::PATCH_SIZE,
+        D::EDGE_LEVELS,
+        D::RIM_LAYERS,
+        D::CYLINDER_POINTS,
+        D::CYLINDER_SETBACK,
+        D::CYLINDER_LEVELS,
+    ] {
+        let values: Vec<f64> = match bound.range {
+            Range::Positive => vec![-1.0, 0.0, 2.5],
+            Range::AtLeast(lo) => vec![lo - 0.01, lo],
+            Range::Within(lo, hi) => vec![lo - 0.01, lo, hi, hi + 0.01],
+            Range::Count(min, max) => {
+                let (min, max) = (f64::from(min), f64::from(max));
+                [min - 1.0, min, max, max + 1.0]
+                    .into_iter()
+                    .filter(|v| *v >= 0.0)
+                    .collect()
+            }
+        };
+        for v in values {
+            let set = format!("field.{}={v}", bound.key);
+            let ov = [Override::parse(&set).unwrap()];
+            let loaded = pipeline::load_bytes("matrix.toml", MATRIX.as_bytes(), &ov);
+            match (bound.violation(v), loaded) {
+                (None, Ok(_)) => {}
+                (Some(_), Err(e)) => {
+                    assert_has(&e.to_string(), &[&format!("`field.{}`", bound.key)])
+                }
+                (why, Ok(_)) => panic!("{set}: accepted, the solver says {why:?}"),
+                (None, Err(e)) => panic!("{set}: refused, the solver accepts it: {e}"),
+            }
+        }
+    }
+}
+
 /// `field.cylinder_points`, `field.cylinder_setback`, `field.cylinder_levels`: parsed, and a
 /// value outside the solver's bounds names its line, column and key.
 #[test]

@@ -426,6 +426,64 @@ pub enum PlateBasis {
     EdgeWrap,
 }
 
+/// The range one discretisation setting must lie in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Range {
+    /// Finite and > 0.
+    Positive,
+    /// Finite and at least this.
+    AtLeast(f64),
+    /// Finite and between the two, both included.
+    Within(f64, f64),
+    /// A count between the two, both included.
+    Count(u32, u32),
+}
+
+/// The bound of one discretisation setting, defined once: [`Discretisation::validate`] checks
+/// it, and a design's pre-flight (`field::preflight`) reports it at the `[field]` key of the
+/// same name.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bound {
+    /// The setting's `[field]` key (the 2-D `corner_levels` and the 3-D `far_ratio` have none).
+    pub key: &'static str,
+    pub range: Range,
+    /// What the value is measured in, for messages ("mm", "cell widths"; "" unitless).
+    pub unit: &'static str,
+}
+
+impl Bound {
+    /// Why `v` is outside the range (a message naming the key), or `None`.
+    pub fn violation(&self, v: f64) -> Option<String> {
+        let key = self.key;
+        let unit = if self.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", self.unit)
+        };
+        let got = crate::num::num(v);
+        match self.range {
+            Range::Positive => {
+                (!(v.is_finite() && v > 0.0)).then(|| format!("{key} must be positive, got {got}"))
+            }
+            Range::AtLeast(lo) => (!(v.is_finite() && v >= lo)).then(|| {
+                format!(
+                    "{key} must be at least {}{unit}, got {got}",
+                    crate::num::num(lo)
+                )
+            }),
+            Range::Within(lo, hi) => (!(v.is_finite() && (lo..=hi).contains(&v))).then(|| {
+                format!(
+                    "{key} must be between {} and {}{unit}, got {got}",
+                    crate::num::num(lo),
+                    crate::num::num(hi)
+                )
+            }),
+            Range::Count(min, max) => (!(f64::from(min)..=f64::from(max)).contains(&v))
+                .then(|| format!("{key} must be between {min} and {max}, got {got}")),
+        }
+    }
+}
+
 /// Discretisation of the charge simulations.
 ///
 /// 2-D defaults are the book's (SPEC 4.2: spacing 0.1, set-back 0.12, read as mm) plus five
@@ -438,6 +496,8 @@ pub enum PlateBasis {
 /// then within ~1 % of a converged run. On the plates the boundary error is 0.9 % of |V| on
 /// the face interiors and up to 3.2 % on the edge lines, rims and plate corners: the issue's
 /// 1 % is not met there (VALIDATION.md); the macro basis ([`PlateBasis::Macro`]) meets it.
+///
+/// Every numeric setting's bound is one of the associated [`Bound`]s below.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Discretisation {
     /// 3-D: the charge basis on the plates. [`super::Csm3d::plates`] builds the edge-wrap
@@ -500,60 +560,90 @@ impl Default for Discretisation {
 }
 
 impl Discretisation {
-    pub(crate) fn validate(&self) -> Result<(), FieldError> {
-        let pos = |v: f64| v.is_finite() && v > 0.0;
-        if !pos(self.spacing) || !pos(self.setback_ratio) || !pos(self.patch_size) {
-            return Err(FieldError::BadDiscretisation(format!(
-                "spacing ({}), setback_ratio ({}) and patch_size ({}) must be positive",
-                self.spacing, self.setback_ratio, self.patch_size
-            )));
+    /// `spacing`, mm.
+    pub const SPACING: Bound = Bound {
+        key: "spacing",
+        range: Range::Positive,
+        unit: "mm",
+    };
+    /// `setback_ratio`, the design's `setback`.
+    pub const SETBACK: Bound = Bound {
+        key: "setback",
+        range: Range::Positive,
+        unit: "",
+    };
+    /// `corner_levels`: each level adds two contour points per cross-section edge.
+    pub const CORNER_LEVELS: Bound = Bound {
+        key: "corner_levels",
+        range: Range::Count(0, 8),
+        unit: "",
+    };
+    /// `patch_size`, mm (a design's pre-flight also keeps it within the largest plate side).
+    pub const PATCH_SIZE: Bound = Bound {
+        key: "patch_size",
+        range: Range::Positive,
+        unit: "mm",
+    };
+    /// `edge_levels`: each level adds a ring of patches along every plate edge, and beyond 4
+    /// the unknowns outgrow any useful set-up time.
+    pub const EDGE_LEVELS: Bound = Bound {
+        key: "edge_levels",
+        range: Range::Count(0, 4),
+        unit: "",
+    };
+    /// `rim_layers`: as `edge_levels`, at most 4.
+    pub const RIM_LAYERS: Bound = Bound {
+        key: "rim_layers",
+        range: Range::Count(0, 4),
+        unit: "",
+    };
+    /// `far_ratio`, patch diagonals: closer than 2 the point charge is off by several per cent.
+    pub const FAR_RATIO: Bound = Bound {
+        key: "far_ratio",
+        range: Range::AtLeast(2.0),
+        unit: "patch diagonals",
+    };
+    /// `cylinder_points`, round the circumference.
+    pub const CYLINDER_POINTS: Bound = Bound {
+        key: "cylinder_points",
+        range: Range::Count(8, 512),
+        unit: "",
+    };
+    /// `cylinder_setback`, cell widths: at 0 the charges would sit on their contour points.
+    pub const CYLINDER_SETBACK: Bound = Bound {
+        key: "cylinder_setback",
+        range: Range::Within(0.05, 3.0),
+        unit: "cell widths",
+    };
+    /// `cylinder_levels`.
+    pub const CYLINDER_LEVELS: Bound = Bound {
+        key: "cylinder_levels",
+        range: Range::Count(0, 5),
+        unit: "",
+    };
+
+    /// Every numeric setting with its bound.
+    pub fn settings(&self) -> [(Bound, f64); 10] {
+        [
+            (Self::SPACING, self.spacing),
+            (Self::SETBACK, self.setback_ratio),
+            (Self::CORNER_LEVELS, f64::from(self.corner_levels)),
+            (Self::PATCH_SIZE, self.patch_size),
+            (Self::EDGE_LEVELS, f64::from(self.edge_levels)),
+            (Self::RIM_LAYERS, f64::from(self.rim_layers)),
+            (Self::FAR_RATIO, self.far_ratio),
+            (Self::CYLINDER_POINTS, f64::from(self.cylinder_points)),
+            (Self::CYLINDER_SETBACK, self.cylinder_setback),
+            (Self::CYLINDER_LEVELS, f64::from(self.cylinder_levels)),
+        ]
+    }
+
+    /// The first setting outside its bound, if any.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        match self.settings().iter().find_map(|(b, v)| b.violation(*v)) {
+            Some(why) => Err(FieldError::BadDiscretisation(why)),
+            None => Ok(()),
         }
-        if self.corner_levels > 8 {
-            return Err(FieldError::BadDiscretisation(format!(
-                "corner_levels must be at most 8, got {}",
-                self.corner_levels
-            )));
-        }
-        if self.rim_layers > 8 {
-            return Err(FieldError::BadDiscretisation(format!(
-                "rim_layers must be at most 8, got {}",
-                self.rim_layers
-            )));
-        }
-        if self.edge_levels > 8 {
-            return Err(FieldError::BadDiscretisation(format!(
-                "edge_levels must be at most 8, got {}",
-                self.edge_levels
-            )));
-        }
-        if !(self.cylinder_setback.is_finite()
-            && self.cylinder_setback > 0.0
-            && self.cylinder_setback <= 3.0)
-        {
-            return Err(FieldError::BadDiscretisation(format!(
-                "cylinder_setback must be in (0, 3], got {}",
-                self.cylinder_setback
-            )));
-        }
-        if self.cylinder_levels > 5 {
-            return Err(FieldError::BadDiscretisation(format!(
-                "cylinder_levels must be at most 5, got {}",
-                self.cylinder_levels
-            )));
-        }
-        if !(8..=512).contains(&self.cylinder_points) {
-            return Err(FieldError::BadDiscretisation(format!(
-                "cylinder_points must be 8..512, got {}",
-                self.cylinder_points
-            )));
-        }
-        if !(self.far_ratio.is_finite() && self.far_ratio >= 2.0) {
-            return Err(FieldError::BadDiscretisation(format!(
-                "far_ratio must be at least 2, got {}",
-                self.far_ratio
-            )));
-        }
-        Ok(())
     }
 }
 

@@ -1,9 +1,10 @@
-//! The `[field]` section checked when a design loads: the solver fits the electrodes, and the
-//! discretisation asks for no more unknowns than the dense solvers factorise. Runs after the
-//! design's value checks (`design::validate`), reporting at the keys.
+//! The `[field]` section checked when a design loads: every discretisation setting within the
+//! bound the solver itself checks (`Discretisation`'s [`Bound`]s, reported at the key), the
+//! solver fits the electrodes, and the discretisation asks for no more unknowns than the dense
+//! solvers factorise. Runs after the design's value checks (`design::validate`).
 
 use super::csm3d::plate_unknowns;
-use super::layout::Discretisation;
+use super::layout::{Bound, Discretisation, Range};
 use crate::design::validate::p;
 use crate::design::{Checker, Design, Electrodes, FieldBasis, FieldSolverChoice, WorldAxis};
 use crate::num::num;
@@ -11,8 +12,22 @@ use crate::num::num;
 /// The `[field]` section's problems with `design`, into `c`.
 pub fn preflight(design: &Design, c: &mut Checker) {
     let f = &design.field;
+    let count = |n: Option<u32>| n.map(f64::from);
+    for (bound, v) in [
+        (Discretisation::SPACING, f.spacing),
+        (Discretisation::SETBACK, f.setback),
+        (Discretisation::PATCH_SIZE, f.patch_size),
+        (Discretisation::EDGE_LEVELS, count(f.edge_levels)),
+        (Discretisation::RIM_LAYERS, count(f.rim_layers)),
+        (Discretisation::CYLINDER_POINTS, count(f.cylinder_points)),
+        (Discretisation::CYLINDER_SETBACK, f.cylinder_setback),
+        (Discretisation::CYLINDER_LEVELS, count(f.cylinder_levels)),
+    ] {
+        if let Some(v) = v {
+            check_bound(c, &bound, v);
+        }
+    }
     if let Some(s) = f.spacing {
-        c.positive(&["field.spacing"], s, "mm");
         let two_d = match f.solver {
             FieldSolverChoice::Csm2d => true,
             FieldSolverChoice::Auto => matches!(design.electrodes, Electrodes::Array(_)),
@@ -44,9 +59,6 @@ pub fn preflight(design: &Design, c: &mut Checker) {
             }
         }
     }
-    if let Some(s) = f.setback {
-        c.positive(&["field.setback"], s, "");
-    }
     check_field_3d(c, design);
     if let Some(h) = f.surface_height {
         c.positive(&["field.surface_height"], h, "mm");
@@ -65,10 +77,23 @@ pub fn preflight(design: &Design, c: &mut Checker) {
     }
 }
 
-/// Largest `field.edge_levels` and `field.rim_layers` accepted: each edge level adds a ring of
-/// patches along every plate edge, and beyond 4 the unknowns outgrow any useful set-up time.
-pub const MAX_EDGE_LEVELS: u32 = 4;
-pub const MAX_RIM_LAYERS: u32 = 4;
+/// `v`, the design's value of `bound`'s setting, against the solver's own bound, reported at
+/// `field.KEY` in the design's words.
+fn check_bound(c: &mut Checker, bound: &Bound, v: f64) {
+    let path = ["field", bound.key];
+    match bound.range {
+        Range::Positive => c.positive(&path, v, bound.unit),
+        Range::Within(lo, hi) => c.within(&path, v, lo, hi, bound.unit),
+        // Counts are u32 in the design, so `v` is a whole number.
+        Range::Count(min, max) => c.count(&path, v as u32, min, max, bound.key),
+        Range::AtLeast(_) => {
+            if let Some(why) = bound.violation(v) {
+                c.fail(p(&path), why);
+            }
+        }
+    }
+}
+
 /// Most 3-D unknowns a design may ask for (a dense LU of 6,000 takes seconds; the default
 /// 4 × 4 matrix has 256).
 pub const MAX_UNKNOWNS_3D: usize = 6000;
@@ -76,26 +101,11 @@ pub const MAX_UNKNOWNS_3D: usize = 6000;
 /// has ~1,600).
 pub const MAX_UNKNOWNS_2D: usize = 20000;
 
-/// `[field]` 3-D discretisation: bounded counts, a patch no larger than the plates, and a
-/// total number of unknowns the dense solver can factorise.
+/// `[field]` 3-D discretisation: a patch no larger than the plates, a basis that fits the
+/// electrodes and the other keys, and a total number of unknowns the dense solver can
+/// factorise.
 fn check_field_3d(c: &mut Checker, design: &Design) {
     let f = &design.field;
-    if let Some(n) = f.edge_levels {
-        c.count(&["field.edge_levels"], n, 0, MAX_EDGE_LEVELS, "edge_levels");
-    }
-    if let Some(n) = f.rim_layers {
-        c.count(&["field.rim_layers"], n, 0, MAX_RIM_LAYERS, "rim_layers");
-    }
-    // The solver's own bounds (`Discretisation::validate`), named at the key.
-    if let Some(n) = f.cylinder_points {
-        c.count(&["field.cylinder_points"], n, 8, 512, "cylinder_points");
-    }
-    if let Some(v) = f.cylinder_setback {
-        c.within(&["field.cylinder_setback"], v, 0.05, 3.0, "cell widths");
-    }
-    if let Some(n) = f.cylinder_levels {
-        c.count(&["field.cylinder_levels"], n, 0, 5, "cylinder_levels");
-    }
     let plates = design.electrodes.plates();
     let sides: Vec<[f64; 2]> = plates
         .iter()
@@ -110,7 +120,6 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
         })
         .collect();
     if let Some(s) = f.patch_size {
-        c.positive(&["field.patch_size"], s, "mm");
         let largest = sides.iter().flatten().copied().fold(0.0, f64::max);
         if s.is_finite() && s > 0.0 && largest > 0.0 && s > largest {
             c.fail(
@@ -152,16 +161,17 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
         ),
         _ => false,
     };
-    let ok = f.patch_size.is_none_or(|s| s.is_finite() && s > 0.0)
-        && f.edge_levels.is_none_or(|n| n <= MAX_EDGE_LEVELS)
-        && f.rim_layers.is_none_or(|n| n <= MAX_RIM_LAYERS);
-    if !three_d || !ok || f.patch_option().is_none() {
+    if !three_d || f.patch_option().is_none() {
         return;
     }
     let mut disc = Discretisation::default();
     disc.patch_size = f.patch_size.unwrap_or(disc.patch_size);
     disc.edge_levels = f.edge_levels.unwrap_or(disc.edge_levels);
     disc.rim_layers = f.rim_layers.unwrap_or(disc.rim_layers);
+    // A setting outside its bound has been reported above; there is nothing to count.
+    if disc.validate().is_err() {
+        return;
+    }
     let max = MAX_UNKNOWNS_3D;
     // Counting the unknowns lists every patch cut: at patch_size = 1e-9 mm that list alone
     // exhausted the memory of `gelcad check`. Each side has at least side / patch_size
