@@ -407,6 +407,83 @@ pub enum Potential {
     Floating,
 }
 
+/// The charge basis on the plates in 3-D: the design file's `[field] basis`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlateBasis {
+    /// Each plate's charge is a combination of one finely meshed isolated plate's responses to
+    /// polynomial excitations ([`super::Macro3d`], `field::macro_basis`): within 1 % of |V|
+    /// everywhere on the plates (VALIDATION.md, "3-D macro basis"). Plates only; its mesh is
+    /// its own ([`super::macro_basis::MacroMesh`]), none of the patch settings apply. A
+    /// design's default for 3-D layouts of plates.
+    Macro,
+    /// Patches on both faces and the rims of every plate ([`super::Csm3d`]); those along a
+    /// plate edge take their across-edge shape from a 2-D cross-section of the plate solved
+    /// once per plate size (face density by distance from the edge, rim density across the
+    /// thickness; one-layer rims, thicker ones the analytic profiles), plate-corner patches a
+    /// corner factor (r/(r + r_c))^0.2966 (VALIDATION.md, "3-D edge wrap"). Cylinder
+    /// electrodes take point charges beside them. A design's default with a cylinder electrode
+    /// or a patch setting; [`Discretisation::default`]'s, the patches' own.
+    EdgeWrap,
+}
+
+/// The range one discretisation setting must lie in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Range {
+    /// Finite and > 0.
+    Positive,
+    /// Finite and at least this.
+    AtLeast(f64),
+    /// Finite and between the two, both included.
+    Within(f64, f64),
+    /// A count between the two, both included.
+    Count(u32, u32),
+}
+
+/// The bound of one discretisation setting, defined once: [`Discretisation::validate`] checks
+/// it, and a design's pre-flight (`field::preflight`) reports it at the `[field]` key of the
+/// same name.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bound {
+    /// The setting's `[field]` key (the 2-D `corner_levels` and the 3-D `far_ratio` have none).
+    pub key: &'static str,
+    pub range: Range,
+    /// What the value is measured in, for messages ("mm", "cell widths"; "" unitless).
+    pub unit: &'static str,
+}
+
+impl Bound {
+    /// Why `v` is outside the range (a message naming the key), or `None`.
+    pub fn violation(&self, v: f64) -> Option<String> {
+        let key = self.key;
+        let unit = if self.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", self.unit)
+        };
+        let got = crate::num::num(v);
+        match self.range {
+            Range::Positive => {
+                (!(v.is_finite() && v > 0.0)).then(|| format!("{key} must be positive, got {got}"))
+            }
+            Range::AtLeast(lo) => (!(v.is_finite() && v >= lo)).then(|| {
+                format!(
+                    "{key} must be at least {}{unit}, got {got}",
+                    crate::num::num(lo)
+                )
+            }),
+            Range::Within(lo, hi) => (!(v.is_finite() && (lo..=hi).contains(&v))).then(|| {
+                format!(
+                    "{key} must be between {} and {}{unit}, got {got}",
+                    crate::num::num(lo),
+                    crate::num::num(hi)
+                )
+            }),
+            Range::Count(min, max) => (!(f64::from(min)..=f64::from(max)).contains(&v))
+                .then(|| format!("{key} must be between {min} and {max}, got {got}")),
+        }
+    }
+}
+
 /// Discretisation of the charge simulations.
 ///
 /// 2-D defaults are the book's (SPEC 4.2: spacing 0.1, set-back 0.12, read as mm) plus five
@@ -418,43 +495,31 @@ pub enum Potential {
 /// unknowns for the matrix, with the edge-wrap basis. The current density 14–15 mm below is
 /// then within ~1 % of a converged run. On the plates the boundary error is 0.9 % of |V| on
 /// the face interiors and up to 3.2 % on the edge lines, rims and plate corners: the issue's
-/// 1 % is not met there (VALIDATION.md).
+/// 1 % is not met there (VALIDATION.md); the macro basis ([`PlateBasis::Macro`]) meets it.
+///
+/// Every numeric setting's bound is one of the associated [`Bound`]s below.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Discretisation {
+    /// 3-D: the charge basis on the plates. [`super::Csm3d::plates`] builds the edge-wrap
+    /// patches and refuses the macro basis, which is [`super::Macro3d::macro_plates`];
+    /// `DesignField::three_d` takes the solver the basis names.
+    pub basis: PlateBasis,
     /// 2-D: contour point spacing along every edge of a strip's cross-section, mm.
     pub spacing: f64,
-    /// Set-back of each fictitious charge behind its contour point, as a ratio of the local
-    /// spacing: 2-D line charges, and 3-D point charges when `point_charges` is on.
+    /// 2-D: set-back of each line charge behind its contour point, as a ratio of the local
+    /// spacing (the design's `setback`).
     pub setback_ratio: f64,
     /// 2-D: the spacing halves this many times toward every corner of a cross-section.
     pub corner_levels: u32,
-    /// 3-D: largest patch side, mm.
+    /// 3-D patches: largest patch side, mm.
     pub patch_size: f64,
-    /// 3-D: the patch size halves this many times toward every plate edge.
+    /// 3-D patches: the patch size halves this many times toward every plate edge.
     pub edge_levels: u32,
-    /// 3-D: layers of patches across each plate's side faces (its thickness); 0 = none.
+    /// 3-D patches: layers of patches across each plate's side faces (its thickness); 0 = none.
     pub rim_layers: u32,
-    /// 3-D: patches on both faces of each plate instead of its mid-surface.
-    pub box_faces: bool,
-    /// 3-D: beyond this many patch diagonals a patch acts as a point charge at its centre.
+    /// 3-D patches: beyond this many patch diagonals a patch acts as a point charge at its
+    /// centre.
     pub far_ratio: f64,
-    /// 3-D: the issue's point charges set back from the patch centres (by `setback_ratio` ×
-    /// the patch's shorter side, capped inside the 0.2 mm plate) instead of uniform patches.
-    /// Kept for comparison: on thin plates it fails the boundary condition (VALIDATION.md).
-    pub point_charges: bool,
-    /// 3-D: patches touching a plate edge carry a density that follows the thin-plate edge
-    /// profile, ∝ (d + δ)^(-1/2) at distance d from the edge (δ = 0.2 × the cell width), and rims one ∝ (h − |x| +
-    /// 0.005t)^(-1/3) across the thickness, instead of uniform ones. Same unknowns, ~3× the
-    /// boundary accuracy and ~2× the field accuracy at the gel, ~10× the set-up (VALIDATION.md);
-    /// the default since 2026-12-14 (set-up ~30 ms for the 4 × 4 matrix, within its 50 ms).
-    pub edge_profile: bool,
-    /// 3-D, with `edge_profile`: patches touching a plate edge take their across-edge shape
-    /// from a 2-D cross-section of the plate solved once per plate size (face density by
-    /// distance from the edge, rim density across the thickness; one-layer rims only) instead
-    /// of the analytic guesses, and plate-corner patches a corner factor (r/(r + r_c))^0.2966.
-    /// Same unknowns; at the default worst boundary error 10.3 → 3.2 % of |V|, field at the gel
-    /// 1.5/2.4 → 0.9/1.0 % (VALIDATION.md, "3-D edge wrap"); the default since 2026-12-14.
-    pub edge_wrap: bool,
     /// 3-D: point charges around a cylinder electrode's circumference at the nominal contour
     /// spacing h = 2πr/n, kept along the side and on the end caps; a cylinder needing more
     /// than [`MAX_CYLINDER_UNKNOWNS`] charges is meshed coarser. With the defaults (24, set-back
@@ -471,35 +536,7 @@ pub struct Discretisation {
     /// charge density is singular; each halving takes the rim error down by only ~0.63 (the
     /// 90° edge's d^(-1/3) density): 8.0, 5.1, 3.2, 2.0 % for 0–3 levels at 24 points round.
     pub cylinder_levels: u32,
-    /// 3-D patches: least-squares collocation, fitting the potential at the centres of every
-    /// patch's four quarters besides its centre (5 rows per unknown, charge neutrality kept
-    /// exact). At the default: field at the gel 0.94/1.03 → 0.59/0.74 %, worst boundary error
-    /// at the thirds of every patch 9.5 → 6.6 %, but the plate corners 3.2 → 6.2 %; set-up
-    /// 5.5 → 15 ms (VALIDATION.md, "3-D least-squares collocation"). Off by default; ignored
-    /// with `point_charges`.
-    pub least_squares: bool,
-    /// 3-D edge wrap: the plate-corner factor (r/(r + r_c))^0.2966 is cut off at this many
-    /// plate thicknesses, r → r + c·t: the thin quarter-plane's r^ν holds only for r ≫ t, and
-    /// without the cut-off finer meshes underload the plate corners (VALIDATION.md, "3-D plate
-    /// corners, second attempt" and "3-D finer default after the fast set-up"). 0 = none.
-    pub corner_cutoff: f64,
-    /// 3-D edge wrap: the corner factor's reach r_c along the rims, in plate sides (on the
-    /// faces it is 0.15 sides).
-    pub rim_corner_reach: f64,
-    /// 3-D patches: the polynomial degree p of each patch's charge (p-refinement). A patch
-    /// carries (p + 1)² unknowns on the faces and p + 1 on the rims (along the edge): its
-    /// charge shape times each Bernstein polynomial of degree p in the patch coordinates,
-    /// collocated at the (p + 1)-point Gauss–Legendre nodes. 0 = one unknown per patch. At
-    /// p = 1 on the default mesh (768 unknowns): face interior, edge lines and rims within
-    /// 0.9 / 1.2 / 1.6 % of |V| at the thirds of every patch (3.7 / 8.8 / 9.5 % at p = 0), the
-    /// field at the gel 0.94 → 0.26 %, set-up ~4×, the same evaluation (one merged source per
-    /// patch); but the plate corners 3.2 → 10.7 %, so opt-in (VALIDATION.md, "3-D p-refinement").
-    pub patch_order: u32,
 }
-
-/// Highest `Discretisation::patch_order`: degree 2 already has 9 unknowns per face patch
-/// (1,536 for the 4 × 4 matrix at the default mesh).
-pub const MAX_PATCH_ORDER: u32 = 3;
 
 /// Most point charges one cylinder electrode gets (its spacing grows to stay within).
 pub const MAX_CYLINDER_UNKNOWNS: usize = 3000;
@@ -507,106 +544,106 @@ pub const MAX_CYLINDER_UNKNOWNS: usize = 3000;
 impl Default for Discretisation {
     fn default() -> Self {
         Discretisation {
+            basis: PlateBasis::EdgeWrap,
             spacing: 0.1,
             setback_ratio: 1.2,
             corner_levels: 5,
             patch_size: 5.0,
             edge_levels: 0,
             rim_layers: 1,
-            box_faces: true,
             far_ratio: 4.0,
-            point_charges: false,
-            edge_profile: true,
-            edge_wrap: true,
             cylinder_points: 24,
             cylinder_setback: 0.6,
             cylinder_levels: 2,
-            least_squares: false,
-            corner_cutoff: 0.0,
-            rim_corner_reach: 0.09,
-            patch_order: 0,
         }
     }
 }
 
 impl Discretisation {
-    pub(crate) fn validate(&self) -> Result<(), FieldError> {
-        let pos = |v: f64| v.is_finite() && v > 0.0;
-        if !pos(self.spacing) || !pos(self.setback_ratio) || !pos(self.patch_size) {
-            return Err(FieldError::BadDiscretisation(format!(
-                "spacing ({}), setback_ratio ({}) and patch_size ({}) must be positive",
-                self.spacing, self.setback_ratio, self.patch_size
-            )));
+    /// `spacing`, mm.
+    pub const SPACING: Bound = Bound {
+        key: "spacing",
+        range: Range::Positive,
+        unit: "mm",
+    };
+    /// `setback_ratio`, the design's `setback`.
+    pub const SETBACK: Bound = Bound {
+        key: "setback",
+        range: Range::Positive,
+        unit: "",
+    };
+    /// `corner_levels`: each level adds two contour points per cross-section edge.
+    pub const CORNER_LEVELS: Bound = Bound {
+        key: "corner_levels",
+        range: Range::Count(0, 8),
+        unit: "",
+    };
+    /// `patch_size`, mm (a design's pre-flight also keeps it within the largest plate side).
+    pub const PATCH_SIZE: Bound = Bound {
+        key: "patch_size",
+        range: Range::Positive,
+        unit: "mm",
+    };
+    /// `edge_levels`: each level adds a ring of patches along every plate edge, and beyond 4
+    /// the unknowns outgrow any useful set-up time.
+    pub const EDGE_LEVELS: Bound = Bound {
+        key: "edge_levels",
+        range: Range::Count(0, 4),
+        unit: "",
+    };
+    /// `rim_layers`: as `edge_levels`, at most 4.
+    pub const RIM_LAYERS: Bound = Bound {
+        key: "rim_layers",
+        range: Range::Count(0, 4),
+        unit: "",
+    };
+    /// `far_ratio`, patch diagonals: closer than 2 the point charge is off by several per cent.
+    pub const FAR_RATIO: Bound = Bound {
+        key: "far_ratio",
+        range: Range::AtLeast(2.0),
+        unit: "patch diagonals",
+    };
+    /// `cylinder_points`, round the circumference.
+    pub const CYLINDER_POINTS: Bound = Bound {
+        key: "cylinder_points",
+        range: Range::Count(8, 512),
+        unit: "",
+    };
+    /// `cylinder_setback`, cell widths: at 0 the charges would sit on their contour points.
+    pub const CYLINDER_SETBACK: Bound = Bound {
+        key: "cylinder_setback",
+        range: Range::Within(0.05, 3.0),
+        unit: "cell widths",
+    };
+    /// `cylinder_levels`.
+    pub const CYLINDER_LEVELS: Bound = Bound {
+        key: "cylinder_levels",
+        range: Range::Count(0, 5),
+        unit: "",
+    };
+
+    /// Every numeric setting with its bound.
+    pub fn settings(&self) -> [(Bound, f64); 10] {
+        [
+            (Self::SPACING, self.spacing),
+            (Self::SETBACK, self.setback_ratio),
+            (Self::CORNER_LEVELS, f64::from(self.corner_levels)),
+            (Self::PATCH_SIZE, self.patch_size),
+            (Self::EDGE_LEVELS, f64::from(self.edge_levels)),
+            (Self::RIM_LAYERS, f64::from(self.rim_layers)),
+            (Self::FAR_RATIO, self.far_ratio),
+            (Self::CYLINDER_POINTS, f64::from(self.cylinder_points)),
+            (Self::CYLINDER_SETBACK, self.cylinder_setback),
+            (Self::CYLINDER_LEVELS, f64::from(self.cylinder_levels)),
+        ]
+    }
+
+    /// The first setting outside its bound, if any.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        match self.settings().iter().find_map(|(b, v)| b.violation(*v)) {
+            Some(why) => Err(FieldError::BadDiscretisation(why)),
+            None => Ok(()),
         }
-        if self.corner_levels > 8 {
-            return Err(FieldError::BadDiscretisation(format!(
-                "corner_levels must be at most 8, got {}",
-                self.corner_levels
-            )));
-        }
-        if self.rim_layers > 8 {
-            return Err(FieldError::BadDiscretisation(format!(
-                "rim_layers must be at most 8, got {}",
-                self.rim_layers
-            )));
-        }
-        if self.edge_levels > 8 {
-            return Err(FieldError::BadDiscretisation(format!(
-                "edge_levels must be at most 8, got {}",
-                self.edge_levels
-            )));
-        }
-        if !(self.cylinder_setback.is_finite()
-            && self.cylinder_setback > 0.0
-            && self.cylinder_setback <= 3.0)
-        {
-            return Err(FieldError::BadDiscretisation(format!(
-                "cylinder_setback must be in (0, 3], got {}",
-                self.cylinder_setback
-            )));
-        }
-        if self.cylinder_levels > 5 {
-            return Err(FieldError::BadDiscretisation(format!(
-                "cylinder_levels must be at most 5, got {}",
-                self.cylinder_levels
-            )));
-        }
-        if !(8..=512).contains(&self.cylinder_points) {
-            return Err(FieldError::BadDiscretisation(format!(
-                "cylinder_points must be 8..512, got {}",
-                self.cylinder_points
-            )));
-        }
-        if !(self.corner_cutoff.is_finite() && (0.0..=10.0).contains(&self.corner_cutoff)) {
-            return Err(FieldError::BadDiscretisation(format!(
-                "corner_cutoff must be in [0, 10] plate thicknesses, got {}",
-                self.corner_cutoff
-            )));
-        }
-        if !(self.rim_corner_reach.is_finite() && self.rim_corner_reach > 0.0) {
-            return Err(FieldError::BadDiscretisation(format!(
-                "rim_corner_reach must be positive, got {}",
-                self.rim_corner_reach
-            )));
-        }
-        if self.patch_order > MAX_PATCH_ORDER {
-            return Err(FieldError::BadDiscretisation(format!(
-                "patch_order must be at most {MAX_PATCH_ORDER}, got {}",
-                self.patch_order
-            )));
-        }
-        if self.patch_order > 0 && self.point_charges {
-            return Err(FieldError::BadDiscretisation(
-                "patch_order needs patches: point charges carry no charge shape to modulate".into(),
-            ));
-        }
-        if !(self.far_ratio.is_finite() && self.far_ratio >= 2.0) {
-            return Err(FieldError::BadDiscretisation(format!(
-                "far_ratio must be at least 2, got {}",
-                self.far_ratio
-            )));
-        }
-        Ok(())
     }
 }
 

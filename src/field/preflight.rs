@@ -1,20 +1,33 @@
-//! The `[field]` section checked when a design loads: the solver fits the electrodes, and the
-//! discretisation asks for no more unknowns than the dense solvers factorise. Runs after the
-//! design's value checks (`design::validate`), reporting at the keys.
+//! The `[field]` section checked when a design loads: every discretisation setting within the
+//! bound the solver itself checks (`Discretisation`'s [`Bound`]s, reported at the key), the
+//! solver fits the electrodes, and the discretisation asks for no more unknowns than the dense
+//! solvers factorise. Runs after the design's value checks (`design::validate`).
 
 use super::csm3d::plate_unknowns;
-use super::layout::{Discretisation, MAX_PATCH_ORDER};
+use super::layout::{Bound, Discretisation, Range};
 use crate::design::validate::p;
-use crate::design::{
-    Checker, Design, Electrodes, FieldBasis, FieldCollocation, FieldSolverChoice, WorldAxis,
-};
+use crate::design::{Checker, Design, Electrodes, FieldBasis, FieldSolverChoice, WorldAxis};
 use crate::num::num;
 
 /// The `[field]` section's problems with `design`, into `c`.
 pub fn preflight(design: &Design, c: &mut Checker) {
     let f = &design.field;
+    let count = |n: Option<u32>| n.map(f64::from);
+    for (bound, v) in [
+        (Discretisation::SPACING, f.spacing),
+        (Discretisation::SETBACK, f.setback),
+        (Discretisation::PATCH_SIZE, f.patch_size),
+        (Discretisation::EDGE_LEVELS, count(f.edge_levels)),
+        (Discretisation::RIM_LAYERS, count(f.rim_layers)),
+        (Discretisation::CYLINDER_POINTS, count(f.cylinder_points)),
+        (Discretisation::CYLINDER_SETBACK, f.cylinder_setback),
+        (Discretisation::CYLINDER_LEVELS, count(f.cylinder_levels)),
+    ] {
+        if let Some(v) = v {
+            check_bound(c, &bound, v);
+        }
+    }
     if let Some(s) = f.spacing {
-        c.positive(&["field.spacing"], s, "mm");
         let two_d = match f.solver {
             FieldSolverChoice::Csm2d => true,
             FieldSolverChoice::Auto => matches!(design.electrodes, Electrodes::Array(_)),
@@ -46,9 +59,6 @@ pub fn preflight(design: &Design, c: &mut Checker) {
             }
         }
     }
-    if let Some(s) = f.setback {
-        c.positive(&["field.setback"], s, "");
-    }
     check_field_3d(c, design);
     if let Some(h) = f.surface_height {
         c.positive(&["field.surface_height"], h, "mm");
@@ -67,49 +77,35 @@ pub fn preflight(design: &Design, c: &mut Checker) {
     }
 }
 
-/// Largest `field.edge_levels` and `field.rim_layers` accepted: each edge level adds a ring of
-/// patches along every plate edge, and beyond 4 the unknowns outgrow any useful set-up time.
-pub const MAX_EDGE_LEVELS: u32 = 4;
-pub const MAX_RIM_LAYERS: u32 = 4;
+/// `v`, the design's value of `bound`'s setting, against the solver's own bound, reported at
+/// `field.KEY` in the design's words.
+fn check_bound(c: &mut Checker, bound: &Bound, v: f64) {
+    let path = ["field", bound.key];
+    match bound.range {
+        Range::Positive => c.positive(&path, v, bound.unit),
+        Range::Within(lo, hi) => c.within(&path, v, lo, hi, bound.unit),
+        // Counts are u32 in the design, so `v` is a whole number.
+        Range::Count(min, max) => c.count(&path, v as u32, min, max, bound.key),
+        Range::AtLeast(_) => {
+            if let Some(why) = bound.violation(v) {
+                c.fail(p(&path), why);
+            }
+        }
+    }
+}
+
 /// Most 3-D unknowns a design may ask for (a dense LU of 6,000 takes seconds; the default
 /// 4 × 4 matrix has 256).
 pub const MAX_UNKNOWNS_3D: usize = 6000;
 /// Most 2-D contour points (the dense matrix of 20,000 is 3.2 GB; the default 16-strip array
 /// has ~1,600).
 pub const MAX_UNKNOWNS_2D: usize = 20000;
-/// The same with least-squares collocation: five rows per unknown, so the dense 5n × n matrix
-/// and its normal equations cost what 6,000 square unknowns do at about 2,000.
-pub const MAX_UNKNOWNS_3D_LEAST_SQUARES: usize = 2000;
 
-/// `[field]` 3-D discretisation: bounded counts, a patch no larger than the plates, and a
-/// total number of unknowns the dense solver can factorise.
+/// `[field]` 3-D discretisation: a patch no larger than the plates, a basis that fits the
+/// electrodes and the other keys, and a total number of unknowns the dense solver can
+/// factorise.
 fn check_field_3d(c: &mut Checker, design: &Design) {
     let f = &design.field;
-    if let Some(n) = f.edge_levels {
-        c.count(&["field.edge_levels"], n, 0, MAX_EDGE_LEVELS, "edge_levels");
-    }
-    if let Some(n) = f.rim_layers {
-        c.count(&["field.rim_layers"], n, 0, MAX_RIM_LAYERS, "rim_layers");
-    }
-    if let Some(v) = f.corner_cutoff {
-        c.within(&["field.corner_cutoff"], v, 0.0, 10.0, "plate thicknesses");
-    }
-    if let Some(v) = f.rim_corner_reach {
-        c.within(&["field.rim_corner_reach"], v, 0.01, 10.0, "plate sides");
-    }
-    if let Some(n) = f.patch_order {
-        c.count(&["field.patch_order"], n, 0, MAX_PATCH_ORDER, "patch_order");
-    }
-    // The solver's own bounds (`Discretisation::validate`), named at the key.
-    if let Some(n) = f.cylinder_points {
-        c.count(&["field.cylinder_points"], n, 8, 512, "cylinder_points");
-    }
-    if let Some(v) = f.cylinder_setback {
-        c.within(&["field.cylinder_setback"], v, 0.05, 3.0, "cell widths");
-    }
-    if let Some(n) = f.cylinder_levels {
-        c.count(&["field.cylinder_levels"], n, 0, 5, "cylinder_levels");
-    }
     let plates = design.electrodes.plates();
     let sides: Vec<[f64; 2]> = plates
         .iter()
@@ -124,7 +120,6 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
         })
         .collect();
     if let Some(s) = f.patch_size {
-        c.positive(&["field.patch_size"], s, "mm");
         let largest = sides.iter().flatten().copied().fold(0.0, f64::max);
         if s.is_finite() && s > 0.0 && largest > 0.0 && s > largest {
             c.fail(
@@ -137,23 +132,6 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
             );
             return;
         }
-    }
-    if f.patch_order.is_some_and(|n| n > 0) && f.basis == Some(FieldBasis::Points) {
-        c.fail(
-            p(&["field.patch_order"]),
-            "patch_order modulates the patches' charge shape and needs a patch basis; \
-             `basis = \"points\"` has none (use `patch_order = 0` or another basis)",
-        );
-        return;
-    }
-    let least_squares = f.collocation == Some(FieldCollocation::LeastSquares);
-    if least_squares && f.basis == Some(FieldBasis::Points) {
-        c.fail(
-            p(&["field.collocation"]),
-            "least-squares collocation fits the patches' charge and needs a patch basis; \
-             `basis = \"points\"` has none (use `collocation = \"square\"` or another basis)",
-        );
-        return;
     }
     if f.basis == Some(FieldBasis::Macro) {
         if design.electrodes.has_cylinder() {
@@ -183,39 +161,18 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
         ),
         _ => false,
     };
-    let ok = f.patch_size.is_none_or(|s| s.is_finite() && s > 0.0)
-        && f.edge_levels.is_none_or(|n| n <= MAX_EDGE_LEVELS)
-        && f.rim_layers.is_none_or(|n| n <= MAX_RIM_LAYERS)
-        && f.patch_order.is_none_or(|n| n <= MAX_PATCH_ORDER);
-    let asked = (f.patch_size, f.edge_levels, f.rim_layers, f.patch_order);
-    if !three_d || !ok || (asked == (None, None, None, None) && !least_squares) {
+    if !three_d || f.patch_option().is_none() {
         return;
     }
     let mut disc = Discretisation::default();
     disc.patch_size = f.patch_size.unwrap_or(disc.patch_size);
     disc.edge_levels = f.edge_levels.unwrap_or(disc.edge_levels);
     disc.rim_layers = f.rim_layers.unwrap_or(disc.rim_layers);
-    disc.patch_order = f.patch_order.unwrap_or(disc.patch_order);
-    let (max, how) = if least_squares {
-        (
-            MAX_UNKNOWNS_3D_LEAST_SQUARES,
-            " with least-squares collocation",
-        )
-    } else {
-        (MAX_UNKNOWNS_3D, "")
-    };
-    // The mesh alone fits: the order is what asks too much.
-    let mesh_fits = || {
-        let order0 = Discretisation {
-            patch_order: 0,
-            ..disc
-        };
-        sides
-            .iter()
-            .map(|&[a, b]| plate_unknowns(a, b, &order0))
-            .sum::<usize>()
-            <= max
-    };
+    // A setting outside its bound has been reported above; there is nothing to count.
+    if disc.validate().is_err() {
+        return;
+    }
+    let max = MAX_UNKNOWNS_3D;
     // Counting the unknowns lists every patch cut: at patch_size = 1e-9 mm that list alone
     // exhausted the memory of `gelcad check`. Each side has at least side / patch_size
     // patches (and two), so refuse far beyond the limit on that bound before counting (near
@@ -227,7 +184,7 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
             p(&["field.patch_size"]),
             format!(
                 "{} mm patches give at least {lower:.1e} unknowns on these plates, more than \
-                 the 3-D solver accepts{how} ({max}); use larger patches",
+                 the 3-D solver accepts ({max}); use larger patches",
                 num(disc.patch_size)
             ),
         );
@@ -238,27 +195,17 @@ fn check_field_3d(c: &mut Checker, design: &Design) {
         .map(|&[a, b]| plate_unknowns(a, b, &disc))
         .sum();
     if unknowns > max {
-        let key = if disc.patch_order > 0 && mesh_fits() {
-            "field.patch_order"
-        } else if f.patch_size.is_some() {
-            "field.patch_size"
-        } else if f.edge_levels.is_some() {
-            "field.edge_levels"
-        } else if f.rim_layers.is_some() {
-            "field.rim_layers"
-        } else {
-            "field.collocation"
-        };
+        // The first patch option set (one is: `patch_option` above).
+        let key = f.patch_option().unwrap_or("patch_size");
         c.fail(
-            p(&[key]),
+            p(&["field", key]),
             format!(
-                "patch_size {} mm, edge_levels {}, rim_layers {}, patch_order {} give \
-                 {unknowns} unknowns on these plates, more than the 3-D solver accepts{how} \
-                 ({max}); use larger patches, fewer levels or a lower order",
+                "patch_size {} mm, edge_levels {}, rim_layers {} give {unknowns} unknowns on \
+                 these plates, more than the 3-D solver accepts ({max}); use larger patches or \
+                 fewer levels",
                 num(disc.patch_size),
                 disc.edge_levels,
                 disc.rim_layers,
-                disc.patch_order
             ),
         );
     }
