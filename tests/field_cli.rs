@@ -55,7 +55,7 @@ fn probe_row(design: &str, point: &str, sets: &[&str]) -> Vec<f64> {
 }
 
 /// Reference: the galvanostat sets i directly: 0.1 mA/mm² with the +y plate the anode flows
-/// toward −y (SPEC 2.1, design beam-uniform), exact to rounding.
+/// toward −y (docs/physics.md §2.1, design beam-uniform), exact to rounding.
 #[test]
 fn probe_uniform_field() {
     let o = gelcad(&[
@@ -78,7 +78,7 @@ fn probe_uniform_field() {
 }
 
 /// Reference: under an anode of the checkerboard the potential is positive and the current
-/// leaves the electrode downward (SPEC 2.1: current flows from anode to cathode).
+/// leaves the electrode downward (docs/physics.md §2.1: current flows from anode to cathode).
 #[test]
 fn probe_matrix_under_anode_and_bad_points() {
     // E11 (+10 V) is centred at (−22.5, 22.5, 15).

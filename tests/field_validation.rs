@@ -35,8 +35,8 @@ fn boundary_error<K: Kernel>(sys: &ChargeSystem<K>, pattern: &[Potential]) -> f6
 // ---------------------------------------------------------------------------------------------
 // Boundary condition
 
-/// Reference: the exact solution equals the electrode voltage on its surface. The book (SPEC
-/// 4.2) reached ±2 % at test points between contour points; we require 1 % of the largest |V|
+/// Reference: the exact solution equals the electrode voltage on its surface. The book (docs/physics.md
+/// §4.2) reached ±2 % at test points between contour points; we require 1 % of the largest |V|
 /// at the default discretisation, on every electrode of the book's three 2-D layouts and the
 /// 4-channel array.
 #[test]
@@ -178,7 +178,7 @@ fn boundary_condition_3d_at_default() {
 // ---------------------------------------------------------------------------------------------
 // Parallel plates
 
-/// Reference: between plates much wider than their gap the field is V/d (SPEC 2.1), so
+/// Reference: between plates much wider than their gap the field is V/d (docs/physics.md §2.1), so
 /// i = σV/d. Plates 100 mm wide, 5 mm apart (20:1), 1 mm thick, 10 V: centre field within 1 %.
 #[test]
 fn wide_parallel_pair_centre_field_is_v_over_d() {
@@ -213,7 +213,7 @@ fn wide_parallel_pair_centre_field_is_v_over_d() {
     assert!((f.try_potential(&Point3::origin()).unwrap() - 5.0).abs() < 0.05);
 }
 
-/// Reference: SPEC 2.1, 5 V across 30 mm at 0.6 S/m gives 0.1 mA/mm² (exactly σV/d).
+/// Reference: docs/physics.md §2.1, §5 V across 30 mm at 0.6 S/m gives 0.1 mA/mm² (exactly σV/d).
 #[test]
 fn uniform_field_from_voltage_and_galvanostat() {
     let u = UniformField::from_voltage(
@@ -285,7 +285,7 @@ fn antisymmetric_pair_zero_potential_on_midplane() {
 // ---------------------------------------------------------------------------------------------
 // 3-D against 2-D
 
-/// Reference: the 2-D model of SPEC 4.2 is the long-strip limit of the 3-D one. A ±10 V pair
+/// Reference: the 2-D model of docs/physics.md §4.2 is the long-strip limit of the 3-D one. A ±10 V pair
 /// of 2 mm wide, 20 mm long strips 1 mm apart: at the mid cross-section, within 2 mm of the
 /// strips, the 3-D current density (1 mm patches with edge grading, both faces and rims) is
 /// within 5 % of the 2-D one. Further away the finite length shows (VALIDATION.md).
@@ -720,7 +720,7 @@ fn bad_image_planes_are_rejected() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// 3-D cylinder electrodes (the sea anemone's carbon rod, SPEC 5.1)
+// 3-D cylinder electrodes (the sea anemone's carbon rod, docs/physics.md §5.1)
 
 use gelcad::field::layout::{Cylinder, Shape};
 
@@ -775,7 +775,7 @@ fn cylinder_errors(sys: &Csm3d, pattern: &[Potential], e: usize) -> (f64, f64) {
     (off, rims)
 }
 
-/// Reference: the exact solution equals the electrode voltage on its surface (SPEC 4.2, the
+/// Reference: the exact solution equals the electrode voltage on its surface (docs/physics.md §4.2, the
 /// book's accuracy check). The anemone's rod at 4 V against both plates at 0 V, at the default
 /// discretisation, in free space (both ends charged) and on the insulating floor (base
 /// uncharged, mirrored by the floor's image): within 1 % of 4 V at every test point between

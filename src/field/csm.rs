@@ -1,4 +1,4 @@
-//! The charge simulation core shared by the 2-D and 3-D solvers (SPEC 4.2, [5.6]–[5.11]).
+//! The charge simulation core shared by the 2-D and 3-D solvers (docs/physics.md §4.2, [5.6]–[5.11]).
 //!
 //! Each electrode is replaced by fictitious sources whose strengths make the potential equal the
 //! electrode's at collocation (contour) points. Only relative voltages are known: electrode e

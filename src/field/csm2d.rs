@@ -1,4 +1,4 @@
-//! The book's 2-D charge simulation method (SPEC 4.2, [5.2]–[5.11]): long strip electrodes,
+//! The book's 2-D charge simulation method (docs/physics.md §4.2, [5.2]–[5.11]): long strip electrodes,
 //! infinite line charges set back from contour points around each strip's rectangular
 //! cross-section. 3-D points are evaluated by projecting them onto the cross-section plane.
 

@@ -1,7 +1,7 @@
 //! 3-D charge simulation for plate electrodes (matrices, finite strips) and upright cylinder
 //! electrodes (the sea anemone's carbon rod).
 //!
-//! A 5 mm rod is thick, so it takes the book's own method (SPEC 4.2): point charges set back
+//! A 5 mm rod is thick, so it takes the book's own method (docs/physics.md §4.2): point charges set back
 //! inside the surface from contour points on its side and end caps; see [`discretise_cylinder`].
 //!
 //! The book's point charges set back behind the surface do not fit a 0.2 mm plate: the ripple
@@ -1099,7 +1099,7 @@ fn cylinder_mesh(c: &Cylinder, disc: &Discretisation, on_floor: bool) -> Cylinde
     mesh
 }
 
-/// A cylinder's point charges, SPEC 4.2's method on a thick body: contour points on rows up
+/// A cylinder's point charges, docs/physics.md §4.2's method on a thick body: contour points on rows up
 /// the side and on rings over each end cap, n = `cylinder_points` round at the nominal
 /// spacing h = 2πr/n; rows and rings narrow `cylinder_levels` times toward the rims (the 90°
 /// edges, where the density is singular), each with as many points round as keep its

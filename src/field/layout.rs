@@ -6,9 +6,9 @@ use nalgebra::{Point3, Vector3};
 
 use super::FieldError;
 
-/// Platinum plates in the book are 0.2 mm thick (SPEC 4.1).
+/// Platinum plates in the book are 0.2 mm thick (docs/physics.md §4.1).
 pub const DEFAULT_THICKNESS: f64 = 0.2;
-/// 0.6 S/m, typical of 0.03 M sodium sulphate (SPEC 2.1); a default to calibrate.
+/// 0.6 S/m, typical of 0.03 M sodium sulphate (docs/physics.md §2.1); a default to calibrate.
 pub const DEFAULT_CONDUCTIVITY: f64 = 6e-4;
 
 /// A thin rectangular plate: the box `center ± s·half_u ± t·half_v ± r·normal·thickness/2`.
@@ -134,7 +134,7 @@ impl Plate {
     }
 }
 
-/// An upright (z-axis) solid cylinder: the sea anemone's carbon rod (SPEC 5.1) standing on
+/// An upright (z-axis) solid cylinder: the sea anemone's carbon rod (docs/physics.md §5.1) standing on
 /// `base`, the centre of its bottom face. Upright only, because the design format has no other.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cylinder {
@@ -486,7 +486,7 @@ impl Bound {
 
 /// Discretisation of the charge simulations.
 ///
-/// 2-D defaults are the book's (SPEC 4.2: spacing 0.1, set-back 0.12, read as mm) plus five
+/// 2-D defaults are the book's (docs/physics.md §4.2: spacing 0.1, set-back 0.12, read as mm) plus five
 /// halvings of the spacing toward every corner; with them the potential between contour points
 /// stays within 1 % of the largest applied voltage (VALIDATION.md).
 ///

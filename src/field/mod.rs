@@ -1,5 +1,5 @@
 //! The electric field in the solution: potential φ and current density i = σE at arbitrary
-//! points, for a given electrode layout and voltage pattern (SPEC 2.1, 4.2).
+//! points, for a given electrode layout and voltage pattern (docs/physics.md §2.1, §4.2).
 //!
 //! Four solvers share one contract, [`FieldSolver`]:
 //! - [`UniformField`]: a galvanostatic current density, or a voltage over a gap;

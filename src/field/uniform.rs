@@ -1,5 +1,5 @@
 //! The uniform field between wide parallel plates: a galvanostatic current density, or a voltage
-//! over a gap times the conductivity (SPEC 2.1). The potential is linear.
+//! over a gap times the conductivity (docs/physics.md §2.1). The potential is linear.
 
 use nalgebra::{Point3, Vector3};
 

@@ -1,6 +1,6 @@
 #![allow(dead_code)]
 //! The validation case the field's tests, examples and benches share (docs/VALIDATION.md):
-//! the book's 4 × 4 matrix (SPEC 4.1: 10 mm squares, 5 mm gaps, 0.2 mm plates) with its
+//! the book's 4 × 4 matrix (docs/physics.md §4.1: 10 mm squares, 5 mm gaps, 0.2 mm plates) with its
 //! checkerboard ±10 V, the gel points of the 3-D convergence tables, and the measure those
 //! tables compare current densities by.
 
