@@ -450,7 +450,7 @@ impl KinematicScene {
             ));
         };
         let shape = GelShape::from_gel(&design.gel)?;
-        let frame = Frame::of(&design.gel.placement, &shape).map_err(BodyError::Placement)?;
+        let frame = Frame::of(&design.gel.placement, &shape)?;
         let (lo, hi) = shape.bounds();
         let centre = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
         // Clamp edge and free direction in the gel frame.

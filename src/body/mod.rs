@@ -59,8 +59,6 @@ pub enum BodyError {
     Geometry(#[from] GeometryError),
     #[error("lattice: {0}")]
     Mesh(#[from] MeshError),
-    #[error("gel.placement: {0}")]
-    Placement(String),
     /// The scene cannot be run by this model; the message names the fix.
     #[error("{0}")]
     Unsupported(String),

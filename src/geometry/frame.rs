@@ -2,7 +2,7 @@
 
 use nalgebra::{Matrix3, Point3, Vector3};
 
-use super::GelShape;
+use super::{GelShape, GeometryError};
 use crate::design::Placement;
 
 /// Gel frame → world: `p_world = origin + axes · p_gel` (axes as columns: gel x, y, z).
@@ -15,7 +15,7 @@ pub struct Frame {
 impl Frame {
     /// The frame of a placement. On the floor the gel's lowest point touches z = 0.
     /// Fails when a held placement's axes are zero or not perpendicular.
-    pub fn of(placement: &Placement, shape: &GelShape) -> Result<Frame, String> {
+    pub fn of(placement: &Placement, shape: &GelShape) -> Result<Frame, GeometryError> {
         match placement {
             Placement::Floor(f) => {
                 let (s, c) = f.angle.to_radians().sin_cos();
@@ -29,14 +29,16 @@ impl Frame {
                 let ex = Vector3::from(h.x_axis.0);
                 let ez = Vector3::from(h.normal.0);
                 if ex.norm() < 1e-12 || ez.norm() < 1e-12 {
-                    return Err("x_axis and normal must be non-zero vectors".into());
+                    return Err(GeometryError::Placement(
+                        "x_axis and normal must be non-zero vectors".into(),
+                    ));
                 }
                 let (ex, ez) = (ex.normalize(), ez.normalize());
                 if ex.dot(&ez).abs() > 1e-6 {
-                    return Err(format!(
+                    return Err(GeometryError::Placement(format!(
                         "x_axis {:?} and normal {:?} must be perpendicular",
                         h.x_axis.0, h.normal.0
-                    ));
+                    )));
                 }
                 let ey = ez.cross(&ex);
                 Ok(Frame {

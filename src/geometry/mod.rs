@@ -32,6 +32,9 @@ pub enum GeometryError {
     Shape(String),
     #[error("{0}")]
     Wave(String),
+    /// The placement cannot be realised (e.g. axes that are not perpendicular).
+    #[error("{0}")]
+    Placement(String),
 }
 
 /// The body: where it is (region) and how thick it is there (faces).

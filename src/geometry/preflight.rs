@@ -22,6 +22,7 @@ pub fn preflight(design: &Design, c: &mut Checker) -> Option<GelShape> {
                 GeometryError::Empty | GeometryError::Pieces(_) => p(&["gel.cuts"]),
                 GeometryError::Wave(_) => p(&["gel.thickness"]),
                 GeometryError::Shape(_) => p(&["gel.outline"]),
+                GeometryError::Placement(_) => p(&["gel.placement"]),
             };
             c.fail(path, e.to_string());
             return None;
@@ -47,7 +48,7 @@ pub fn preflight(design: &Design, c: &mut Checker) -> Option<GelShape> {
     let frame = match Frame::of(&gel.placement, &shape) {
         Ok(f) => f,
         Err(e) => {
-            c.fail(p(&["gel.placement"]), e);
+            c.fail(p(&["gel.placement"]), e.to_string());
             return None;
         }
     };

@@ -22,7 +22,7 @@ pub fn mesh_files(loaded: &LoadedDesign) -> Result<Artifacts, BodyError> {
     let design = &loaded.design;
     let shape = GelShape::from_gel(&design.gel)?;
     let mesh = Mesh::build(&shape, design.simulate.resolution, design.simulate.layers)?;
-    let frame = Frame::of(&design.gel.placement, &shape).map_err(BodyError::Placement)?;
+    let frame = Frame::of(&design.gel.placement, &shape)?;
     let world: Vec<Point3<f64>> = mesh.nodes.iter().map(|p| frame.to_world(*p)).collect();
     let title = format!(
         "gelcad lattice of {} ({} particles, {} layers, spacing {:.4} x {:.4} mm)",

@@ -58,7 +58,7 @@ impl Scene {
         let material = &loaded.material;
         let shape = GelShape::from_gel(&design.gel)?;
         let mesh = Mesh::build(&shape, design.simulate.resolution, design.simulate.layers)?;
-        let frame = Frame::of(&design.gel.placement, &shape).map_err(BodyError::Placement)?;
+        let frame = Frame::of(&design.gel.placement, &shape)?;
         let pinned = pinned_nodes(&mesh, &shape, &design.gel.fixture);
         let mut body = Body::new(
             &mesh,
