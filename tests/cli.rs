@@ -722,3 +722,32 @@ fn a_fit_the_observations_do_not_determine_fails_and_says_why() {
     );
     assert!(!dir.path().join("f").exists());
 }
+
+/// A clamped strip that bends into an electrode stops the run (exit 1) at the step it got
+/// there, naming the time and the electrode, and writes nothing. Reference: array-fixed with
+/// the array lowered from 15 to 4 mm above the 16 mm strip, which curls into it within 10 s.
+#[test]
+fn a_strip_reaching_an_electrode_fails_the_run_at_that_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = gelcad(
+        &[
+            "simulate",
+            "designs/array-fixed.toml",
+            "--set",
+            "electrodes.height=4",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        repo(),
+    );
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("designs/array-fixed.toml: at t = ")
+            && err.contains("the body reached an electrode: point (")
+            && err.contains("is inside electrode"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing written on failure");
+}
