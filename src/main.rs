@@ -305,16 +305,6 @@ fn writable(dir: &Path) -> CmdResult {
     gelcad::output::check_writable(dir).map_err(|e| Failure::Run(format!("error: {e}")))
 }
 
-/// A simulation and its result files (`simulate`, `compare` and `sweep` write the same).
-fn simulate(
-    loaded: &LoadedDesign,
-    progress: &dyn Progress,
-) -> Result<(gelcad::sim::SimResult, Artifacts), String> {
-    let result = gelcad::sim::simulate(loaded, None, progress).map_err(|e| e.to_string())?;
-    let files = gelcad::report::result_files(loaded, &result).map_err(|e| e.to_string())?;
-    Ok((result, files))
-}
-
 fn progress(quiet: bool) -> Box<dyn Progress> {
     if quiet || !std::io::stderr().is_terminal() {
         Box::new(Silent)
@@ -430,7 +420,7 @@ fn cmd_simulate(path: &Path, out: Option<PathBuf>, set: &SetArgs, quiet: bool) -
     let dir = default_out(out, &loaded);
     writable(&dir)?;
     let bar = progress(quiet);
-    let (result, files) = simulate(&loaded, bar.as_ref())
+    let (result, files) = pipeline::simulate_files(&loaded, None, bar.as_ref())
         .map_err(|e| Failure::Run(format!("error: {}: {e}", loaded.source)))?;
     if !quiet {
         eprintln!(
@@ -616,7 +606,7 @@ fn cmd_compare(paths: &[PathBuf], out: &Path, set: &SetArgs, quiet: bool) -> Cmd
     let mut rows = Vec::new();
     for l in &loaded {
         let bar = progress(quiet);
-        let (result, sim_files) = simulate(l, bar.as_ref())
+        let (result, sim_files) = pipeline::simulate_files(l, None, bar.as_ref())
             .map_err(|e| Failure::Run(format!("error: {}: {e}", l.source)))?;
         for name in sim_files.names() {
             files.add(
@@ -658,7 +648,7 @@ fn cmd_sweep(
     let mut rows = Vec::new();
     for (v, l) in values.iter().zip(&variants) {
         let bar = progress(quiet);
-        let (result, sim_files) = simulate(l, bar.as_ref())
+        let (result, sim_files) = pipeline::simulate_files(l, None, bar.as_ref())
             .map_err(|e| Failure::Run(format!("error: {} with {param}={v}: {e}", l.source)))?;
         let label = format!("{param}={v}");
         for name in sim_files.names() {

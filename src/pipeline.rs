@@ -3,19 +3,19 @@
 //!
 //! Loading here adds every stage's pre-flight check to the design's own value checks
 //! ([`preflight`]), so a design the geometry, the field solver, the model or the mold stage
-//! would refuse fails when it loads, at its key, not part-way through a run. Each stage either
-//! runs for real or says it is missing; nothing is faked. The files of all stages are gathered
-//! in memory and written together by the caller.
-
-use serde::Serialize;
+//! would refuse fails when it loads, at its key, not part-way through a run. Each stage runs
+//! for real or says why it was skipped or failed; nothing is faked. The files of all stages are
+//! gathered in memory and written together by the caller.
 
 use std::path::Path;
+
+use serde::Serialize;
 
 use crate::design::{self, Checker, Design, DesignError, LoadedDesign, Override};
 use crate::field::DesignField;
 use crate::output::Artifacts;
-use crate::report;
-use crate::sim::{self, Progress, SimResult};
+use crate::report::{self, ReportError};
+use crate::sim::{self, Progress, SimError, SimResult};
 
 /// Every later stage's check of a design whose values passed, in pipeline order: the gel's
 /// geometry, the field, the links of a kinematic strip, then — on a design with no problem so
@@ -49,6 +49,27 @@ pub fn load_bytes(
     overrides: &[Override],
 ) -> Result<LoadedDesign, DesignError> {
     design::load_bytes_with(name, bytes, overrides, &preflight)
+}
+
+/// Why a simulation's files could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum SimulateError {
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    #[error(transparent)]
+    Report(#[from] ReportError),
+}
+
+/// A simulation and its result files (`report::result_files`): what `run`, `simulate`,
+/// `compare` and `sweep` write. `field` as for [`sim::simulate`].
+pub fn simulate_files(
+    loaded: &LoadedDesign,
+    field: Option<&DesignField>,
+    progress: &dyn Progress,
+) -> Result<(SimResult, Artifacts), SimulateError> {
+    let result = sim::simulate(loaded, field, progress)?;
+    let files = report::result_files(loaded, &result)?;
+    Ok((result, files))
 }
 
 /// What became of one stage of a run.
@@ -94,14 +115,7 @@ pub fn run(loaded: &LoadedDesign, progress: &dyn Progress) -> RunOutput {
     let mut result = None;
     let (stage, field) = field_stage(loaded, &mut artifacts);
     stages.push(stage);
-    let simulated = sim::simulate(loaded, field.as_ref(), progress)
-        .map_err(|e| e.to_string())
-        .and_then(|r| {
-            report::result_files(loaded, &r)
-                .map(|files| (r, files))
-                .map_err(|e| e.to_string())
-        });
-    match simulated {
+    match simulate_files(loaded, field.as_ref(), progress) {
         Ok((r, files)) => {
             stages.push(Stage {
                 name: "simulate",
@@ -119,10 +133,10 @@ pub fn run(loaded: &LoadedDesign, progress: &dyn Progress) -> RunOutput {
             }
             result = Some(r);
         }
-        Err(detail) => stages.push(Stage {
+        Err(e) => stages.push(Stage {
             name: "simulate",
             status: StageStatus::Failed,
-            detail,
+            detail: e.to_string(),
         }),
     }
     stages.push(if loaded.design.outputs.molds {

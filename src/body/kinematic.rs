@@ -454,21 +454,13 @@ impl KinematicScene {
         let (lo, hi) = shape.bounds();
         let centre = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
         // Clamp edge and free direction in the gel frame.
-        let (edge, dir, free) = match clamp.end {
-            End::MinusX => ([lo[0] + clamp.length, centre[1]], [1.0, 0.0], hi[0] - lo[0]),
-            End::PlusX => (
-                [hi[0] - clamp.length, centre[1]],
-                [-1.0, 0.0],
-                hi[0] - lo[0],
-            ),
-            End::MinusY => ([centre[0], lo[1] + clamp.length], [0.0, 1.0], hi[1] - lo[1]),
-            End::PlusY => (
-                [centre[0], hi[1] - clamp.length],
-                [0.0, -1.0],
-                hi[1] - lo[1],
-            ),
+        let (edge, dir) = match clamp.end {
+            End::MinusX => ([lo[0] + clamp.length, centre[1]], [1.0, 0.0]),
+            End::PlusX => ([hi[0] - clamp.length, centre[1]], [-1.0, 0.0]),
+            End::MinusY => ([centre[0], lo[1] + clamp.length], [0.0, 1.0]),
+            End::PlusY => ([centre[0], hi[1] - clamp.length], [0.0, -1.0]),
         };
-        let free = free - clamp.length;
+        let free = shape.length_from(clamp.end) - clamp.length;
         let wanted = design.simulate.link_length;
         if !(free > 0.0 && wanted > 0.0 && wanted.is_finite()) {
             return Err(BodyError::Unsupported(format!(

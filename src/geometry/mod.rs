@@ -13,7 +13,7 @@ pub mod wave;
 
 use geo::{Area, BooleanOps, BoundingRect, Contains, MultiPolygon};
 
-use crate::design::{Axis, Gel, Thickness};
+use crate::design::{Axis, End, Gel, Thickness};
 pub use frame::Frame;
 pub use outline::shape_polygon;
 pub use preflight::preflight;
@@ -168,6 +168,15 @@ impl GelShape {
     /// Lowest and highest (x, y) of the region.
     pub fn bounds(&self) -> ([f64; 2], [f64; 2]) {
         (self.min, self.max)
+    }
+
+    /// The region's extent along the axis of a clamped `end` (x for ±x, y for ±y), mm: the
+    /// strip's length from that end to the other.
+    pub fn length_from(&self, end: End) -> f64 {
+        match end {
+            End::MinusX | End::PlusX => self.max[0] - self.min[0],
+            End::MinusY | End::PlusY => self.max[1] - self.min[1],
+        }
     }
 
     /// Largest distance of the outline from the gel-frame origin.

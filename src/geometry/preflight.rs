@@ -6,7 +6,7 @@ use nalgebra::Point3;
 
 use super::{Frame, GelShape, GeometryError};
 use crate::design::validate::p;
-use crate::design::{Checker, Design, End, Fixture};
+use crate::design::{Checker, Design, Fixture};
 use crate::num::num;
 
 /// The gel's shape, when its values passed and it resolves; its problems go into `c`.
@@ -29,11 +29,7 @@ pub fn preflight(design: &Design, c: &mut Checker) -> Option<GelShape> {
         }
     };
     if let Fixture::Clamp(cl) = &gel.fixture {
-        let (lo, hi) = shape.bounds();
-        let extent = match cl.end {
-            End::MinusX | End::PlusX => hi[0] - lo[0],
-            End::MinusY | End::PlusY => hi[1] - lo[1],
-        };
+        let extent = shape.length_from(cl.end);
         if cl.length >= extent {
             c.fail(
                 p(&["gel.fixture.length"]),

@@ -6,7 +6,7 @@
 use super::{ModelKind, choose_model};
 use crate::body::kinematic;
 use crate::design::validate::{MAX_LINKS, p};
-use crate::design::{Checker, Design, End, Fixture};
+use crate::design::{Checker, Design, Fixture};
 use crate::geometry::GelShape;
 use crate::geometry::mesh::{Mesh, MeshError};
 use crate::num::num;
@@ -17,11 +17,7 @@ pub fn check_links(design: &Design, shape: &GelShape, c: &mut Checker) {
     let Fixture::Clamp(cl) = &design.gel.fixture else {
         return;
     };
-    let (lo, hi) = shape.bounds();
-    let free = match cl.end {
-        End::MinusX | End::PlusX => hi[0] - lo[0],
-        End::MinusY | End::PlusY => hi[1] - lo[1],
-    } - cl.length;
+    let free = shape.length_from(cl.end) - cl.length;
     if free > 0.0 && s.link_length > free {
         c.fail(
             p(&["simulate.link_length"]),
