@@ -8,8 +8,7 @@
 //!
 //! Symbols: 0 = upper plate anodic (the strip bends up, θ grows), 1 = the other polarity.
 
-#[path = "../tests/support/shape.rs"]
-mod shape;
+use gelcad::control::shape;
 
 use std::path::Path;
 

@@ -15,6 +15,7 @@
 //! mold      the design's gel → mold parts, checks, STL
 //! report    every picture and file format: result.json, CSV, plots, field figures, VTK
 //! pipeline  loading with every stage's pre-flight; `gelcad run`'s stages
+//! scorecard every observation of the book on the shipped designs, judged on one table
 //! ```
 //!
 //! `num` (numbers in messages) and `output` (atomic files) serve them all.
@@ -30,4 +31,5 @@ pub mod num;
 pub mod output;
 pub mod pipeline;
 pub mod report;
+pub mod scorecard;
 pub mod sim;

@@ -158,6 +158,9 @@ enum Command {
         #[command(flatten)]
         set: SetArgs,
     },
+    /// Run every observation of the book gelcad can simulate and judge it: one table of
+    /// observation, section, book value, gelcad value, tolerance, pass/fail and wall time.
+    Scorecard(ScorecardArgs),
     /// Identify adsorption a and dissociation d from an observed tip time series.
     Fit {
         /// CSV with header t,tip_angle or t,tip_x,tip_y
@@ -174,6 +177,31 @@ enum Command {
         #[command(flatten)]
         set: SetArgs,
     },
+}
+
+/// `gelcad scorecard`'s arguments.
+#[derive(Args)]
+struct ScorecardArgs {
+    /// Run only the checks marked quick (the kinematic ones and the cheapest lattice scenes).
+    #[arg(long)]
+    quick: bool,
+    /// Run only these observations (ids as in the table's first column; repeatable).
+    #[arg(long, value_name = "ID")]
+    only: Vec<String>,
+    /// Output folder for scorecard.json, scorecard.csv and scorecard.md.
+    #[arg(long)]
+    out: PathBuf,
+    /// Also replace the table between the scorecard markers of this Markdown file (the full
+    /// card only: not with --quick or --only), e.g. docs/VALIDATION.md.
+    #[arg(long)]
+    doc: Option<PathBuf>,
+    /// Exit 1 when an observation fails or a scene errs.
+    #[arg(long)]
+    strict: bool,
+    /// Applied to every scene of the card (a mechanism or a parameter tried on all of it,
+    /// e.g. --set material.saturation=0.5); not with --doc.
+    #[command(flatten)]
+    set: SetArgs,
 }
 
 /// Mold kinds on the command line.
@@ -238,6 +266,7 @@ fn main() -> ExitCode {
             out,
             set,
         } => cmd_calibrate(&design, &param, &observe, &out, &set, quiet),
+        Command::Scorecard(args) => cmd_scorecard(&args, quiet),
         Command::Fit {
             obs,
             design,
@@ -863,6 +892,88 @@ fn cmd_field(
             eprintln!("{}: step {step}, {} solver", design.name, field.name());
         }
         write(&files, &dir, quiet)?;
+    }
+    Ok(())
+}
+
+fn cmd_scorecard(args: &ScorecardArgs, quiet: bool) -> CmdResult {
+    use gelcad::scorecard::{self, Status};
+    let all = scorecard::checks();
+    let unknown: Vec<&String> = args
+        .only
+        .iter()
+        .filter(|id| !all.iter().any(|c| c.id == id.as_str()))
+        .collect();
+    if !unknown.is_empty() {
+        let ids: Vec<&str> = all.iter().map(|c| c.id).collect();
+        return Err(Failure::Input(format!(
+            "error: --only {}: no such observation; the scorecard has: {}",
+            unknown
+                .iter()
+                .map(|s| s.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+            ids.join(", ")
+        )));
+    }
+    let doc = match &args.doc {
+        Some(_) if args.quick || !args.only.is_empty() || !args.set.set.is_empty() => {
+            return Err(Failure::Input(
+                "error: --doc takes the shipped defaults' full card; drop --quick, --only and --set"
+                    .into(),
+            ));
+        }
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| Failure::Input(format!("error: --doc {}: {e}", path.display())))?;
+            scorecard::replace_in_doc(&text, "")
+                .map_err(|e| Failure::Input(format!("error: --doc {}: {e}", path.display())))?;
+            Some((path, text))
+        }
+        None => None,
+    };
+    let extra = overrides(&args.set)?;
+    writable(&args.out)?;
+    let checks: Vec<scorecard::Check> = if args.only.is_empty() {
+        all
+    } else {
+        all.into_iter()
+            .filter(|c| args.only.iter().any(|id| id == c.id))
+            .collect()
+    };
+    let say = |scene: &str, wall: f64, done: usize, total: usize| {
+        if !quiet {
+            eprintln!("  [{done}/{total}] {scene} ({wall:.1} s)");
+        }
+    };
+    let card = scorecard::run(&checks, args.quick, &extra, &say);
+    if !quiet {
+        for r in &card.rows {
+            eprintln!("{:>10}  {}: {}", r.status.word(), r.id, r.gelcad);
+        }
+        eprintln!("{}", card.summary());
+    }
+    let mut files = Artifacts::new();
+    let json =
+        serde_json::to_string_pretty(&card).map_err(|e| Failure::Run(format!("error: {e}")))?;
+    files.add("scorecard.json", (json + "\n").into_bytes());
+    files.add("scorecard.csv", card.csv().into_bytes());
+    files.add("scorecard.md", card.markdown().into_bytes());
+    write(&files, &args.out, quiet)?;
+    if let Some((path, text)) = doc {
+        let updated = scorecard::replace_in_doc(&text, &card.markdown())
+            .map_err(|e| Failure::Run(format!("error: {e}")))?;
+        let mut one = Artifacts::new();
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+        let dir = path.parent().filter(|p| !p.as_os_str().is_empty());
+        one.add(name.unwrap_or_default(), updated.into_bytes());
+        write(&one, dir.unwrap_or(Path::new(".")), quiet)?;
+    }
+    let bad = card.count(Status::Fail) + card.count(Status::Error);
+    if args.strict && bad > 0 {
+        return Err(Failure::Run(format!(
+            "error: {bad} observations fail or err (--strict)"
+        )));
     }
     Ok(())
 }

@@ -17,6 +17,7 @@ const LAYERS: &[&[&str]] = &[
     &["fit", "mold"],
     &["report"],
     &["pipeline"],
+    &["scorecard"],
 ];
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {

@@ -1093,3 +1093,25 @@ fn implausible_currents_voltages_gravity_and_viscosity_are_rejected() {
     )
     .unwrap();
 }
+
+#[test]
+fn a_resolution_finer_than_explicit_layers_support_is_refused_at_the_key() {
+    // geometry::mesh::finest_resolution: cells at most 1.5 times taller than wide; on the
+    // 1 mm floor strip two layers support 0.667 mm, and 0.5 mm was measured to move the
+    // centre height the wrong way (docs/VALIDATION.md "Lattice stable range").
+    let msg = error_with(FLOOR, &["simulate.resolution=0.5", "simulate.layers=2"]);
+    for want in [
+        "bad.toml",
+        "`simulate.resolution`",
+        "finer than simulate.layers = 2",
+        "0.667 mm",
+        "set it to at least 3",
+    ] {
+        assert!(msg.contains(want), "missing {want:?} in:\n{msg}");
+    }
+    // Without an explicit layer count the layers follow the resolution and the design loads.
+    let ov = [Override::parse("simulate.resolution=0.5").unwrap()];
+    let loaded = pipeline::load_bytes("ok.toml", FLOOR.as_bytes(), &ov).expect("loads");
+    let scene = gelcad::body::lattice::Scene::new(&loaded).expect("scene");
+    assert_eq!(scene.mesh.layers, 3);
+}

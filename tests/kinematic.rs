@@ -1,8 +1,7 @@
 //! The kinematic multi-link model against analytic solutions and the book's reported results
 //! (docs/physics.md §3.1, §6.1, §6.2, §7). Each test names its reference and tolerance.
 
-#[path = "support/shape.rs"]
-mod shape;
+use gelcad::control::shape;
 
 use std::path::Path;
 
@@ -121,6 +120,64 @@ fn thicker_strip_bends_proportionally_less() {
     );
     let ratio = at(&thin, "tip_angle", 60.0) / at(&thick, "tip_angle", 60.0);
     assert!((ratio - 2.0).abs() < 2e-3, "ratio {ratio}");
+}
+
+/// docs/physics.md §2.3, [2.9]: the active term is a surface stress, so the curvature scales
+/// as 1/(E h): doubling E halves the small-bend tip angle (a = 1e-5, tip < 0.01 rad; tolerance
+/// 1e-3 on the ratio, as for the thickness), and the strain form (`material.active =
+/// "strain"`) does not depend on E at all.
+#[test]
+fn stiffer_strip_bends_proportionally_less_under_the_stress_term() {
+    let soft = run("beam-uniform", &["material.adsorption=1e-5"]);
+    let stiff = run(
+        "beam-uniform",
+        &["material.adsorption=1e-5", "material.youngs_modulus=7e4"],
+    );
+    let ratio = at(&soft, "tip_angle", 60.0) / at(&stiff, "tip_angle", 60.0);
+    assert!((ratio - 2.0).abs() < 2e-3, "ratio {ratio}");
+    let strain = run(
+        "beam-uniform",
+        &[
+            "material.adsorption=1e-5",
+            "material.youngs_modulus=7e4",
+            "material.active=\"strain\"",
+        ],
+    );
+    assert_eq!(at(&strain, "tip_angle", 60.0), at(&soft, "tip_angle", 60.0));
+}
+
+/// docs/physics.md §2.2, saturation: with `material.saturation` = α_max a held current drives
+/// every link's α to s / (d + |s|/α_max), below α_max, where the linear law would go on to
+/// a·i/d = 1.09 (beam-uniform, 0.1 mA/mm², held 3000 s). Criteria: |α| < α_max on every link
+/// of every snapshot, the tip angle still within 1e-3 (relative) over the last 500 s — bent to
+/// a limit and stopped (docs/physics.md §3.4: "bends to a uniform curvature and stops") — and
+/// the linear law past α = 0.5 on the same run.
+#[test]
+fn saturating_adsorption_bends_to_a_limit_and_stops() {
+    let sets = [
+        "material.saturation=0.1",
+        "program.step[0].duration=3000.0",
+        "simulate.snapshot_interval=500.0",
+    ];
+    let r = run("beam-uniform", &sets);
+    let peak = r
+        .snapshots
+        .iter()
+        .flat_map(|s| s.values["adsorption"].iter())
+        .fold(0.0f64, |m, a| m.max(a.abs()));
+    assert!(peak < 0.1, "α reached {peak}");
+    let (late, end) = (at(&r, "tip_angle", 2500.0), at(&r, "tip_angle", 3000.0));
+    assert!(
+        (end - late).abs() < 1e-3 * end.abs(),
+        "still bending: {late} → {end} rad"
+    );
+    let linear = run("beam-uniform", &sets[1..]);
+    let linear_peak = linear
+        .snapshots
+        .iter()
+        .flat_map(|s| s.values["adsorption"].iter())
+        .fold(0.0f64, |m, a| m.max(a.abs()));
+    assert!(linear_peak > 0.5, "linear law α {linear_peak}");
 }
 
 /// The thickness profile along the length is read from the design: a table thickness going

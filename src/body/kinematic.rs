@@ -96,9 +96,10 @@ pub struct KinematicParams {
 impl KinematicParams {
     pub fn from_material(m: &Material, integrator: Integrator) -> KinematicParams {
         KinematicParams {
-            law: AdsorptionLaw::new(m.adsorption, m.dissociation),
+            law: AdsorptionLaw::new(m.adsorption, m.dissociation).saturating(m.saturation),
             integrator,
-            curvature_normalisation: m.curvature_normalisation,
+            // p_dv, scaled by E_ref / E under the stress term (`Material::active_gain`).
+            curvature_normalisation: m.active_gain(),
         }
     }
 }

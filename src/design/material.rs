@@ -16,6 +16,18 @@ pub enum Preset {
     PampsCopolymer,
 }
 
+/// How adsorption drives the body (docs/physics.md §2.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ActiveTerm {
+    /// A surface stress b·α, as [2.9] has it: the curvature it makes scales as 1/(E h), so a
+    /// stiffer gel bends less. The identified parameters hold at `reference_modulus`.
+    #[default]
+    Stress,
+    /// A surface strain p_dv·α whatever E (the multi-link model's own form, [2.26]).
+    Strain,
+}
+
 /// Swelling of the gel from mold to solution: one factor, or one per gel axis [x, y, z].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(untagged)]
@@ -67,6 +79,13 @@ pub struct MaterialSpec {
     pub curvature_normalisation: Option<f64>,
     /// Swelling factor from mold to solution.
     pub swelling: Option<Swelling>,
+    /// α_max of the saturating adsorption law (docs/physics.md §2.2); absent: the book's
+    /// linear law [2.7].
+    pub saturation: Option<f64>,
+    /// The active term: a surface stress (default) or a strain.
+    pub active: Option<ActiveTerm>,
+    /// E at which a and p_dv were identified, Pa (the stress term scales them by it over E).
+    pub reference_modulus: Option<f64>,
 }
 
 /// A fully resolved material, every value known.
@@ -79,6 +98,24 @@ pub struct Material {
     pub dissociation: f64,
     pub curvature_normalisation: f64,
     pub swelling: [f64; 3],
+    /// α_max of the saturating adsorption law; None: linear.
+    pub saturation: Option<f64>,
+    pub active: ActiveTerm,
+    pub reference_modulus: f64,
+}
+
+impl Material {
+    /// The curvature per unit α·(1/h) the body takes: p_dv, times reference_modulus / E for
+    /// the stress term ([2.9]: 1/R = 3 b α / (E h), with b normalised at the reference E so
+    /// that the identified a keeps its meaning there).
+    pub fn active_gain(&self) -> f64 {
+        match self.active {
+            ActiveTerm::Stress => {
+                self.curvature_normalisation * self.reference_modulus / self.youngs_modulus
+            }
+            ActiveTerm::Strain => self.curvature_normalisation,
+        }
+    }
 }
 
 impl Preset {
@@ -95,6 +132,10 @@ impl Preset {
                 dissociation: 2.01e-3,
                 curvature_normalisation: 1.0,
                 swelling: [1.4; 3],
+                saturation: None,
+                active: ActiveTerm::Stress,
+                // Table 3.1's strips are PAMPS at E = 3.5e4 Pa (docs/physics.md §2.4, §3.4).
+                reference_modulus: 3.5e4,
             },
             Preset::PampsCopolymer => Material {
                 preset: self,
@@ -105,6 +146,10 @@ impl Preset {
                 dissociation: 2.01e-3,
                 curvature_normalisation: 1.0,
                 swelling: [1.4; 3],
+                saturation: None,
+                active: ActiveTerm::Stress,
+                // Table 3.1's strips are PAMPS at E = 3.5e4 Pa (docs/physics.md §2.4, §3.4).
+                reference_modulus: 3.5e4,
             },
         }
     }
@@ -126,6 +171,9 @@ impl MaterialSpec {
                 .swelling
                 .map(Swelling::factors)
                 .unwrap_or(base.swelling),
+            saturation: self.saturation.or(base.saturation),
+            active: self.active.unwrap_or(base.active),
+            reference_modulus: self.reference_modulus.unwrap_or(base.reference_modulus),
         }
     }
 }

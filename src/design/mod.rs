@@ -11,6 +11,7 @@ pub mod error;
 pub mod material;
 mod overrides;
 mod schema;
+mod shipped;
 pub(crate) mod tagged;
 pub mod validate;
 
@@ -18,9 +19,10 @@ use std::path::Path;
 
 pub use electrodes::PlateBox;
 pub use error::{DesignError, Diagnostic, Location};
-pub use material::{Material, MaterialSpec, Preset, Swelling};
+pub use material::{ActiveTerm, Material, MaterialSpec, Preset, Swelling};
 pub use overrides::Override;
 pub use schema::*;
+pub use shipped::{SHIPPED, shipped};
 pub use validate::{Checker, Problem};
 
 /// A check that needs a later stage (the gel's geometry, the field solver, the model, the

@@ -831,8 +831,9 @@ pub struct Simulate {
     pub link_length: f64,
     /// Lattice model: particle spacing in the plane, mm.
     pub resolution: f64,
-    /// Lattice model: particle layers through the thickness (at least 2).
-    pub layers: u32,
+    /// Lattice model: particle layers through the thickness (at least 2); absent, as many as
+    /// keep the cells near-cubic at the thickest point (`geometry::mesh::layers_for`).
+    pub layers: Option<u32>,
     /// Adsorption update: "exact" (exact for the linear decay, stable at any dt) or
     /// "explicit" (the book's map [2.23]).
     pub integrator: Integrator,
@@ -848,7 +849,7 @@ impl Default for Simulate {
             duration: None,
             link_length: 1.0,
             resolution: 1.0,
-            layers: 2,
+            layers: None,
             integrator: Integrator::Exact,
             snapshot_interval: 10.0,
         }

@@ -26,6 +26,10 @@ pub const UNTIL_OBSERVABLES: &[&str] = &[
     "orientation",
     "obstacle_contacts",
     "wrap_angle",
+    "tips_on_floor",
+    "tips_facing_down",
+    "ray_tip_angle",
+    "turned_over",
 ];
 
 /// Largest length accepted anywhere in a design, mm (a 10 m tank).
@@ -303,6 +307,12 @@ fn check_material(c: &mut Checker, m: &super::MaterialSpec) {
     }
     if m.dissociation.is_some() {
         c.within(&path("dissociation"), r.dissociation, 0.0, 1.0, "1/s");
+    }
+    if let Some(max) = m.saturation {
+        c.positive(&path("saturation"), max, "");
+    }
+    if let Some(e) = m.reference_modulus {
+        c.positive(&path("reference_modulus"), e, "Pa");
     }
     if m.curvature_normalisation.is_some() {
         c.positive(
@@ -874,12 +884,11 @@ fn check_simulate(c: &mut Checker, design: &Design) {
             ),
         );
     }
-    if s.layers < 2 {
+    if let Some(layers) = s.layers.filter(|&l| l < 2) {
         c.fail(
             p(&["simulate.layers"]),
             format!(
-                "the body needs at least 2 particle layers through its thickness to bend, got {}",
-                s.layers
+                "the body needs at least 2 particle layers through its thickness to bend, got {layers}"
             ),
         );
     }

@@ -134,7 +134,50 @@ pub struct Mesh {
 /// More cells than this is certainly a mistake in `resolution` for gels of the book's size.
 const MAX_CELLS: usize = 200_000;
 
+/// Particle layers of a design's lattice: `simulate.layers` when the design sets it, else as
+/// many as keep the cells about as tall as they are wide at the body's thinnest part
+/// (1 + h_min / resolution, rounded, at least 2), so that refining `simulate.resolution`
+/// refines the thickness with it. The thinnest part sets it because that is where a body bends
+/// (docs/physics.md §5.1: thin parts are the actuators); thicker parts get taller cells, and
+/// a count per column is a known gap (docs/VALIDATION.md "Stable ranges"). Cells much
+/// taller than wide are shear-soft; [`finest_resolution`] bounds an explicit count.
+pub fn layers_for(shape: &GelShape, resolution: f64, layers: Option<u32>) -> u32 {
+    layers.unwrap_or_else(|| {
+        let h = shape.min_thickness(resolution.max(1e-3));
+        if !(h.is_finite() && resolution > 0.0) {
+            return 2;
+        }
+        (1.0 + (h / resolution).round()).clamp(2.0, 1.0e6) as u32
+    })
+}
+
+/// The finest in-plane resolution `layers` particle layers support on a body whose thinnest
+/// part is `h` mm thick, mm: cells at most [`MAX_CELL_ASPECT`] times taller than wide there.
+/// Finer, refining the plane alone makes a free gel bend less, not converge
+/// (docs/VALIDATION.md "Stable ranges").
+pub fn finest_resolution(h: f64, layers: u32) -> f64 {
+    h / (MAX_CELL_ASPECT * (layers.max(2) - 1) as f64)
+}
+
+/// Cell height over width an explicit `simulate.layers` may reach. Measured on free-a-minus
+/// (1 mm thick, two layers): at aspect 2 (0.5 mm) its centre rises 7.5 % less than at aspect
+/// 1, at 4 (0.25 mm) 15 % less, the wrong way; the book's cantilever table at 1 mm and two
+/// layers (aspects 1.2–1.4) sags within 10 % of the measured values.
+pub const MAX_CELL_ASPECT: f64 = 1.5;
+
 impl Mesh {
+    /// The lattice of a design's gel: `simulate.resolution` with [`layers_for`]'s layers.
+    pub fn for_design(
+        shape: &GelShape,
+        simulate: &crate::design::Simulate,
+    ) -> Result<Mesh, MeshError> {
+        Mesh::build(
+            shape,
+            simulate.resolution,
+            layers_for(shape, simulate.resolution, simulate.layers),
+        )
+    }
+
     /// Builds the lattice of `shape` with in-plane spacing close to `resolution` (mm) and
     /// `layers` particle layers through the thickness.
     pub fn build(shape: &GelShape, resolution: f64, layers: u32) -> Result<Mesh, MeshError> {

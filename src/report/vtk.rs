@@ -21,7 +21,7 @@ use crate::sim::SimResult;
 pub fn mesh_files(loaded: &LoadedDesign) -> Result<Artifacts, BodyError> {
     let design = &loaded.design;
     let shape = GelShape::from_gel(&design.gel)?;
-    let mesh = Mesh::build(&shape, design.simulate.resolution, design.simulate.layers)?;
+    let mesh = Mesh::for_design(&shape, &design.simulate)?;
     let frame = Frame::of(&design.gel.placement, &shape)?;
     let world: Vec<Point3<f64>> = mesh.nodes.iter().map(|p| frame.to_world(*p)).collect();
     let title = format!(

@@ -8,7 +8,7 @@ use crate::body::kinematic;
 use crate::design::validate::{MAX_LINKS, p};
 use crate::design::{Checker, Design, Fixture};
 use crate::geometry::GelShape;
-use crate::geometry::mesh::{Mesh, MeshError};
+use crate::geometry::mesh::{self, Mesh, MeshError};
 use crate::num::num;
 
 /// A clamped strip's links fit its free length, and not too many of them.
@@ -76,7 +76,27 @@ pub fn preflight(design: &Design, shape: &GelShape, c: &mut Checker) {
         }
         ModelKind::Lattice => {
             let s = &design.simulate;
-            if let Err(e) = Mesh::build(shape, s.resolution, s.layers) {
+            if let Some(layers) = s.layers.filter(|&l| l >= 2) {
+                let h = shape.min_thickness(s.resolution.max(1e-3));
+                let bound = mesh::finest_resolution(h, layers);
+                if s.resolution < bound * (1.0 - 1e-9) {
+                    c.fail(
+                        p(&["simulate.resolution"]),
+                        format!(
+                            "{} mm is finer than simulate.layers = {layers} supports where this gel \
+                             is thinnest, {} mm: below h / (1.5 (layers - 1)) = {} mm the cells are over \
+                             1.5 times taller than wide, shear-soft, and refining moves results the wrong way \
+                             (docs/VALIDATION.md \"Stable ranges\"); remove simulate.layers \
+                             to let the layers follow the resolution, or set it to at least {}",
+                            num(s.resolution),
+                            num(h),
+                            format_args!("{bound:.3}"),
+                            1 + (h / (mesh::MAX_CELL_ASPECT * s.resolution)).ceil() as u32
+                        ),
+                    );
+                }
+            }
+            if let Err(e) = Mesh::for_design(shape, s) {
                 let key = match e {
                     MeshError::Layers(_) => "simulate.layers",
                     // The layers are at fault when the plan alone is a quarter of the limit.

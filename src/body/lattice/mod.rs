@@ -28,7 +28,7 @@ use nalgebra::{Point3, Vector3};
 use super::{BodyError, Closing, Excitation, Model, Snapshot};
 use crate::chem::AdsorptionLaw;
 use crate::control::Drive;
-use crate::design::{End, Fixture, LoadedDesign, Placement};
+use crate::design::{End, Fixture, LoadedDesign, Placement, Shape};
 use crate::geometry::mesh::{self, Mesh};
 use crate::geometry::{Frame, GelShape};
 use active::{FaceCurrents, HeldCurrent, SolvedField, Surface};
@@ -57,7 +57,7 @@ impl Scene {
         let design = &loaded.design;
         let material = &loaded.material;
         let shape = GelShape::from_gel(&design.gel)?;
-        let mesh = Mesh::build(&shape, design.simulate.resolution, design.simulate.layers)?;
+        let mesh = Mesh::for_design(&shape, &design.simulate)?;
         let frame = Frame::of(&design.gel.placement, &shape)?;
         let pinned = pinned_nodes(&mesh, &shape, &design.gel.fixture);
         let mut body = Body::new(
@@ -92,8 +92,14 @@ impl Scene {
             floor,
             material.youngs_modulus * PASCAL * mesh.spacing[0].min(mesh.spacing[1]),
         );
-        let surface = Surface::new(&mesh, &body.springs, material.curvature_normalisation);
-        let probe = Probe::new(&mesh, &shape, &design.gel.fixture, &frame);
+        let surface = Surface::new(&mesh, &body.springs, material.active_gain());
+        let probe = Probe::new(
+            &mesh,
+            &shape,
+            &design.gel.outline,
+            &design.gel.fixture,
+            &frame,
+        );
         Ok(Scene {
             shape,
             mesh,
@@ -141,6 +147,15 @@ pub struct Observables {
     /// Angle spanned about the first cylinder obstacle's axis by the particles touching it,
     /// rad: the arc of a strip curled around a spacer (docs/physics.md §6.3).
     pub wrap_angle: f64,
+    /// Extremities (ends, rays, tentacles) with a particle on the floor, and facing it.
+    pub tips_on_floor: f64,
+    pub tips_facing_down: f64,
+    /// The largest angle of an extremity's tip above its outward rest direction, rad: π/2
+    /// when a ray tip has turned vertical (the book's starfish switching rule, §6.3).
+    pub ray_tip_angle: f64,
+    /// The book's turning-over criterion (`Probe::extremities`): 0 not turned; a strip ±1 by
+    /// the direction it turned (toward its +x or −x end); a star or cross 1.
+    pub turned_over: f64,
 }
 
 /// A particle this close to a design obstacle's surface (or inside it) touches it, mm: a tenth
@@ -150,7 +165,7 @@ pub struct Observables {
 pub const TOUCH_DISTANCE: f64 = 0.1;
 
 impl Observables {
-    pub fn named(&self) -> [(&'static str, f64); 15] {
+    pub fn named(&self) -> [(&'static str, f64); 19] {
         [
             ("tip_x", self.tip.x),
             ("tip_y", self.tip.y),
@@ -167,6 +182,10 @@ impl Observables {
             ("orientation", self.orientation),
             ("obstacle_contacts", self.obstacle_contacts),
             ("wrap_angle", self.wrap_angle),
+            ("tips_on_floor", self.tips_on_floor),
+            ("tips_facing_down", self.tips_facing_down),
+            ("ray_tip_angle", self.ray_tip_angle),
+            ("turned_over", self.turned_over),
         ]
     }
 }
@@ -225,10 +244,108 @@ struct Probe {
     axes: [Vector3<f64>; 2],
     /// Particle layers per column (node `column * layers + k`).
     layers: usize,
+    /// The gel's extremities: its two ends, or its rays and tentacles (`Extremity::of`).
+    extremities: Vec<Extremity>,
+}
+
+/// One end of a strip, ray of a starfish or tentacle of a cross: the columns at its tip and
+/// the cell behind them, and its outward direction at rest (world, horizontal as laid). The
+/// book judges turning over by them (docs/physics.md §6.3): the beam's ends, the starfish's
+/// rays on the floor, and the starfish's switching rule, a ray tip turning vertical.
+#[derive(Debug, Clone)]
+struct Extremity {
+    tip: Vec<usize>,
+    inner: Vec<usize>,
+    /// Bottom-to-top node pairs of the tip's columns.
+    columns: Vec<(usize, usize)>,
+    outward: Vector3<f64>,
+}
+
+impl Extremity {
+    /// A star's rays, a cross's tentacles, or else the two ends along the gel's x. Each takes
+    /// the columns in its angular sector about the outline's centre (a half-turn split evenly
+    /// between the extremities): the tip is the outermost half cell of the sector, the inner
+    /// set the cell behind it.
+    fn of(mesh: &Mesh, outline: &Shape, shape: &GelShape, frame: &Frame) -> Vec<Extremity> {
+        let (centre, directions): ([f64; 2], Vec<f64>) = match outline {
+            Shape::Star(s) => (
+                s.center,
+                (0..s.rays)
+                    .map(|k| (s.angle + 360.0 * k as f64 / s.rays as f64).to_radians())
+                    .collect(),
+            ),
+            Shape::Cross(c) => (
+                c.center,
+                (0..4)
+                    .map(|k| (c.angle + 90.0 * k as f64).to_radians())
+                    .collect(),
+            ),
+            _ => {
+                let (lo, hi) = shape.bounds();
+                (
+                    [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])],
+                    vec![0.0, std::f64::consts::PI],
+                )
+            }
+        };
+        let half_sector = std::f64::consts::PI / directions.len() as f64;
+        let cell = mesh.spacing[0].max(mesh.spacing[1]);
+        directions
+            .iter()
+            .map(|&dir| {
+                let out = [dir.cos(), dir.sin()];
+                let along = |c: usize| {
+                    let p = mesh.columns[c];
+                    (p[0] - centre[0]) * out[0] + (p[1] - centre[1]) * out[1]
+                };
+                let sector: Vec<usize> = (0..mesh.columns.len())
+                    .filter(|&c| {
+                        let p = mesh.columns[c];
+                        let lateral = (p[1] - centre[1]) * out[0] - (p[0] - centre[0]) * out[1];
+                        lateral.atan2(along(c)).abs() < half_sector
+                    })
+                    .collect();
+                let far = sector
+                    .iter()
+                    .map(|&c| along(c))
+                    .fold(f64::NEG_INFINITY, f64::max);
+                let nodes = |cols: &[usize]| -> Vec<usize> {
+                    cols.iter()
+                        .flat_map(|&c| (0..mesh.layers).map(move |k| c * mesh.layers + k))
+                        .collect()
+                };
+                let tip_cols: Vec<usize> = sector
+                    .iter()
+                    .copied()
+                    .filter(|&c| along(c) > far - 0.5 * cell)
+                    .collect();
+                let inner_cols: Vec<usize> = sector
+                    .iter()
+                    .copied()
+                    .filter(|&c| (far - 1.5 * cell..=far - 0.5 * cell).contains(&along(c)))
+                    .collect();
+                Extremity {
+                    tip: nodes(&tip_cols),
+                    inner: nodes(&inner_cols),
+                    columns: tip_cols
+                        .iter()
+                        .map(|&c| (c * mesh.layers, c * mesh.layers + mesh.layers - 1))
+                        .collect(),
+                    outward: frame.dir_to_world(Vector3::new(out[0], out[1], 0.0)),
+                }
+            })
+            .collect()
+    }
 }
 
 impl Probe {
-    fn new(mesh: &Mesh, shape: &GelShape, fixture: &Fixture, frame: &Frame) -> Probe {
+    fn new(
+        mesh: &Mesh,
+        shape: &GelShape,
+        outline: &Shape,
+        fixture: &Fixture,
+        frame: &Frame,
+    ) -> Probe {
         // The tip is the end away from the clamp; a free gel's tip is its +x end.
         let tip_end = match fixture {
             Fixture::Clamp(c) => match c.end {
@@ -277,6 +394,7 @@ impl Probe {
                 frame.dir_to_world(Vector3::y()),
             ],
             layers: mesh.layers,
+            extremities: Extremity::of(mesh, outline, shape, frame),
         }
     }
 
@@ -319,6 +437,7 @@ impl Probe {
             })
             .sum();
         let touch = world.obstacle_touch(x, TOUCH_DISTANCE);
+        let ends = self.extremities(x, world.floor);
         Observables {
             tip,
             tip_angle: angle,
@@ -331,8 +450,78 @@ impl Probe {
             orientation: cosines / columns.max(1) as f64,
             obstacle_contacts: touch.touching as f64,
             wrap_angle: touch.wrap_angle,
+            tips_on_floor: ends.on_floor,
+            tips_facing_down: ends.facing_down,
+            ray_tip_angle: ends.tip_angle,
+            turned_over: ends.turned_over,
         }
     }
+
+    /// The extremities' state (docs/physics.md §6.3). A tip is on the floor when one of its
+    /// particles touches it, faces down when its columns' bottom → top direction points below
+    /// the horizontal on average. Turned over: for a strip (two ends), one end on the floor
+    /// facing it and the other off it — the book's beam criterion, signed by the direction
+    /// (+1 toward the gel's +x: its +x end facing the floor; −1 toward −x); for three or more
+    /// (rays, tentacles), 1 with the centre column upside down and at least three tips on the
+    /// floor — the book's starfish, "three or four rays on the floor".
+    fn extremities(&self, x: &[Vector3<f64>], floor: bool) -> Ends {
+        let touching = |e: &Extremity| floor && e.tip.iter().any(|&n| x[n].z < 1e-3);
+        let facing = |e: &Extremity| {
+            let c: f64 = e
+                .columns
+                .iter()
+                .map(|&(b, t)| (x[t] - x[b]).normalize().z)
+                .sum();
+            c / e.columns.len().max(1) as f64
+        };
+        let mean = |nodes: &[usize]| {
+            nodes.iter().map(|&n| x[n]).sum::<Vector3<f64>>() / nodes.len().max(1) as f64
+        };
+        let tip_angle = self
+            .extremities
+            .iter()
+            .filter(|e| !e.inner.is_empty())
+            .map(|e| {
+                let t = mean(&e.tip) - mean(&e.inner);
+                t.z.atan2(t.dot(&e.outward))
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        let on: Vec<bool> = self.extremities.iter().map(touching).collect();
+        let down: Vec<bool> = self.extremities.iter().map(|e| facing(e) < 0.0).collect();
+        // A strip's extremities are its +x end, then its −x end (`Extremity::of`).
+        let turned = match self.extremities.len() {
+            2 if down[0] && on[0] && !on[1] => 1.0,
+            2 if down[1] && on[1] && !on[0] => -1.0,
+            n if n >= 3 => {
+                let centre = x[self.centre + self.layers - 1] - x[self.centre];
+                let on_floor = on.iter().filter(|&&o| o).count();
+                if centre.normalize().z < 0.0 && on_floor >= 3 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            _ => 0.0,
+        };
+        Ends {
+            on_floor: on.iter().filter(|&&o| o).count() as f64,
+            facing_down: down.iter().filter(|&&d| d).count() as f64,
+            tip_angle: if tip_angle.is_finite() {
+                tip_angle
+            } else {
+                0.0
+            },
+            turned_over: if floor { turned } else { 0.0 },
+        }
+    }
+}
+
+/// What [`Probe::extremities`] measures.
+struct Ends {
+    on_floor: f64,
+    facing_down: f64,
+    tip_angle: f64,
+    turned_over: f64,
 }
 
 fn end_axis(end: End) -> (usize, f64) {
@@ -428,7 +617,8 @@ impl Lattice {
         Ok(Lattice {
             faces: FaceCurrents::new(scene.mesh.faces.len(), FIELD_REFRESH_DISTANCE),
             scene,
-            law: AdsorptionLaw::new(material.adsorption, material.dissociation),
+            law: AdsorptionLaw::new(material.adsorption, material.dissociation)
+                .saturating(material.saturation),
             integrator: loaded.design.simulate.integrator,
             obs,
             strain: SurfaceStrain::default(),
@@ -526,6 +716,8 @@ impl Model for Lattice {
         Closing {
             warnings,
             totals: vec![
+                // The layers `simulate.layers` or the resolution chose (`mesh::layers_for`).
+                ("layers", (self.scene.mesh.layers as u64).into()),
                 ("newton_iterations", e.iterations.into()),
                 ("factorizations", e.factorizations.into()),
                 ("field_evaluations", self.faces.evaluations.into()),

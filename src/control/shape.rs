@@ -1,4 +1,3 @@
-#![allow(dead_code)]
 //! The book's performance functions for shaping a fixed-ended strip (docs/physics.md §6.2): scores of the
 //! final tangent-angle profile θ(s) that are large for the letters C, S, E, J and L, and the
 //! polarity symbol strings that drive the search for them.
