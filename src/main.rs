@@ -64,6 +64,10 @@ enum Command {
         /// Output folder [default: ./gelcad-out/<design name>]
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Also run N seeds of `simulate.scatter` (from its seed on) and write the spread of
+        /// every observable's final value to seeds.json and seeds.csv.
+        #[arg(long, value_name = "N")]
+        seeds: Option<u64>,
         #[command(flatten)]
         set: SetArgs,
     },
@@ -235,7 +239,12 @@ fn main() -> ExitCode {
     let outcome = match cli.command {
         Command::Run { design, out, set } => cmd_run(design.as_deref(), out, &set, quiet),
         Command::Check { designs, set } => cmd_check(&designs, &set, quiet),
-        Command::Simulate { design, out, set } => cmd_simulate(&design, out, &set, quiet),
+        Command::Simulate {
+            design,
+            out,
+            seeds,
+            set,
+        } => cmd_simulate(&design, out, seeds, &set, quiet),
         Command::Mold {
             design,
             out,
@@ -444,13 +453,48 @@ fn cmd_check(paths: &[PathBuf], set: &SetArgs, quiet: bool) -> CmdResult {
     }
 }
 
-fn cmd_simulate(path: &Path, out: Option<PathBuf>, set: &SetArgs, quiet: bool) -> CmdResult {
+fn cmd_simulate(
+    path: &Path,
+    out: Option<PathBuf>,
+    seeds: Option<u64>,
+    set: &SetArgs,
+    quiet: bool,
+) -> CmdResult {
     let loaded = load(Some(path), set)?;
+    if let Some(n) = seeds {
+        if loaded.design.simulate.scatter.is_none() || n == 0 {
+            return Err(Failure::Input(format!(
+                "error: --seeds {n}: needs at least one seed and a design with simulate.scatter \
+                 (e.g. --set 'simulate.scatter={{ thickness = 0.05, modulus = 0.05, seed = 1 }}')"
+            )));
+        }
+    }
     let dir = default_out(out, &loaded);
     writable(&dir)?;
     let bar = progress(quiet);
-    let (result, files) = pipeline::simulate_files(&loaded, None, bar.as_ref())
+    let (result, mut files) = pipeline::simulate_files(&loaded, None, bar.as_ref())
         .map_err(|e| Failure::Run(format!("error: {}: {e}", loaded.source)))?;
+    if let Some(n) = seeds {
+        let (study, _) = gelcad::sim::seeds::study(&loaded, n)
+            .map_err(|e| Failure::Run(format!("error: {} with seeds: {e}", loaded.source)))?;
+        if !quiet {
+            for name in ["center_height", "curvature_x", "curvature_y", "turned_over"] {
+                if let Some(s) = study.spread.get(name) {
+                    eprintln!(
+                        "  {name} over {n} seeds: mean {:.4}, std {:.4}, {:.4} … {:.4}",
+                        s.mean, s.std, s.min, s.max
+                    );
+                }
+            }
+            if let Some(rate) = study.turned_over_rate {
+                eprintln!("  turned over in {:.0} % of the seeds", 100.0 * rate);
+            }
+        }
+        let json = serde_json::to_string_pretty(&study)
+            .map_err(|e| Failure::Run(format!("error: {e}")))?;
+        files.add("seeds.json", (json + "\n").into_bytes());
+        files.add("seeds.csv", study.csv().into_bytes());
+    }
     if !quiet {
         eprintln!(
             "{}: {} model — {}",

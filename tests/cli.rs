@@ -751,3 +751,60 @@ fn a_strip_reaching_an_electrode_fails_the_run_at_that_time() {
     );
     assert!(!out.exists(), "nothing written on failure");
 }
+
+#[test]
+fn simulate_seeds_writes_the_spread_and_needs_scatter() {
+    // `gelcad simulate --seeds N`: N casts of simulate.scatter in parallel, seeds.json with
+    // each observable's spread and seeds.csv with one row per seed; without scatter every
+    // seed would be the same gel, so it is refused (exit 2, nothing written).
+    let dir = tempfile::tempdir().unwrap();
+    let design = repo().join("designs/free-a-minus.toml");
+    let d = design.to_str().unwrap();
+    let out = dir.path().join("s");
+    let ok = gelcad(
+        &[
+            "simulate",
+            d,
+            "--out",
+            out.to_str().unwrap(),
+            "--seeds",
+            "3",
+            "--set",
+            "simulate.scatter={ thickness = 0.05, modulus = 0.05, seed = 1 }",
+            "--set",
+            "simulate.duration=3",
+        ],
+        dir.path(),
+    );
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let csv = std::fs::read_to_string(out.join("seeds.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(rows.len(), 4, "{csv}");
+    assert!(
+        rows[1].starts_with("1,") && rows[3].starts_with("3,"),
+        "{csv}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("seeds.json")).unwrap()).unwrap();
+    let s = &json["spread"]["center_height"];
+    assert!(s["min"].as_f64().unwrap() <= s["max"].as_f64().unwrap());
+    assert!(s["std"].as_f64().unwrap() > 0.0, "{s}");
+
+    let none = dir.path().join("n");
+    let bad = gelcad(
+        &[
+            "simulate",
+            d,
+            "--out",
+            none.to_str().unwrap(),
+            "--seeds",
+            "3",
+        ],
+        dir.path(),
+    );
+    assert_bad_input(&bad, "simulate.scatter", &none);
+}

@@ -1115,3 +1115,17 @@ fn a_resolution_finer_than_explicit_layers_support_is_refused_at_the_key() {
     let scene = gelcad::body::lattice::Scene::new(&loaded).expect("scene");
     assert_eq!(scene.mesh.layers, 3);
 }
+
+#[test]
+fn scatter_sizes_and_models_are_checked() {
+    // simulate.scatter: relative standard deviations 0–0.3, and the lattice model only.
+    let msg = error_with(
+        FLOOR,
+        &["simulate.scatter={ thickness = 0.5, modulus = 0.0, seed = 1 }"],
+    );
+    assert!(msg.contains("`simulate.scatter.thickness`"), "{msg}");
+    assert!(msg.contains("between 0 and 0.3"), "{msg}");
+    let msg = error_with(BASE, &["simulate.scatter={ thickness = 0.05, seed = 1 }"]);
+    assert!(msg.contains("`simulate.scatter`"), "{msg}");
+    assert!(msg.contains("kinematic model"), "{msg}");
+}

@@ -18,6 +18,11 @@ use support::lattice;
 /// A free 16 × 4 × 1 mm strip on the floor (the book's free gel) in a uniform current along z,
 /// `current` mA/mm² (positive: the upper plate is the anode, the current flows down).
 pub fn free_strip(current: f64, duration: f64) -> LoadedDesign {
+    free_strip_with(current, duration, &[])
+}
+
+/// [`free_strip`] with `--set` overrides.
+fn free_strip_with(current: f64, duration: f64, sets: &[&str]) -> LoadedDesign {
     let text = format!(
         r#"name = "free-strip-uniform"
 [gel]
@@ -34,7 +39,11 @@ duration = {duration}
 model = "lattice"
 "#
     );
-    load_bytes("free-strip.toml", text.as_bytes(), &[]).expect("valid design")
+    let sets: Vec<gelcad::design::Override> = sets
+        .iter()
+        .map(|s| gelcad::design::Override::parse(s).unwrap())
+        .collect();
+    load_bytes("free-strip.toml", text.as_bytes(), &sets).expect("valid design")
 }
 
 fn last(r: &SimResult, name: &str) -> f64 {
@@ -456,4 +465,27 @@ fn anemone_4v_swings_the_thin_tips() {
     let (tip, mid) = anemone_swings(low);
     assert!(tip > 0.2, "4 V tips swing {tip:.4} mm");
     assert!(tip > mid, "4 V tips {tip:.4} vs mid-length {mid:.4} mm");
+}
+
+#[test]
+fn scatter_is_seeded_reproducible_and_off_at_zero() {
+    // simulate.scatter (docs/design-format.md): the same seed gives the same gel bit for bit,
+    // another seed another one, and zero sizes the perfect gel exactly. Free strip under an
+    // upward current for 5 s.
+    let with = |sc: &str| {
+        let d = free_strip_with(-0.02, 5.0, &[&format!("simulate.scatter={sc}")]);
+        simulate(&lattice(&d), None, &Silent).unwrap()
+    };
+    let perfect = simulate(&lattice(&free_strip(-0.02, 5.0)), None, &Silent).unwrap();
+    let a = with("{ thickness = 0.05, modulus = 0.05, seed = 7 }");
+    let b = with("{ thickness = 0.05, modulus = 0.05, seed = 7 }");
+    let c = with("{ thickness = 0.05, modulus = 0.05, seed = 8 }");
+    let zero = with("{ thickness = 0.0, modulus = 0.0, seed = 7 }");
+    assert_eq!(a.series, b.series);
+    assert_ne!(a.series["center_height"], c.series["center_height"]);
+    assert_eq!(zero.series, perfect.series);
+    // 5 % imperfections of a 1 mm strip move its centre by hundredths of a millimetre in 5 s,
+    // not by the strip's size: the bottom face stays flat on the floor.
+    let (h, hp) = (last(&a, "center_height"), last(&perfect, "center_height"));
+    assert!((h - hp).abs() < 0.05, "{h} vs perfect {hp}");
 }

@@ -839,6 +839,23 @@ pub struct Simulate {
     pub integrator: Integrator,
     /// Interval between shape snapshots in the result, s.
     pub snapshot_interval: f64,
+    /// Lattice model: seeded imperfections of the cast gel (absent: a perfect gel).
+    pub scatter: Option<Scatter>,
+}
+
+/// Seeded imperfections (`simulate.scatter`): relative standard deviations of the thickness
+/// (per lattice column) and of the stiffness (per spring), drawn from a normal law cut at
+/// ±3σ with `seed`. The book's plates and squares scatter from one casting to the next
+/// (docs/physics.md §5.1, §5.2).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Scatter {
+    #[serde(default)]
+    pub thickness: f64,
+    #[serde(default)]
+    pub modulus: f64,
+    #[serde(default)]
+    pub seed: u64,
 }
 
 impl Default for Simulate {
@@ -852,6 +869,7 @@ impl Default for Simulate {
             layers: None,
             integrator: Integrator::Exact,
             snapshot_interval: 10.0,
+            scatter: None,
         }
     }
 }

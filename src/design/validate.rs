@@ -884,6 +884,17 @@ fn check_simulate(c: &mut Checker, design: &Design) {
             ),
         );
     }
+    if let Some(sc) = &s.scatter {
+        for (key, v) in [("thickness", sc.thickness), ("modulus", sc.modulus)] {
+            c.within(
+                &["simulate", "scatter", key],
+                v,
+                0.0,
+                0.3,
+                "relative standard deviation; 0.3 already lets a 3σ cell lose 90 %",
+            );
+        }
+    }
     if let Some(layers) = s.layers.filter(|&l| l < 2) {
         c.fail(
             p(&["simulate.layers"]),

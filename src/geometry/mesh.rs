@@ -166,6 +166,50 @@ pub fn finest_resolution(h: f64, layers: u32) -> f64 {
 pub const MAX_CELL_ASPECT: f64 = 1.5;
 
 impl Mesh {
+    /// The same lattice with each column's thickness scaled by `factor[column]` from its
+    /// bottom node (seeded imperfections, `simulate.scatter`: a gel cast on a flat face keeps
+    /// that face flat, the scatter is in its top): node heights, cell and node volumes, and the
+    /// springs' rest lengths and volumes follow.
+    pub fn with_thickness_factors(mut self, factor: &[f64]) -> Mesh {
+        let layers = self.layers;
+        for (c, &f) in factor.iter().enumerate().take(self.columns.len()) {
+            let col = &mut self.nodes[c * layers..(c + 1) * layers];
+            let bottom = col[0].z;
+            for p in col.iter_mut() {
+                p.z = bottom + (p.z - bottom) * f;
+            }
+        }
+        self.cell_volumes = self
+            .cells
+            .iter()
+            .map(|c| hex_volume(&self.nodes, c))
+            .collect();
+        self.node_volumes = vec![0.0; self.nodes.len()];
+        let index: std::collections::HashMap<(usize, usize), usize> = self
+            .springs
+            .iter()
+            .enumerate()
+            .map(|(i, s)| ((s.a, s.b), i))
+            .collect();
+        for s in &mut self.springs {
+            s.volume = 0.0;
+        }
+        for (c, &v) in self.cells.iter().zip(&self.cell_volumes) {
+            for &n in c {
+                self.node_volumes[n] += v / 8.0;
+            }
+            for (a, b, _) in cell_springs(c) {
+                if let Some(&i) = index.get(&(a.min(b), a.max(b))) {
+                    self.springs[i].volume += v;
+                }
+            }
+        }
+        for s in &mut self.springs {
+            s.rest = (self.nodes[s.a] - self.nodes[s.b]).norm();
+        }
+        self
+    }
+
     /// The lattice of a design's gel: `simulate.resolution` with [`layers_for`]'s layers.
     pub fn for_design(
         shape: &GelShape,

@@ -118,6 +118,49 @@ fn measured(
     )
 }
 
+/// The criterion of the rows on arching direction.
+const ARCH_CRITERION: &str = "the casts arch both ways: one with κx > 2 κy and one with κy > 2 κx";
+
+/// Six casts of a design with seeded imperfections: 5 % (one standard deviation) on the
+/// thickness of each lattice column and the stiffness of each spring, seeds 1–6. The size is
+/// our choice; the book only says thickness scatters even from one mold (docs/physics.md §5.2).
+fn seeded(design: &'static str) -> Vec<Scene> {
+    (1..=6)
+        .map(|k| Scene::Shipped {
+            design,
+            sets: vec![format!(
+                "simulate.scatter={{ thickness = 0.05, modulus = 0.05, seed = {k} }}"
+            )],
+        })
+        .collect()
+}
+
+/// Which way each cast arched: κx/κy at the end (or when the centre first reaches
+/// `height`), and whether both directions occur.
+fn arch_directions(r: &[&SimResult], height: Option<f64>) -> Result<Verdict, String> {
+    let mut along = Vec::new();
+    for r in r {
+        let k = |name| match height {
+            Some(h) => at_height(r, h, name),
+            None => last(r, name),
+        };
+        let (kx, ky) = (k("curvature_x")?, k("curvature_y")?);
+        along.push(if kx > 2.0 * ky {
+            "x"
+        } else if ky > 2.0 * kx {
+            "y"
+        } else {
+            "dome"
+        });
+    }
+    let both = along.contains(&"x") && along.contains(&"y");
+    judged(
+        both as u8 as f64,
+        both,
+        format!("arched along {}", along.join(", ")),
+    )
+}
+
 fn s(design: &'static str) -> Scene {
     Scene::shipped(design, &[])
 }
@@ -699,22 +742,12 @@ fn shapes(c: &mut Vec<Check>) {
     c.push(check(
         "wave-plate-a",
         "§5.1",
-        "flat plate (a) under the central cathode",
+        "flat plate (a) under the central cathode, six casts (5 % thickness and stiffness scatter)",
         "unstable: its bending direction unpredictable",
-        "needs seeded imperfections (simulate.scatter, not yet in gelcad)",
+        ARCH_CRITERION,
         false,
-        vec![s("wave-plate-a")],
-        |r| {
-            let (kx, ky) = (
-                at_height(r[0], 4.0, "curvature_x")?,
-                at_height(r[0], 4.0, "curvature_y")?,
-            );
-            Ok(Verdict {
-                value: kx - ky,
-                shown: format!("κx {kx:.3}, κy {ky:.3} /mm at 4 mm: a symmetric dome"),
-                pass: None,
-            })
-        },
+        seeded("wave-plate-a"),
+        |r| arch_directions(r, Some(4.0)),
     ));
     c.push(check(
         "wave-plate-b",
@@ -882,18 +915,36 @@ fn shapes(c: &mut Vec<Check>) {
     c.push(check(
         "square-arch",
         "§5.1",
-        "the square under a cathode",
+        "the square under a cathode, six casts (5 % thickness and stiffness scatter)",
         "arches in an unpredictable direction",
-        "needs seeded imperfections (simulate.scatter, not yet in gelcad)",
-        true,
-        vec![s("square-plate")],
+        ARCH_CRITERION,
+        false,
+        seeded("square-plate"),
+        |r| arch_directions(r, None),
+    ));
+    c.push(check(
+        "cross-stable",
+        "§5.1",
+        "the cross under a cathode, six casts (5 % thickness and stiffness scatter)",
+        "domes reliably",
+        "every cast a dome: κx and κy within 5 % of each other",
+        false,
+        seeded("cross-plate"),
         |r| {
-            let (kx, ky) = (last(r[0], "curvature_x")?, last(r[0], "curvature_y")?);
-            Ok(Verdict {
-                value: (kx - ky).abs(),
-                shown: format!("κx {kx:.3}, κy {ky:.3} /mm: a symmetric dome"),
-                pass: None,
-            })
+            let worst = r
+                .iter()
+                .map(|r| {
+                    let (kx, ky) = (last(r, "curvature_x")?, last(r, "curvature_y")?);
+                    Ok((kx - ky).abs() / (0.5 * (kx + ky)).abs().max(1e-12))
+                })
+                .collect::<Result<Vec<f64>, String>>()?
+                .into_iter()
+                .fold(0.0, f64::max);
+            judged(
+                worst,
+                worst < 0.05,
+                format!("κx and κy differ by {:.1} % at most", 100.0 * worst),
+            )
         },
     ));
     let anemone =

@@ -16,6 +16,7 @@ use crate::field::{DesignField, FieldError, FieldSolver};
 use crate::geometry::mesh::SurfaceFace;
 
 mod preflight;
+pub mod seeds;
 
 pub use preflight::{check_links, preflight};
 

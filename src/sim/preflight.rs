@@ -63,6 +63,14 @@ pub fn preflight(design: &Design, shape: &GelShape, c: &mut Checker) {
                     );
                 }
             }
+            if design.simulate.scatter.is_some() {
+                c.fail(
+                    p(&["simulate.scatter"]),
+                    "seeded imperfections act on the lattice model's columns and springs; this \
+                     scene resolves to the kinematic model (set simulate.model = \"lattice\", or \
+                     vary material values with `gelcad sweep`)",
+                );
+            }
             let material = design.material.resolve();
             let dt = design
                 .simulate

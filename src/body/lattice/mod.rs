@@ -57,7 +57,12 @@ impl Scene {
         let design = &loaded.design;
         let material = &loaded.material;
         let shape = GelShape::from_gel(&design.gel)?;
-        let mesh = Mesh::for_design(&shape, &design.simulate)?;
+        let mut mesh = Mesh::for_design(&shape, &design.simulate)?;
+        let scatter = design.simulate.scatter.map(Imperfections::new);
+        if let Some(sc) = &scatter {
+            let factors = sc.thickness_factors(mesh.columns.len());
+            mesh = mesh.with_thickness_factors(&factors);
+        }
         let frame = Frame::of(&design.gel.placement, &shape)?;
         let pinned = pinned_nodes(&mesh, &shape, &design.gel.fixture);
         let mut body = Body::new(
@@ -67,6 +72,12 @@ impl Scene {
             material.density,
             pinned,
         );
+        if let Some(sc) = &scatter {
+            let factors = sc.modulus_factors(body.springs.len());
+            for (s, f) in body.springs.iter_mut().zip(factors) {
+                s.k *= f;
+            }
+        }
         let env = &design.environment;
         let g = env.gravity * env.gravity_scale;
         let net = material.density - design.solution.density;
@@ -225,6 +236,41 @@ pub fn quadric_curvatures(
     let mean_k = 0.5 * (huu + hvv);
     let radius = (0.25 * (huu - hvv).powi(2) + huv * huv).sqrt();
     ([huu, hvv], [mean_k + radius, mean_k - radius])
+}
+
+/// Seeded imperfections of the cast gel (`simulate.scatter`): a factor per lattice column on
+/// its thickness and one per spring on its stiffness, each 1 + σ·g with g a standard normal
+/// cut at ±3 (Box–Muller on ChaCha8, so the same seed gives the same gel on every machine).
+/// The two streams are separate, so changing one size leaves the other's draws as they were.
+struct Imperfections {
+    scatter: crate::design::Scatter,
+}
+
+impl Imperfections {
+    fn new(scatter: crate::design::Scatter) -> Imperfections {
+        Imperfections { scatter }
+    }
+
+    fn factors(&self, stream: u64, sigma: f64, n: usize) -> Vec<f64> {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(self.scatter.seed);
+        rng.set_stream(stream);
+        (0..n)
+            .map(|_| {
+                let (u, v): (f64, f64) = (rng.random(), rng.random());
+                let g = (-2.0 * (1.0 - u).ln()).sqrt() * (std::f64::consts::TAU * v).cos();
+                1.0 + sigma * g.clamp(-3.0, 3.0)
+            })
+            .collect()
+    }
+
+    fn thickness_factors(&self, columns: usize) -> Vec<f64> {
+        self.factors(1, self.scatter.thickness, columns)
+    }
+
+    fn modulus_factors(&self, springs: usize) -> Vec<f64> {
+        self.factors(2, self.scatter.modulus, springs)
+    }
 }
 
 /// Where observables are read on the lattice.
