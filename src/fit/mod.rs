@@ -4,3 +4,4 @@
 
 pub mod calibrate;
 pub mod identify;
+pub mod least_squares;
