@@ -139,22 +139,46 @@ enum Command {
         #[command(flatten)]
         set: SetArgs,
     },
-    /// Calibrate one parameter of DESIGN from one observation: the value of --param for which
-    /// an observable takes the observed value at the observed time (e.g. the solution's
-    /// conductivity from the starfish's centre height after its 40 s preparation).
+    /// Calibrate design numbers from observations: one --param from one --observe by a map
+    /// and bisection (e.g. the solution's conductivity from the starfish's centre height after
+    /// its 40 s preparation), or several together against observations of several scenes by
+    /// least squares.
+    #[command(long_about = "Calibrate design numbers from observations.\n\n\
+        One --param and one --observe: the value for which the observable takes the observed \
+        value at the observed time (a map on a √2 grid, then bisection).\n\n\
+        Several: least squares on the relative residuals (model − observed)/|observed| (or over \
+        a tolerance, ±TOL), Levenberg–Marquardt on ln(parameter), with each step's Jacobian \
+        run in parallel. Each observation names its scene (DESIGN:...) or uses the positional \
+        DESIGN; --set applies to every scene. Prints the fitted values with their uncertainty \
+        (from the Jacobian at the solution), each observation's residual and the correlation \
+        matrix, and says which parameters the observations do not determine.\n\n\
+        Writes calibration.json (everything, every run) and material.toml (the tables to paste \
+        into a design, with their provenance). A joint fit whose parameters are not all \
+        determined, or that did not converge, writes calibration.json only and exits 1.")]
     Calibrate {
-        /// Design file (TOML).
-        design: PathBuf,
-        /// Dotted path of a positive number, e.g. solution.conductivity
-        #[arg(long)]
-        param: String,
-        /// The observation OBSERVABLE@TIME=VALUE, e.g. center_height@40=6 (s, and the
-        /// observable's unit: mm or rad)
-        #[arg(long)]
-        observe: String,
-        /// Output folder for calibration.json.
+        /// Design file (TOML): the scene of every observation that names no design.
+        design: Option<PathBuf>,
+        /// Dotted path of a positive number to fit, e.g. solution.conductivity (repeatable:
+        /// the parameters are fitted together)
+        #[arg(long = "param", required = true, value_name = "PATH")]
+        params: Vec<String>,
+        /// Hold the ratio A/B at its start value, the one of A and B given as --param carrying
+        /// the other: --param material.youngs_modulus --tie
+        /// material.youngs_modulus/material.density moves E and ρ along the cantilever table's
+        /// E/ρ line (docs/physics.md §3.4) (repeatable)
+        #[arg(long = "tie", value_name = "A/B")]
+        ties: Vec<String>,
+        /// An observation [DESIGN:]OBSERVABLE@TIME=VALUE[±TOL], e.g. center_height@40=6 or
+        /// designs/beam-uniform.toml:tip_x@30=12.3±0.2 (s, and the observable's unit: mm or
+        /// rad; ±3% is relative; +- for ±) (repeatable)
+        #[arg(long = "observe", required = true, value_name = "OBSERVATION")]
+        observe: Vec<String>,
+        /// Output folder for calibration.json and material.toml.
         #[arg(long)]
         out: PathBuf,
+        /// Joint fits: at most this many Levenberg–Marquardt steps.
+        #[arg(long, default_value_t = 30)]
+        max_iterations: usize,
         #[command(flatten)]
         set: SetArgs,
     },
@@ -233,11 +257,24 @@ fn main() -> ExitCode {
         } => cmd_sweep(&design, &param, &values, &out, &set, quiet),
         Command::Calibrate {
             design,
-            param,
+            params,
+            ties,
             observe,
             out,
+            max_iterations,
             set,
-        } => cmd_calibrate(&design, &param, &observe, &out, &set, quiet),
+        } => cmd_calibrate(
+            design.as_deref(),
+            &Calibrate {
+                params: &params,
+                ties: &ties,
+                observe: &observe,
+                max_iterations,
+            },
+            &out,
+            &set,
+            quiet,
+        ),
         Command::Fit {
             obs,
             design,
@@ -667,62 +704,251 @@ fn cmd_sweep(
     write(&files, out, quiet)
 }
 
+/// `gelcad calibrate`'s own arguments.
+struct Calibrate<'a> {
+    params: &'a [String],
+    ties: &'a [String],
+    observe: &'a [String],
+    max_iterations: usize,
+}
+
+/// `gelcad calibrate`: one parameter from one observation by bisection, or several together by
+/// least squares; writes calibration.json and material.toml.
 fn cmd_calibrate(
-    path: &Path,
-    param: &str,
-    observe: &str,
+    design: Option<&Path>,
+    args: &Calibrate<'_>,
     out: &Path,
     set: &SetArgs,
     quiet: bool,
 ) -> CmdResult {
-    use gelcad::fit::calibrate::{self, CalibrationError, Target};
-    let target =
-        Target::parse(observe).map_err(|e| Failure::Input(format!("error: --observe {e}")))?;
+    use gelcad::fit::calibrate::CalibrationError;
+    use gelcad::fit::joint::{ObservationSpec, Parameter};
+    let specs = args
+        .observe
+        .iter()
+        .map(|o| {
+            ObservationSpec::parse(o).map_err(|e| Failure::Input(format!("error: --observe {e}")))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let parameters = Parameter::from_args(args.params, args.ties)
+        .map_err(|e| Failure::Input(format!("error: {e}")))?;
+    let mut paths: Vec<PathBuf> = Vec::new();
+    for (spec, text) in specs.iter().zip(args.observe) {
+        let path = match (&spec.design, design) {
+            (Some(d), _) => PathBuf::from(d),
+            (None, Some(d)) => d.to_path_buf(),
+            (None, None) => {
+                return Err(Failure::Input(format!(
+                    "error: --observe {text}: no design: give DESIGN, or name the observation's \
+                     own, e.g. --observe designs/tip-swing.toml:{text}"
+                )));
+            }
+        };
+        paths.push(path);
+    }
     let base = overrides(set)?;
-    let load = |extra: &[design::Override]| -> Result<LoadedDesign, design::DesignError> {
-        let all: Vec<design::Override> = base.iter().chain(extra).cloned().collect();
-        pipeline::load_file(path, &all)
-    };
-    load(&[]).map_err(|e| Failure::Input(e.to_string()))?;
+    // Every scene loads (with --set) before the folder is checked and anything runs.
+    let mut scenes: Vec<PathBuf> = Vec::new();
+    for p in &paths {
+        if !scenes.contains(p) {
+            pipeline::load_file(p, &base).map_err(|e| Failure::Input(e.to_string()))?;
+            scenes.push(p.clone());
+        }
+    }
     writable(out)?;
-    let bar = progress(quiet);
-    let c = calibrate::calibrate(&load, param, &target, bar.as_ref()).map_err(|e| match e {
+    let failure = |e: CalibrationError| match e {
         // Design errors render with their `error: ` and location.
         CalibrationError::Design(e) => Failure::Input(e.to_string()),
         CalibrationError::Input(m) => Failure::Input(format!("error: {m}")),
-        e => Failure::Run(format!("error: gelcad calibrate {}: {e}", path.display())),
-    })?;
-    if !quiet {
-        eprintln!(
-            "{}: {} = {:.4} (was {}) gives {} = {} at {} s; {:.2} % of {} per 1 % of the observation; {} runs",
-            c.design,
-            c.parameter,
-            c.value,
-            c.start,
-            c.target.observable,
-            c.target.value,
-            c.target.time,
-            100.0 * c.relative_change_per_percent,
-            c.parameter,
-            c.trials.len()
-        );
-        if c.crossings > 1 {
-            eprintln!(
-                "  note: {} intervals of the map cross the observation; the one nearest the design's value was taken (calibration.json lists every run)",
-                c.crossings
-            );
-        }
-        for j in &c.jumps {
-            eprintln!(
-                "  note: skipped a jump of {} across {j}",
-                c.target.observable
-            );
-        }
-    }
+        e => Failure::Run(format!("error: gelcad calibrate: {e}")),
+    };
+    let command = command_line();
     let mut files = Artifacts::new();
+    if parameters.len() == 1 && specs.len() == 1 && parameters[0].tied.is_empty() {
+        let (path, spec) = (&paths[0], &specs[0]);
+        if spec.tolerance.is_some() && !quiet {
+            eprintln!("note: a tolerance has no use with one observation of one parameter");
+        }
+        let load = |extra: &[design::Override]| -> Result<LoadedDesign, design::DesignError> {
+            let all: Vec<design::Override> = base.iter().chain(extra).cloned().collect();
+            pipeline::load_file(path, &all)
+        };
+        let bar = progress(quiet);
+        let c = gelcad::fit::calibrate::calibrate(
+            &load,
+            &parameters[0].path,
+            &spec.target,
+            bar.as_ref(),
+        )
+        .map_err(|e| match e {
+            e @ (CalibrationError::Design(_) | CalibrationError::Input(_)) => failure(e),
+            e => Failure::Run(format!("error: gelcad calibrate {}: {e}", path.display())),
+        })?;
+        if !quiet {
+            one_point_summary(&c);
+        }
+        let json =
+            serde_json::to_string_pretty(&c).map_err(|e| Failure::Run(format!("error: {e}")))?;
+        files.add("calibration.json", (json + "\n").into_bytes());
+        files.add(
+            "material.toml",
+            c.material_toml(Some(&command)).into_bytes(),
+        );
+        return write(&files, out, quiet);
+    }
+    let c = joint(&parameters, &specs, args, &paths, &base, quiet).map_err(failure)?;
+    let mut c = c;
+    c.command = Some(command);
+    if !quiet {
+        eprint!("{}", c.summary());
+    }
     let json = serde_json::to_string_pretty(&c).map_err(|e| Failure::Run(format!("error: {e}")))?;
     files.add("calibration.json", (json + "\n").into_bytes());
-    write(&files, out, quiet)
+    if c.usable() {
+        files.add("material.toml", c.material_toml().into_bytes());
+    }
+    write(&files, out, quiet)?;
+    if c.usable() {
+        return Ok(());
+    }
+    let why: Vec<String> = (!c.stop.converged)
+        .then(|| c.stop.message.clone())
+        .into_iter()
+        .chain(c.uncertainty.not_determined.iter().cloned())
+        .collect();
+    Err(Failure::Run(format!(
+        "error: gelcad calibrate: {}; material.toml not written (see {})",
+        why.join("; "),
+        out.join("calibration.json").display()
+    )))
+}
+
+/// The joint fit: one scene per design file (`--set` applied to each), the observations on
+/// them, a progress line per step on stderr.
+fn joint(
+    parameters: &[gelcad::fit::joint::Parameter],
+    specs: &[gelcad::fit::joint::ObservationSpec],
+    args: &Calibrate<'_>,
+    paths: &[PathBuf],
+    base: &[Override],
+    quiet: bool,
+) -> Result<gelcad::fit::joint::JointCalibration, gelcad::fit::calibrate::CalibrationError> {
+    use gelcad::fit::joint::{self, Observation, Scene};
+    use gelcad::fit::least_squares::Options;
+    use std::sync::Arc;
+    let mut scenes: Vec<(PathBuf, Arc<Scene>)> = Vec::new();
+    let mut observations = Vec::new();
+    for ((spec, path), text) in specs.iter().zip(paths).zip(args.observe) {
+        let scene = match scenes.iter().find(|(p, _)| p == path) {
+            Some((_, s)) => s.clone(),
+            None => {
+                let (file, base) = (path.clone(), base.to_vec());
+                let s = Arc::new(Scene {
+                    label: path.display().to_string(),
+                    load: Box::new(move |extra: &[Override]| {
+                        let all: Vec<Override> = base.iter().chain(extra).cloned().collect();
+                        pipeline::load_file(&file, &all)
+                    }),
+                });
+                scenes.push((path.clone(), s.clone()));
+                s
+            }
+        };
+        let label = match &spec.design {
+            Some(_) => text.trim().to_string(),
+            None => format!("{}:{}", path.display(), text.trim()),
+        };
+        observations.push(Observation::series_at(
+            label,
+            scene,
+            spec.target.clone(),
+            spec.tolerance,
+        ));
+    }
+    let options = Options {
+        max_iterations: args.max_iterations,
+        ..Options::default()
+    };
+    if !quiet {
+        eprintln!(
+            "calibrating {} parameter(s) against {} observation(s) of {} scene(s): each step \
+             runs every scene once, and its Jacobian {} more per scene (in parallel)",
+            parameters.len(),
+            observations.len(),
+            scenes.len(),
+            parameters.len()
+        );
+    }
+    joint::calibrate_joint(parameters, &observations, &options, &mut |step| {
+        if !quiet {
+            let values: Vec<String> = parameters
+                .iter()
+                .zip(&step.values)
+                .map(|(p, v)| format!("{} = {:.6}", p.path, gelcad::num::num(*v)))
+                .collect();
+            use gelcad::fit::least_squares::Outcome;
+            let outcome = match step.outcome {
+                Outcome::Accepted => "accepted",
+                Outcome::Rejected => "rejected (no decrease)",
+                Outcome::Failed => "rejected (a run failed)",
+                Outcome::Small => "below the step criterion, stop",
+            };
+            eprintln!(
+                "  step {}: {outcome} (Σr² {:.3e}, damping {:.1e}); {}; {} runs",
+                step.iteration,
+                step.sum_of_squares,
+                step.damping,
+                values.join(", "),
+                step.runs
+            );
+        }
+    })
+}
+
+fn one_point_summary(c: &gelcad::fit::calibrate::Calibration) {
+    eprintln!(
+        "{}: {} = {:.4} (was {}) gives {} = {} at {} s; {:.2} % of {} per 1 % of the observation; {} runs",
+        c.design,
+        c.parameter,
+        c.value,
+        c.start,
+        c.target.observable,
+        c.target.value,
+        c.target.time,
+        100.0 * c.relative_change_per_percent,
+        c.parameter,
+        c.trials.len()
+    );
+    if c.crossings > 1 {
+        eprintln!(
+            "  note: {} intervals of the map cross the observation; the one nearest the design's value was taken (calibration.json lists every run)",
+            c.crossings
+        );
+    }
+    for j in &c.jumps {
+        eprintln!(
+            "  note: skipped a jump of {} across {j}",
+            c.target.observable
+        );
+    }
+}
+
+/// The command line as a shell would take it back, `gelcad` first (for provenance).
+fn command_line() -> String {
+    let quote = |a: String| {
+        if !a.is_empty()
+            && a.chars()
+                .all(|c| c.is_ascii_alphanumeric() || "-_./=:@,+%".contains(c))
+        {
+            a
+        } else {
+            format!("'{}'", a.replace('\'', "'\\''"))
+        }
+    };
+    std::iter::once("gelcad".to_string())
+        .chain(std::env::args().skip(1).map(quote))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// Splits `--values` at the commas outside brackets, braces and quotes, so that arrays and

@@ -41,6 +41,11 @@ impl Target {
             value,
         })
     }
+
+    /// The observable at the target time in `r` (linear between samples).
+    pub fn measure(&self, r: &SimResult) -> Result<f64, String> {
+        value_at(r, self).map_err(|e| e.to_string())
+    }
 }
 
 /// Splits an observation `NAME@T=V` into its trimmed name, a time > 0 and a finite value; the
@@ -121,6 +126,14 @@ pub enum CalibrationError {
     Trial {
         parameter: String,
         value: f64,
+        #[source]
+        source: SimError,
+    },
+    /// The run of a scene at the starting values failed (exit 1): nothing to calibrate from.
+    #[error("the run of {scene} at the starting values (for {observations}) failed: {source}")]
+    Start {
+        scene: String,
+        observations: String,
         #[source]
         source: SimError,
     },
@@ -338,8 +351,85 @@ fn finish(
     }
 }
 
+/// Design tables holding `(path, value, comment)` entries, for a `material.toml` to paste:
+/// `material.adsorption` goes in `[material]`, tables in the order the entries name them; a
+/// path that is no plain table key (an array element) becomes a commented `--set`.
+pub(crate) fn design_tables(entries: &[(String, f64, String)]) -> String {
+    let mut tables: Vec<(&str, Vec<String>)> = Vec::new();
+    let mut loose: Vec<String> = Vec::new();
+    for (path, value, comment) in entries {
+        let plain = path.split('.').all(|seg| {
+            !seg.is_empty() && seg.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        });
+        match path.rsplit_once('.') {
+            Some((table, key)) if plain => {
+                // Seven digits, in a form TOML reads as a float (4.500000e-1).
+                let line = format!("{key} = {value:.6e}   # {comment}");
+                match tables.iter_mut().find(|(t, _)| *t == table) {
+                    Some((_, lines)) => lines.push(line),
+                    None => tables.push((table, vec![line])),
+                }
+            }
+            _ => loose.push(format!("# --set {path}={value:.6e}   ({comment})")),
+        }
+    }
+    let mut s = String::new();
+    for (table, lines) in tables {
+        s.push_str(&format!("\n[{table}]\n"));
+        for l in lines {
+            s.push_str(&l);
+            s.push('\n');
+        }
+    }
+    if !loose.is_empty() {
+        s.push_str("\n# Not a table key; give it on the command line:\n");
+        for l in loose {
+            s.push_str(&l);
+            s.push('\n');
+        }
+    }
+    s
+}
+
+impl Calibration {
+    /// The calibrated value as a design table to paste (`material.toml`), with its provenance
+    /// as comments.
+    pub fn material_toml(&self, command: Option<&str>) -> String {
+        let mut s = format!(
+            "# gelcad calibrate: {} from one observation (bracket and bisection on ln p, {} runs).\n",
+            self.parameter,
+            self.trials.len()
+        );
+        if let Some(c) = command {
+            s.push_str(&format!("# command: {c}\n"));
+        }
+        s.push_str(&format!(
+            "# observation: {} = {} at {} s in {}; a 1 % change of it moves {} by {:.2} %.\n",
+            self.target.observable,
+            crate::num::num(self.target.value),
+            crate::num::num(self.target.time),
+            self.design,
+            self.parameter,
+            100.0 * self.relative_change_per_percent
+        ));
+        s.push_str(
+            "# Replace these keys in a design's tables; a design without the table takes it as \
+             it is.\n",
+        );
+        s.push_str(&design_tables(&[(
+            self.parameter.clone(),
+            self.value,
+            format!("start {}", crate::num::num(self.start)),
+        )]));
+        s
+    }
+}
+
 /// The design's value at `parameter`, read from the resolved design.
-fn current_value(loaded: &LoadedDesign, parameter: &str) -> Result<f64, CalibrationError> {
+pub(crate) fn current_value(
+    loaded: &LoadedDesign,
+    parameter: &str,
+) -> Result<f64, CalibrationError> {
     let mut json = serde_json::to_value(&loaded.design)
         .map_err(|e| CalibrationError::Input(format!("cannot read the design: {e}")))?;
     // `[material]` holds only what the file overrides; the preset fills in the rest.

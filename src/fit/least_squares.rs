@@ -76,12 +76,25 @@ pub struct Iteration {
     pub step: Vec<f64>,
     /// Σr² at the trial point (None: its evaluation failed, or the step was too small to try).
     pub trial_sum_of_squares: Option<f64>,
-    /// Whether x moved to the trial point.
-    pub accepted: bool,
+    pub outcome: Outcome,
     /// Σr² at x after the step.
     pub sum_of_squares: f64,
     /// x after the step.
     pub x: Vec<f64>,
+}
+
+/// What became of a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// x moved to the trial point.
+    Accepted,
+    /// The trial point did not reduce Σr²: more damping.
+    Rejected,
+    /// The trial point's evaluation failed: more damping.
+    Failed,
+    /// The step was below `Options::relative_step` and not tried: the iteration stops.
+    Small,
 }
 
 /// Why the iteration stopped.
@@ -221,7 +234,7 @@ pub fn minimise<E>(
             damping: mu,
             step: h.iter().copied().collect(),
             trial_sum_of_squares: None,
-            accepted: false,
+            outcome: Outcome::Small,
             sum_of_squares: sum_of_squares(&r),
             x: x.iter().copied().collect(),
         };
@@ -244,6 +257,7 @@ pub fn minimise<E>(
         let result = eval(vec![point], &mut evaluations)
             .pop()
             .expect("one result");
+        record.outcome = Outcome::Rejected;
         let gain = match result {
             Ok(rt) => {
                 failed_in_a_row = 0;
@@ -257,6 +271,7 @@ pub fn minimise<E>(
             }
             Err(_) => {
                 failed_in_a_row += 1;
+                record.outcome = Outcome::Failed;
                 None
             }
         };
@@ -269,7 +284,7 @@ pub fn minimise<E>(
                 g = jac.transpose() * &r;
                 mu *= (1.0 - (2.0 * gain - 1.0).powi(3)).max(1.0 / 3.0);
                 nu = 2.0;
-                record.accepted = true;
+                record.outcome = Outcome::Accepted;
                 record.sum_of_squares = sum_of_squares(&r);
                 record.x = x.iter().copied().collect();
                 if max_abs(&g) <= options.gradient {
@@ -448,7 +463,11 @@ impl Determination {
                 }
             }
             // An eigenvector's sign is arbitrary: the first parameter involved goes up.
-            if direction.iter().find(|d| **d != 0.0).is_some_and(|d| *d < 0.0) {
+            if direction
+                .iter()
+                .find(|d| **d != 0.0)
+                .is_some_and(|d| *d < 0.0)
+            {
                 direction.iter_mut().for_each(|d| *d = -*d);
             }
             degeneracies.push(Degeneracy::Combination { direction });
@@ -461,7 +480,10 @@ impl Determination {
 
     /// Whether parameter `k` is outside every degeneracy.
     pub fn determined(&self, k: usize) -> bool {
-        !self.degeneracies.iter().any(|d| d.parameters().contains(&k))
+        !self
+            .degeneracies
+            .iter()
+            .any(|d| d.parameters().contains(&k))
     }
 
     /// scale² · (JᵀJ)⁻¹ as standard errors and correlations.
@@ -543,7 +565,10 @@ mod tests {
         assert!(rel(cov.standard_errors[0], se_b0) < 1e-6, "{cov:?}");
         assert!(rel(cov.standard_errors[1], se_b1) < 1e-6, "{cov:?}");
         let corr = -tm / (stt / 5.0 + tm * tm).sqrt();
-        assert!((cov.correlation[0][1].unwrap() - corr).abs() < 1e-6, "{cov:?}");
+        assert!(
+            (cov.correlation[0][1].unwrap() - corr).abs() < 1e-6,
+            "{cov:?}"
+        );
         // One point to start, two for each Jacobian: a linear problem needs one accepted step.
         assert_eq!(seen[0].purpose, Purpose::Start);
         assert!(sol.evaluations <= 12, "{}", sol.evaluations);

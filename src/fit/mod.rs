@@ -4,4 +4,5 @@
 
 pub mod calibrate;
 pub mod identify;
+pub mod joint;
 pub mod least_squares;
