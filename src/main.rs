@@ -888,6 +888,7 @@ fn joint(
                 .collect();
             use gelcad::fit::least_squares::Outcome;
             let outcome = match step.outcome {
+                Outcome::Start => "start and its Jacobian",
                 Outcome::Accepted => "accepted",
                 Outcome::Rejected => "rejected (no decrease)",
                 Outcome::Failed => "rejected (a run failed)",

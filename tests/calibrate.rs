@@ -76,6 +76,43 @@ fn recovers_a_known_conductivity_from_one_observation() {
 }
 
 #[test]
+fn one_point_calibration_writes_a_material_toml_that_loads() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cal");
+    let observe = format!("tip_y@20={}", tip_y_at(0.45, 20.0));
+    let o = gelcad(&[
+        "calibrate",
+        "designs/tip-swing.toml",
+        "--param",
+        "solution.conductivity",
+        "--observe",
+        &observe,
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let c: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("calibration.json")).unwrap()).unwrap();
+    let value = c["value"].as_f64().unwrap();
+    let toml = std::fs::read_to_string(out.join("material.toml")).unwrap();
+    assert!(
+        toml.contains("# command: gelcad calibrate designs/tip-swing.toml"),
+        "{toml}"
+    );
+    // tip-swing has no [solution] table: the snippet goes in as it is.
+    let design = std::fs::read_to_string(repo().join("designs/tip-swing.toml")).unwrap();
+    let pasted = format!("{design}\n{toml}");
+    let loaded = gelcad::pipeline::load_bytes("pasted.toml", pasted.as_bytes(), &[]).unwrap();
+    assert!((loaded.design.solution.conductivity / value - 1.0).abs() < 1e-6);
+}
+
+#[test]
 fn an_observation_out_of_reach_is_a_failed_run_with_the_range_tried() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("cal");
@@ -327,13 +364,16 @@ fn the_per_percent_uncertainty_is_what_a_one_percent_error_of_each_observation_d
         ];
         moved[i].observed *= 1.01;
         let m = fit(&sigma_and_a(), &moved);
-        for k in 0..2 {
-            shifts2[k] += (m.parameters[k].value / c.parameters[k].value).ln().powi(2);
+        for (s2, (after, before)) in shifts2
+            .iter_mut()
+            .zip(m.parameters.iter().zip(&c.parameters))
+        {
+            *s2 += (after.value / before.value).ln().powi(2);
         }
     }
-    for k in 0..2 {
+    for (k, s2) in shifts2.iter().enumerate() {
         let predicted = c.parameters[k].relative_uncertainty.unwrap();
-        let measured = shifts2[k].sqrt();
+        let measured = s2.sqrt();
         assert!(
             (predicted / measured - 1.0).abs() < 0.05,
             "{}: {predicted} predicted, {measured} by refitting",
@@ -477,6 +517,7 @@ fn a_failed_trial_run_is_a_rejected_step_and_the_fit_goes_on() {
     assert!(*refused.lock().unwrap());
     assert!(c.stop.converged, "{}", c.stop.message);
     assert_eq!(c.steps[0].outcome, Outcome::Failed);
+    assert_eq!(c.steps[0].iteration, 1);
     assert_eq!(c.failed_runs, 1);
     let failed = c.runs.iter().find(|r| r.error.is_some()).unwrap();
     assert_eq!(failed.purpose, Purpose::Trial);

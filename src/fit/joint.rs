@@ -380,7 +380,9 @@ pub struct JointCalibration {
     pub command: Option<String>,
     pub parameters: Vec<Fitted>,
     pub observations: Vec<Residual>,
+    /// Σ of the squared weighted residuals at the solution, and at the start.
     pub sum_of_squares: f64,
+    pub start_sum_of_squares: f64,
     pub uncertainty: Uncertainty,
     pub stop: Stopped,
     pub steps: Vec<Step>,
@@ -423,8 +425,8 @@ struct PointFailure {
     why: RunFailure,
 }
 
-/// Fits `parameters` to `observations`. `on_step` hears each step of the iteration (for a
-/// progress line). Input errors (a path the designs do not have, a non-positive value, an
+/// Fits `parameters` to `observations`. `on_step` hears the start (iteration 0, once its
+/// Jacobian is run) and each step of the iteration, for a progress line. Input errors (a path the designs do not have, a non-positive value, an
 /// observation that cannot be measured at the start) are `Input`/`Design`; a failed run at the
 /// start is `Start`; a Jacobian that cannot be taken is `Run`.
 pub fn calibrate_joint(
@@ -630,7 +632,9 @@ pub fn calibrate_joint(
             runs: run_count.get(),
         };
         on_step(&step);
-        steps.push(step);
+        if it.outcome != Outcome::Start {
+            steps.push(step);
+        }
     });
     let runs_total = runs.len();
     let solution = solution.map_err(|f| match f {
@@ -814,6 +818,7 @@ fn report(
         parameters: fitted,
         observations: residuals,
         sum_of_squares,
+        start_sum_of_squares: solution.start_sum_of_squares,
         uncertainty: Uncertainty {
             basis,
             explanation,

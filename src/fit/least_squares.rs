@@ -87,6 +87,9 @@ pub struct Iteration {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
+    /// The starting point and its Jacobian, evaluated (reported to `on_iteration` as
+    /// iteration 0, not kept among the steps).
+    Start,
     /// x moved to the trial point.
     Accepted,
     /// The trial point did not reduce Σr²: more damping.
@@ -142,6 +145,8 @@ impl Stop {
 /// The solution and how it was reached.
 #[derive(Debug, Clone)]
 pub struct Solution {
+    /// Σr² at `x0`.
+    pub start_sum_of_squares: f64,
     pub x: Vec<f64>,
     pub residuals: Vec<f64>,
     /// ∂r/∂x at `x`, rows the residuals, columns the parameters.
@@ -177,8 +182,8 @@ fn max_abs(v: &DVector<f64>) -> f64 {
 }
 
 /// Minimises Σr(x)² from `x0`. `evaluate` is called with batches of points (one, or the
-/// Jacobian's columns) and must return as many results, in order; `on_iteration` hears each
-/// step.
+/// Jacobian's columns) and must return as many results, in order; `on_iteration` hears the
+/// start (iteration 0) and each step.
 pub fn minimise<E>(
     x0: &[f64],
     options: &Options,
@@ -214,6 +219,16 @@ pub fn minimise<E>(
     let mut failed_in_a_row = 0;
     let mut k = 0;
     let mut stop = (max_abs(&g) <= options.gradient).then_some(Stop::Gradient);
+    on_iteration(&Iteration {
+        iteration: 0,
+        damping: mu,
+        step: vec![0.0; x.len()],
+        trial_sum_of_squares: None,
+        outcome: Outcome::Start,
+        sum_of_squares: sum_of_squares(&r),
+        x: x0.to_vec(),
+    });
+    let start_sum_of_squares = sum_of_squares(&r);
     while stop.is_none() {
         if k >= options.max_iterations {
             stop = Some(Stop::MaxIterations);
@@ -300,6 +315,7 @@ pub fn minimise<E>(
         on_iteration(&record);
     }
     Ok(Solution {
+        start_sum_of_squares,
         x: x.iter().copied().collect(),
         residuals: r.iter().copied().collect(),
         jacobian: jac,
@@ -519,9 +535,11 @@ impl Determination {
 mod tests {
     use super::*;
 
+    type Residuals<'a> = dyn Fn(&[f64]) -> Result<Vec<f64>, String> + 'a;
+
     /// Evaluates `f` at every point, recording them.
     fn batch<'a>(
-        f: &'a dyn Fn(&[f64]) -> Result<Vec<f64>, String>,
+        f: &'a Residuals<'a>,
         seen: &'a mut Vec<Point>,
     ) -> impl FnMut(&[Point]) -> Vec<Result<Vec<f64>, String>> + 'a {
         move |points: &[Point]| {
@@ -640,7 +658,8 @@ mod tests {
         .unwrap();
         assert!(sol.stop.converged(), "{:?}", sol.stop);
         assert!((sol.x[0] - 1.0).abs() < 1e-5 && (sol.x[1] - 1.0).abs() < 1e-5);
-        assert_eq!(steps.len(), sol.iterations.len());
+        assert_eq!(steps[0].outcome, Outcome::Start);
+        assert_eq!(steps.len(), sol.iterations.len() + 1);
         let mut seen = Vec::new();
         let e = minimise(
             &[2.0, 1.0],
