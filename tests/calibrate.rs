@@ -326,7 +326,8 @@ fn recovers_conductivity_and_adsorption_from_two_scenes() {
         c.notes
     );
     // The three residuals are exact to the stop: s² from them is tiny, and so the errors.
-    assert!(c.uncertainty.scale2 < 1e-8, "{}", c.uncertainty.scale2);
+    let s2 = c.uncertainty.s2.unwrap();
+    assert!(s2 < 1e-8, "{s2}");
     // Two scenes per point: start 2 + Jacobian 4, then 6 per accepted step.
     assert_eq!(c.runs.len(), c.runs_total);
     assert!(c.runs_total <= 36, "{} runs", c.runs_total);

@@ -299,8 +299,8 @@ pub enum Basis {
     /// tolerances taken as standard deviations.
     Tolerances,
     /// No more observations than parameters, not every one with a tolerance: the scatter is
-    /// not estimable; the figures are each parameter's change for a 1 % error of every
-    /// observation, 0.01²(JᵀJ)⁻¹.
+    /// not estimable; the figures are each parameter's change for errors of 1 % of every
+    /// observed value (of its tolerance where one is given).
     PerPercent,
 }
 
@@ -312,8 +312,8 @@ pub struct Uncertainty {
     pub explanation: String,
     /// n − p (0 when there are no more observations than parameters).
     pub degrees_of_freedom: usize,
-    /// The scale² the covariance of ln p was taken with.
-    pub scale2: f64,
+    /// s² = Σr²/(n − p), the residual variance (basis `residuals` only).
+    pub s2: Option<f64>,
     /// Correlation of the parameters (order of `parameters`); None for those not determined.
     pub correlation: Vec<Vec<Option<f64>>>,
     /// What the observations do not determine, in words (empty: every parameter is).
@@ -716,11 +716,11 @@ fn report(
     let sum_of_squares: f64 = solution.residuals.iter().map(|r| r * r).sum();
     let determination = Determination::of(&solution.jacobian);
     let all_tolerances = observations.iter().all(|o| o.tolerance.is_some());
-    let (basis, scale2, explanation) = if n > p {
+    let (basis, variances, explanation) = if n > p {
         let s2 = sum_of_squares / (n - p) as f64;
         (
             Basis::Residuals,
-            s2,
+            vec![s2; n],
             format!(
                 "from the residuals: s² = Σr²/(n − p) = {:.3e} ({n} observations, {p} \
                  parameters); covariance of ln p ≈ s²(JᵀJ)⁻¹",
@@ -730,7 +730,7 @@ fn report(
     } else if all_tolerances {
         (
             Basis::Tolerances,
-            1.0,
+            vec![1.0; n],
             format!(
                 "{n} observations for {p} parameters leave no scatter to estimate: each \
                  observation's tolerance is taken as its standard deviation, covariance of ln p \
@@ -738,17 +738,23 @@ fn report(
             ),
         )
     } else {
+        // A weighted residual of 0.01 is 1 % of an observed value without tolerance; one with
+        // a tolerance counts its tolerance.
+        let variances = observations
+            .iter()
+            .map(|o| if o.tolerance.is_some() { 1.0 } else { 1e-4 })
+            .collect();
         (
             Basis::PerPercent,
-            1e-4,
+            variances,
             format!(
-                "not estimable from the residuals: {n} observations for {p} parameters are \
-                 matched exactly; the figures are each parameter's change for a 1 % error of \
-                 every observation (0.01 of the tolerance where one is given), 0.01²(JᵀJ)⁻¹"
+                "not estimable from the residuals: {n} observations for {p} parameters leave no \
+                 scatter; the figures are each parameter's change for an error of 1 % in every \
+                 observed value (of its tolerance where one is given)"
             ),
         )
     };
-    let covariance = determination.covariance(scale2);
+    let covariance = determination.covariance(&solution.jacobian, &variances);
     let fitted: Vec<Fitted> = parameters
         .iter()
         .enumerate()
@@ -823,7 +829,7 @@ fn report(
             basis,
             explanation,
             degrees_of_freedom: n.saturating_sub(p),
-            scale2,
+            s2: (basis == Basis::Residuals).then(|| sum_of_squares / (n - p) as f64),
             correlation: covariance.correlation,
             not_determined,
             degeneracies: determination.degeneracies,

@@ -4,8 +4,9 @@
 //! determine. Pure numerics: `fit::joint` gives it the residuals of designs and observations.
 //!
 //! The method is Madsen, Nielsen & Tingleff's (*Methods for non-linear least squares problems*,
-//! 2004, algorithm 3.16): the step solves (JᵀJ + μI) h = −Jᵀr, the damping μ follows the gain
-//! ratio, the Jacobian is a forward difference. Points are handed to the caller in batches (the
+//! 2004, algorithm 3.16) with Marquardt's scaling: the step solves (JᵀJ + μD) h = −Jᵀr, D the
+//! largest diag(JᵀJ) seen, the damping μ follows the gain ratio, the Jacobian is a forward
+//! difference. Points are handed to the caller in batches (the
 //! Jacobian's columns together) so that it can run them in parallel; an evaluation that fails
 //! at a trial point counts as a step that did not reduce the cost.
 
@@ -24,7 +25,8 @@ pub struct Options {
     pub max_iterations: usize,
     /// Forward-difference step of the Jacobian (on ln p: a relative change).
     pub difference_step: f64,
-    /// The first damping, μ₀ = τ · max diag(JᵀJ).
+    /// The first damping μ₀: the step solves (JᵀJ + μD) h = −Jᵀr, D the largest diag(JᵀJ)
+    /// seen (Marquardt's scaling).
     pub initial_damping: f64,
 }
 
@@ -212,8 +214,9 @@ pub fn minimise<E>(
     let mut jac = jacobian(&x, &r, 0, options, &mut |p| eval(p, &mut evaluations))?;
     let mut normal = jac.transpose() * &jac;
     let mut g = jac.transpose() * &r;
-    let largest = normal.diagonal().max();
-    let mut mu = options.initial_damping * if largest > 0.0 { largest } else { 1.0 };
+    let mut scale = DVector::zeros(x.len());
+    widen(&mut scale, &normal);
+    let mut mu = options.initial_damping;
     let mut nu = 2.0;
     let mut iterations = Vec::new();
     let mut failed_in_a_row = 0;
@@ -235,7 +238,7 @@ pub fn minimise<E>(
             break;
         }
         k += 1;
-        let damped = &normal + DMatrix::identity(x.len(), x.len()) * mu;
+        let damped = &normal + DMatrix::from_diagonal(&(&scale * mu));
         // μ > 0 makes the damped matrix positive definite; rounding could still defeat
         // Cholesky when JᵀJ is huge against μ, and then more damping is the remedy.
         let Some(chol) = damped.cholesky() else {
@@ -279,8 +282,8 @@ pub fn minimise<E>(
                 let rt = DVector::from_vec(rt);
                 let f_trial = sum_of_squares(&rt);
                 record.trial_sum_of_squares = Some(f_trial);
-                // Actual over predicted decrease of ½Σr²; the model's is ½hᵀ(μh − g).
-                let predicted = 0.5 * h.dot(&(&h * mu - &g));
+                // Actual over predicted decrease of ½Σr²; the model's is ½hᵀ(μDh − g).
+                let predicted = 0.5 * h.dot(&(h.component_mul(&scale) * mu - &g));
                 let gain = 0.5 * (sum_of_squares(&r) - f_trial) / predicted;
                 (gain > 0.0 && gain.is_finite()).then_some((gain, rt))
             }
@@ -297,6 +300,7 @@ pub fn minimise<E>(
                 jac = jacobian(&x, &r, k, options, &mut |p| eval(p, &mut evaluations))?;
                 normal = jac.transpose() * &jac;
                 g = jac.transpose() * &r;
+                widen(&mut scale, &normal);
                 mu *= (1.0 - (2.0 * gain - 1.0).powi(3)).max(1.0 / 3.0);
                 nu = 2.0;
                 record.outcome = Outcome::Accepted;
@@ -323,6 +327,18 @@ pub fn minimise<E>(
         stop: stop.unwrap_or(Stop::MaxIterations),
         evaluations,
     })
+}
+
+/// Marquardt's scaling D, the largest diag(JᵀJ) seen so far (Moré 1978), so that the damping
+/// acts on each parameter in proportion to its own sensitivity: an observation weighted 100×
+/// does not freeze the parameters it does not see. A column without influence keeps a floor
+/// (1e-12 of the largest), so the damped matrix stays definite.
+fn widen(scale: &mut DVector<f64>, normal: &DMatrix<f64>) {
+    let largest = normal.diagonal().max().max(scale.max());
+    let floor = if largest > 0.0 { 1e-12 * largest } else { 1.0 };
+    for (d, a) in scale.iter_mut().zip(normal.diagonal().iter()) {
+        *d = d.max(*a).max(floor);
+    }
 }
 
 /// The forward-difference Jacobian at `x` (residuals `r`): all columns in one batch, then a
@@ -419,9 +435,9 @@ pub struct Determination {
     inverse: DMatrix<f64>,
 }
 
-/// The covariance of x, scale² · (JᵀJ)⁻¹, for the parameters the residuals determine: the
-/// standard error of each (None when it is involved in a degeneracy) and their correlation
-/// matrix (None in the rows and columns of those not determined).
+/// The covariance of x for the parameters the residuals determine: the standard error of each
+/// (None when it is involved in a degeneracy) and their correlation matrix (None in the rows
+/// and columns of those not determined).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Covariance {
     pub standard_errors: Vec<Option<f64>>,
@@ -502,12 +518,15 @@ impl Determination {
             .any(|d| d.parameters().contains(&k))
     }
 
-    /// scale² · (JᵀJ)⁻¹ as standard errors and correlations.
-    pub fn covariance(&self, scale2: f64) -> Covariance {
+    /// The covariance of x when residual i has variance `variances[i]`, (JᵀJ)⁻¹ Jᵀ V J (JᵀJ)⁻¹
+    /// (s²(JᵀJ)⁻¹ when every variance is s²), as standard errors and correlations. `jac` is
+    /// the Jacobian this was made of.
+    pub fn covariance(&self, jac: &DMatrix<f64>, variances: &[f64]) -> Covariance {
         let p = self.inverse.nrows();
-        let inv = &self.inverse;
+        let v = DMatrix::from_diagonal(&DVector::from_column_slice(variances));
+        let inv = &self.inverse * jac.transpose() * v * jac * &self.inverse;
         let standard_errors = (0..p)
-            .map(|k| self.determined(k).then(|| (scale2 * inv[(k, k)]).sqrt()))
+            .map(|k| self.determined(k).then(|| inv[(k, k)].sqrt()))
             .collect();
         let correlation = (0..p)
             .map(|a| {
@@ -576,7 +595,7 @@ mod tests {
         let b0 = ym - b1 * tm;
         assert!((sol.x[0] - b0).abs() < 1e-6 && (sol.x[1] - b1).abs() < 1e-6);
         let s2 = sol.residuals.iter().map(|r| r * r).sum::<f64>() / 3.0;
-        let cov = Determination::of(&sol.jacobian).covariance(s2);
+        let cov = Determination::of(&sol.jacobian).covariance(&sol.jacobian, &[s2; 5]);
         let se_b1 = (s2 / stt).sqrt();
         let se_b0 = (s2 * (1.0 / 5.0 + tm * tm / stt)).sqrt();
         let rel = |a: Option<f64>, b: f64| (a.unwrap() / b - 1.0).abs();
@@ -616,7 +635,7 @@ mod tests {
         };
         let h = std::f64::consts::FRAC_1_SQRT_2;
         assert!((direction[0] - h).abs() < 1e-6 && (direction[1] + h).abs() < 1e-6);
-        let cov = det.covariance(1.0);
+        let cov = det.covariance(&sol.jacobian, &[1.0, 1.0]);
         assert_eq!(cov.standard_errors, vec![None, None]);
         // A third parameter nothing depends on is named as such, and x0, x1 stay combined.
         let g = |x: &[f64]| f(&x[..2]);
