@@ -143,18 +143,20 @@ enum Command {
     /// and bisection (e.g. the solution's conductivity from the starfish's centre height after
     /// its 40 s preparation), or several together against observations of several scenes by
     /// least squares.
-    #[command(long_about = "Calibrate design numbers from observations.\n\n\
-        One --param and one --observe: the value for which the observable takes the observed \
-        value at the observed time (a map on a √2 grid, then bisection).\n\n\
+    #[command(
+        after_help = "One --param and one --observe: the value for which the observable \
+        takes the observed value at the observed time (a map on a √2 grid, then bisection).\n\n\
         Several: least squares on the relative residuals (model − observed)/|observed| (or over \
-        a tolerance, ±TOL), Levenberg–Marquardt on ln(parameter), with each step's Jacobian \
-        run in parallel. Each observation names its scene (DESIGN:...) or uses the positional \
-        DESIGN; --set applies to every scene. Prints the fitted values with their uncertainty \
-        (from the Jacobian at the solution), each observation's residual and the correlation \
-        matrix, and says which parameters the observations do not determine.\n\n\
+        a tolerance, ±TOL), Levenberg–Marquardt on ln(parameter), each step's scenes and \
+        Jacobian columns run in parallel. Each observation names its scene (DESIGN:...) or \
+        uses the positional DESIGN; --set applies to every scene. Prints the fitted values with \
+        their uncertainty (from the Jacobian at the solution), each observation's residual and \
+        the correlation matrix, and says which parameters the observations do not \
+        determine.\n\n\
         Writes calibration.json (everything, every run) and material.toml (the tables to paste \
         into a design, with their provenance). A joint fit whose parameters are not all \
-        determined, or that did not converge, writes calibration.json only and exits 1.")]
+        determined, or that did not converge, writes calibration.json only and exits 1."
+    )]
     Calibrate {
         /// Design file (TOML): the scene of every observation that names no design.
         design: Option<PathBuf>,
@@ -177,7 +179,7 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
         /// Joint fits: at most this many Levenberg–Marquardt steps.
-        #[arg(long, default_value_t = 30)]
+        #[arg(long, default_value_t = 30, value_name = "N")]
         max_iterations: usize,
         #[command(flatten)]
         set: SetArgs,
