@@ -23,9 +23,9 @@ impl ObservationSpec {
             .rsplit_once('@')
             .ok_or_else(|| format!("{s}: missing `@`; expected e.g. {EXAMPLE}"))?;
         let (design, name) = match head.rsplit_once(':') {
-            Some((d, n)) if d.trim().is_empty() => {
+            Some((d, _)) if d.trim().is_empty() => {
                 return Err(format!(
-                    "{s}: no design before `:`{n}; expected e.g. {EXAMPLE}"
+                    "{s}: no design before the `:`; expected e.g. {EXAMPLE}"
                 ));
             }
             Some((d, n)) => (Some(d.trim().to_string()), n),
