@@ -1,8 +1,10 @@
 #!/bin/sh
 # Resolution convergence of the scorecard's free-gel scenes (issue [fidelity] item 6): each
 # scene at simulate.resolution 1, 0.5 and 1/3 mm, the layers following (1 + h/resolution:
-# 2, 3, 4 for a 1 mm gel), and its decided observable's error at the default 1 mm against the
-# Richardson extrapolation of the three (first order in the cell size).
+# 2, 3, 4 for a 1 mm gel), and the decided observable's difference at 1 mm and 0.5 mm from the
+# 1/3 mm run. Not an extrapolation: the differences fall slower than first order in the cell
+# size (free-a-minus) or change sign (free-a-plus), so no convergence order can be read off
+# three resolutions; the 1/3 mm run is the finest affordable reference (~30 s a scene).
 # Usage: sh benches/convergence.sh [SCENE:SERIES ...]   (GELCAD=path/to/gelcad to pick a binary)
 set -eu
 GELCAD=${GELCAD:-target/release/gelcad}
@@ -10,7 +12,7 @@ GELCAD=${GELCAD:-target/release/gelcad}
 OUT=${TMPDIR:-/tmp}/gelcad-convergence
 mkdir -p "$OUT"
 SCENES=${*:-"free-a-minus:center_height free-a-plus:tip_z cross-plate:center_height square-plate:center_height free-d-minus:tip_z"}
-echo "| scene | observable | 1 mm | 0.5 mm | 1/3 mm | extrapolated | error at 1 mm |"
+echo "| scene | observable | 1 mm | 0.5 mm | 1/3 mm | 1 mm vs 1/3 | 0.5 mm vs 1/3 |"
 echo "|---|---|---|---|---|---|---|"
 for pair in $SCENES; do
   scene=${pair%%:*}; series=${pair#*:}
@@ -22,9 +24,7 @@ for pair in $SCENES; do
 import json, sys
 out, scene, series = sys.argv[1:]
 v = [json.load(open(f"{out}/{scene}-{r}/result.json"))["series"][series][-1] for r in ("1", "0.5", "0.3333333333")]
-# First order in h: v(h) = v* + c h; from h = 1/2 and 1/3: v* = 3 v(1/3) - 2 v(1/2).
-ext = 3 * v[2] - 2 * v[1]
-err = 100 * (v[0] / ext - 1) if ext else float("nan")
-print(f"| {scene} | {series} | {v[0]:.3f} | {v[1]:.3f} | {v[2]:.3f} | {ext:.3f} | {err:+.1f} % |")
+rel = lambda x: 100 * (x / v[2] - 1) if v[2] else float("nan")
+print(f"| {scene} | {series} | {v[0]:.3f} | {v[1]:.3f} | {v[2]:.3f} | {rel(v[0]):+.1f} % | {rel(v[1]):+.1f} % |")
 PY
 done

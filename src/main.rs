@@ -41,7 +41,7 @@ enum Command {
     /// The main job: simulate, plot and emit molds for DESIGN (or the embedded default design)
     /// into ./gelcad-out/<name>/.
     Run {
-        /// Design file (TOML). Without it, the embedded default design (starfish-turnover) runs.
+        /// Design file (TOML). Without it, the embedded default design (cross-plate) runs.
         design: Option<PathBuf>,
         /// Output folder [default: ./gelcad-out/<design name>]
         #[arg(long)]

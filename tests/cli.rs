@@ -379,12 +379,9 @@ fn unwritable_output_folder_fails_cleanly() {
 fn run_without_design_uses_the_embedded_default() {
     let dir = tempfile::tempdir().unwrap();
     let out = gelcad(&["run", "-q"], dir.path());
-    let run = dir.path().join("gelcad-out/starfish-turnover/run.json");
+    let run = dir.path().join("gelcad-out/cross-plate/run.json");
     let record = std::fs::read_to_string(&run).unwrap_or_else(|_| panic!("{}", stderr(&out)));
-    assert!(
-        record.contains("<embedded starfish-turnover.toml>"),
-        "{record}"
-    );
+    assert!(record.contains("<embedded cross-plate.toml>"), "{record}");
     // No temporary files are left behind.
     for e in std::fs::read_dir(run.parent().unwrap()).unwrap() {
         let name = e.unwrap().file_name().to_string_lossy().into_owned();

@@ -292,7 +292,7 @@ fn newton_warning(r: &SimResult) -> Option<&String> {
 
 #[test]
 fn default_design_converges_at_every_step() {
-    // Issue #5: the embedded default job (starfish-turnover, what `gelcad run` runs) warned
+    // Issue #5: starfish-turnover (then the embedded default job) warned
     // that Newton missed its tolerance in 12 of 600 steps (40 iterations per solve: the
     // turnover at 39.7–40.7 s and a fold at 25 s). Criterion: every step ends with no particle
     // moving more than `Body::tolerance` = 1e-5 mm in Newton's last iteration, i.e. no warning.

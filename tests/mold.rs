@@ -681,7 +681,7 @@ fn gelcad_run_writes_the_molds_into_mold() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    // The default design (starfish-turnover) is a flat star: a spacer frame.
+    // The default design (cross-plate) is a flat cross: a spacer frame.
     assert_eq!(
         names(&out.join("mold")),
         vec!["cavity.stl", "mold.json", "spacer.stl"]

@@ -30,10 +30,14 @@ pub use validate::{Checker, Problem};
 /// same [`Checker`] so that its problems point at their keys like any other.
 pub type Preflight<'a> = dyn Fn(&Design, &mut Checker) + 'a;
 
-/// The design `gelcad run` uses when given none, compiled into the binary.
+/// The design `gelcad run` uses when given none, compiled into the binary: the cross of the
+/// book's "cuts" rule under a cathode of the 4 × 4 matrix, which domes as the book's did, cast
+/// after cast (docs/VALIDATION.md "Scorecard": cross-dome, cross-stable, square-vs-cross). The
+/// starfish somersault, the book's signature scene, does not turn over in gelcad yet, so it is
+/// not the default.
 pub const DEFAULT_DESIGN: (&str, &str) = (
-    "starfish-turnover.toml",
-    include_str!("../../designs/starfish-turnover.toml"),
+    "cross-plate.toml",
+    include_str!("../../designs/cross-plate.toml"),
 );
 
 /// A design read and checked, with what it was made from.
@@ -42,7 +46,7 @@ pub struct LoadedDesign {
     pub design: Design,
     /// The resolved material (preset with overrides applied).
     pub material: Material,
-    /// Where the design came from (a path, or `<embedded starfish-turnover.toml>`).
+    /// Where the design came from (a path, or `<embedded cross-plate.toml>`).
     pub source: String,
     /// The `--set` arguments applied, as given.
     pub overrides: Vec<String>,
