@@ -474,17 +474,19 @@ fn a_tie_moves_density_with_the_modulus_in_every_run() {
         .filter(|r| r.parameters.contains_key("material.density"))
         .count();
     assert_eq!(runs_with_density, c.runs.len());
-    // The kinematic model has no forces: nothing depends on E (docs/physics.md §2.3). Said, by
-    // name with what it carries; σ is still found from the swing (with a at the preset's).
+    // The kinematic model has no forces, and under the surface-stress active term (the
+    // default, docs/physics.md §2.3) its bend goes as σ·a/E: one swing fixes only σ/E. Said,
+    // by name with what E carries; neither is reported as determined on its own.
     assert_eq!(
         c.uncertainty.not_determined,
         vec![
-            "material.youngs_modulus (with material.density) is not determined: no \
-             observation depends on it"
+            "solution.conductivity and material.youngs_modulus (with material.density) are not \
+             determined separately: only their ratio is (the observations stay the same when \
+             solution.conductivity changes by a factor and material.youngs_modulus by the same \
+             factor)"
                 .to_string()
         ]
     );
-    assert!(c.parameters[0].determined);
     assert_eq!(c.parameters[1].tied[0].path, "material.density");
 }
 
