@@ -123,6 +123,10 @@ enum Command {
         /// Output folder for compare.csv and each design's results.
         #[arg(long)]
         out: PathBuf,
+        /// Also run N seeds of each design's `simulate.scatter` and write compare-seeds.csv
+        /// (each observable's spread per design) and each design's seeds.json and seeds.csv.
+        #[arg(long, value_name = "N")]
+        seeds: Option<u64>,
         #[command(flatten)]
         set: SetArgs,
     },
@@ -286,7 +290,12 @@ fn main() -> ExitCode {
             set,
         } => cmd_field(&design, step, out, probe.as_deref(), &set, quiet),
         Command::Mesh { design, out, set } => cmd_mesh(&design, &out, &set, quiet),
-        Command::Compare { designs, out, set } => cmd_compare(&designs, &out, &set, quiet),
+        Command::Compare {
+            designs,
+            out,
+            seeds,
+            set,
+        } => cmd_compare(&designs, &out, seeds, &set, quiet),
         Command::Sweep {
             design,
             param,
@@ -500,22 +509,14 @@ fn cmd_simulate(
     quiet: bool,
 ) -> CmdResult {
     let loaded = load(Some(path), set)?;
-    if let Some(n) = seeds {
-        if loaded.design.simulate.scatter.is_none() || n == 0 {
-            return Err(Failure::Input(format!(
-                "error: --seeds {n}: needs at least one seed and a design with simulate.scatter \
-                 (e.g. --set 'simulate.scatter={{ thickness = 0.05, modulus = 0.05, seed = 1 }}')"
-            )));
-        }
-    }
+    check_seeds(seeds, &loaded)?;
     let dir = default_out(out, &loaded);
     writable(&dir)?;
     let bar = progress(quiet);
     let (result, mut files) = pipeline::simulate_files(&loaded, None, bar.as_ref())
         .map_err(|e| Failure::Run(format!("error: {}: {e}", loaded.source)))?;
     if let Some(n) = seeds {
-        let (study, _) = gelcad::sim::seeds::study(&loaded, n)
-            .map_err(|e| Failure::Run(format!("error: {} with seeds: {e}", loaded.source)))?;
+        let study = seed_study(&loaded, n)?;
         if !quiet {
             for name in ["center_height", "curvature_x", "curvature_y", "turned_over"] {
                 if let Some(s) = study.spread.get(name) {
@@ -529,10 +530,7 @@ fn cmd_simulate(
                 eprintln!("  turned over in {:.0} % of the seeds", 100.0 * rate);
             }
         }
-        let json = serde_json::to_string_pretty(&study)
-            .map_err(|e| Failure::Run(format!("error: {e}")))?;
-        files.add("seeds.json", (json + "\n").into_bytes());
-        files.add("seeds.csv", study.csv().into_bytes());
+        add_seed_files(&mut files, "", &study)?;
     }
     if !quiet {
         eprintln!(
@@ -693,11 +691,54 @@ fn final_table(rows: &[(String, gelcad::sim::SimResult)], first_column: &str) ->
     out
 }
 
-fn cmd_compare(paths: &[PathBuf], out: &Path, set: &SetArgs, quiet: bool) -> CmdResult {
+/// `--seeds N` needs a design with imperfections to draw, and at least one seed.
+fn check_seeds(seeds: Option<u64>, loaded: &LoadedDesign) -> CmdResult {
+    match seeds {
+        Some(n) if loaded.design.simulate.scatter.is_none() || n == 0 => {
+            Err(Failure::Input(format!(
+                "error: --seeds {n} with {}: needs at least one seed and a design with \
+                 simulate.scatter (e.g. --set 'simulate.scatter={{ thickness = 0.05, modulus = \
+                 0.05, seed = 1 }}')",
+                loaded.source
+            )))
+        }
+        _ => Ok(()),
+    }
+}
+
+fn seed_study(loaded: &LoadedDesign, n: u64) -> Result<gelcad::sim::seeds::SeedStudy, Failure> {
+    gelcad::sim::seeds::study(loaded, n)
+        .map(|(study, _)| study)
+        .map_err(|e| Failure::Run(format!("error: {} with seeds: {e}", loaded.source)))
+}
+
+/// seeds.json and seeds.csv of `study`, under `prefix` (a design's folder in `compare`).
+fn add_seed_files(
+    files: &mut Artifacts,
+    prefix: &str,
+    study: &gelcad::sim::seeds::SeedStudy,
+) -> CmdResult {
+    let json =
+        serde_json::to_string_pretty(study).map_err(|e| Failure::Run(format!("error: {e}")))?;
+    files.add(format!("{prefix}seeds.json"), (json + "\n").into_bytes());
+    files.add(format!("{prefix}seeds.csv"), study.csv().into_bytes());
+    Ok(())
+}
+
+fn cmd_compare(
+    paths: &[PathBuf],
+    out: &Path,
+    seeds: Option<u64>,
+    set: &SetArgs,
+    quiet: bool,
+) -> CmdResult {
     let loaded: Vec<LoadedDesign> = paths
         .iter()
         .map(|p| load(Some(p), set))
         .collect::<Result<_, _>>()?;
+    for l in &loaded {
+        check_seeds(seeds, l)?;
+    }
     // Each design's results go to OUT/<name>/ and its row is labelled by name: two designs of
     // one name would overwrite each other and give two rows no one can tell apart.
     for (k, l) in loaded.iter().enumerate() {
@@ -733,6 +774,23 @@ fn cmd_compare(paths: &[PathBuf], out: &Path, set: &SetArgs, quiet: bool) -> Cmd
         print!("{table}");
     }
     files.add("compare.csv", table.into_bytes());
+    if let Some(n) = seeds {
+        let mut spread = String::from("design,observable,mean,std,min,max\n");
+        for l in &loaded {
+            let study = seed_study(l, n)?;
+            for (name, s) in &study.spread {
+                spread += &format!(
+                    "{},{name},{},{},{},{}\n",
+                    l.design.name, s.mean, s.std, s.min, s.max
+                );
+            }
+            if let Some(rate) = study.turned_over_rate {
+                spread += &format!("{},turned_over_rate,{rate},,,\n", l.design.name);
+            }
+            add_seed_files(&mut files, &format!("{}/", l.design.name), &study)?;
+        }
+        files.add("compare-seeds.csv", spread.into_bytes());
+    }
     write(&files, out, quiet)
 }
 

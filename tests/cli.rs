@@ -805,3 +805,45 @@ fn simulate_seeds_writes_the_spread_and_needs_scatter() {
     );
     assert_bad_input(&bad, "simulate.scatter", &none);
 }
+
+#[test]
+fn compare_seeds_tabulates_each_designs_spread() {
+    // `gelcad compare --seeds N`: each design's spread over N casts in compare-seeds.csv, and
+    // its seeds.json / seeds.csv in its own folder; --set gives every design its scatter.
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (
+        repo().join("designs/free-a-minus.toml"),
+        repo().join("designs/free-a-plus.toml"),
+    );
+    let out = dir.path().join("c");
+    let o = gelcad(
+        &[
+            "compare",
+            a.to_str().unwrap(),
+            b.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--seeds",
+            "2",
+            "--set",
+            "simulate.scatter={ thickness = 0.05, modulus = 0.05, seed = 3 }",
+            "--set",
+            "simulate.duration=2",
+            "-q",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(out.join("compare-seeds.csv")).unwrap();
+    assert!(
+        csv.starts_with("design,observable,mean,std,min,max\n"),
+        "{csv}"
+    );
+    for design in ["free-a-minus", "free-a-plus"] {
+        assert!(
+            csv.contains(&format!("\n{design},center_height,")),
+            "{design} missing:\n{csv}"
+        );
+        assert!(out.join(design).join("seeds.csv").is_file());
+    }
+}
