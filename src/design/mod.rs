@@ -32,7 +32,7 @@ pub type Preflight<'a> = dyn Fn(&Design, &mut Checker) + 'a;
 
 /// The design `gelcad run` uses when given none, compiled into the binary: the cross of the
 /// book's "cuts" rule under a cathode of the 4 × 4 matrix, which domes as the book's did, cast
-/// after cast (docs/VALIDATION.md "Scorecard": cross-dome, cross-stable, at 1 and 0.5 mm). The
+/// after cast (docs/VALIDATION.md "Scorecard": cross-stable; cross-dome at 1 and 0.5 mm). The
 /// starfish somersault, the book's signature scene, does not turn over in gelcad yet, so it is
 /// not the default.
 pub const DEFAULT_DESIGN: (&str, &str) = (
