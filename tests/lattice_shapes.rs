@@ -13,6 +13,7 @@
 mod support;
 
 use gelcad::design::{LoadedDesign, Override};
+use gelcad::scorecard::measure;
 use gelcad::sim::simulate;
 use gelcad::sim::{Silent, SimError, SimResult};
 use support::lattice;
@@ -39,11 +40,7 @@ fn last(r: &SimResult, name: &str) -> f64 {
 
 /// The value of observable `name` at the first sample where `center_height` reaches `height`.
 fn at_height(r: &SimResult, height: f64, name: &str) -> f64 {
-    let i = r.series["center_height"]
-        .iter()
-        .position(|&h| h >= height)
-        .unwrap_or_else(|| panic!("the centre never reached {height} mm"));
-    r.series[name][i]
+    measure::at_height(r, height, name).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// The value of observable `name` at the sample nearest time `t`.
@@ -61,35 +58,12 @@ fn at_time(r: &SimResult, t: f64, name: &str) -> f64 {
 /// Mean final height of the particles that started within 0.5 mm of the −x end and of the +x
 /// end, mm (particles keep their order: snapshot points are the body's particles).
 fn end_heights(r: &SimResult) -> (f64, f64) {
-    let start = &r.snapshots.first().unwrap().points;
-    let end = &r.snapshots.last().unwrap().points;
-    let xs = start.iter().map(|p| p[0]);
-    let (lo, hi) = (
-        xs.clone().fold(f64::INFINITY, f64::min),
-        xs.fold(f64::NEG_INFINITY, f64::max),
-    );
-    let mean = |pred: &dyn Fn(f64) -> bool| {
-        let z: Vec<f64> = start
-            .iter()
-            .zip(end)
-            .filter(|(s, _)| pred(s[0]))
-            .map(|(_, e)| e[2])
-            .collect();
-        z.iter().sum::<f64>() / z.len() as f64
-    };
-    (mean(&|x| x < lo + 0.5), mean(&|x| x > hi - 0.5))
+    measure::end_heights(r).unwrap()
 }
 
 /// Highest final point on each side of the world plane x = `x0`, mm.
 fn highest_each_side(r: &SimResult, x0: f64) -> (f64, f64) {
-    let end = &r.snapshots.last().unwrap().points;
-    let top = |pred: &dyn Fn(f64) -> bool| {
-        end.iter()
-            .filter(|p| pred(p[0]))
-            .map(|p| p[2])
-            .fold(f64::NEG_INFINITY, f64::max)
-    };
-    (top(&|x| x < x0), top(&|x| x > x0))
+    measure::highest_each_side(r, x0).unwrap()
 }
 
 /// free-a-plus (70 s, shipped) is the control of several tests.

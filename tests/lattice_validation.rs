@@ -13,49 +13,14 @@ use gelcad::sim::simulate;
 use support::lattice;
 
 /// docs/physics.md §3.4's table: thickness h, free length L, measured v_max (mm) and E (Pa).
-const TABLE: [(f64, f64, f64, f64); 5] = [
-    (1.31, 6.23, 0.80, 3.6e4),
-    (1.34, 8.18, 2.51, 3.2e4),
-    (1.36, 6.78, 1.02, 3.7e4),
-    (1.36, 7.80, 1.76, 3.7e4),
-    (1.15, 6.71, 1.58, 3.2e4),
-];
-const RHO: f64 = 2.2; // mg/mm³, docs/physics.md §3.4
+const TABLE: [(f64, f64, f64, f64); 5] = gelcad::scorecard::CANTILEVER;
+const RHO: f64 = 2.2; // mg/mm³, docs/physics.md §3.4, as in `scorecard::cantilever_design`
 const G: f64 = 9810.0; // mm/s²
-const WIDTH: f64 = 5.0; // strips for E were 5 mm wide (docs/physics.md §3.4)
 
 /// A strip of free length `l` held horizontally in air, clamped over one cell at −x, with
 /// `n` cells along the free length and `layers` particle layers.
 fn cantilever(h: f64, l: f64, e: f64, n: usize, layers: u32) -> LoadedDesign {
-    let cell = l / n as f64;
-    let total = l + cell;
-    let text = format!(
-        r#"name = "cantilever"
-[material]
-youngs_modulus = {e}
-density = {RHO}
-[solution]
-density = 1.2e-3     # air
-viscosity = 1.8e-5
-[gel]
-outline = {{ kind = "rectangle", length = {total}, width = {WIDTH} }}
-thickness = {{ kind = "uniform", value = {h} }}
-fixture = {{ kind = "clamp", end = "-x", length = {cell} }}
-placement = {{ on = "held", origin = [{o}, 0.0, 20.0], x_axis = "+x", normal = "+z" }}
-[electrodes]
-kind = "uniform"
-[[program.step]]
-current_density = 0.0
-duration = 2.0
-[simulate]
-model = "lattice"
-dt = 0.5
-resolution = {res}
-layers = {layers}
-"#,
-        o = 0.5 * total - cell,
-        res = cell,
-    );
+    let text = gelcad::scorecard::cantilever_design(h, l, e, n, layers);
     load_bytes("cantilever.toml", text.as_bytes(), &[]).expect("valid cantilever design")
 }
 

@@ -14,7 +14,7 @@ use serde::Serialize;
 
 use crate::design::validate::MAX_DURATION;
 use crate::design::{DesignError, LoadedDesign, Override};
-use crate::sim::{self, Progress, SimError, SimResult};
+use crate::sim::{self, Progress, SeriesError, SimError, SimResult};
 
 /// An observable's value at a time, `center_height@40=6` on the command line.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -483,30 +483,14 @@ fn run(
     })
 }
 
-/// The observable at the target time (linear between samples).
+/// The observable at the target time (linear between samples): a missing observable is bad
+/// input, a run that ended early a failed run.
 fn value_at(r: &SimResult, target: &Target) -> Result<f64, CalibrationError> {
-    let series = r.series.get(&target.observable).ok_or_else(|| {
-        CalibrationError::Input(format!(
-            "no observable `{}` in a {} run (it has: {})",
-            target.observable,
-            r.model.name(),
-            r.series.keys().cloned().collect::<Vec<_>>().join(", ")
-        ))
-    })?;
-    let t = &r.times;
-    let k = t.partition_point(|x| *x < target.time);
-    if k == 0 || k >= t.len() {
-        let last = t.last().copied().unwrap_or(0.0);
-        if k >= t.len() && (target.time - last).abs() > 1e-9 * target.time.max(1.0) {
-            return Err(CalibrationError::Run(format!(
-                "the run ended at {last} s, before the target time {} s",
-                target.time
-            )));
-        }
-        return Ok(series[k.min(series.len() - 1)]);
-    }
-    let f = (target.time - t[k - 1]) / (t[k] - t[k - 1]);
-    Ok(series[k - 1] * (1.0 - f) + series[k] * f)
+    r.value_at(&target.observable, target.time)
+        .map_err(|e| match e {
+            SeriesError::NoSeries { .. } => CalibrationError::Input(e.to_string()),
+            SeriesError::Ended { .. } => CalibrationError::Run(e.to_string()),
+        })
 }
 
 #[cfg(test)]

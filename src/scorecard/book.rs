@@ -161,6 +161,29 @@ fn arch_directions(r: &[&SimResult], height: Option<f64>) -> Result<Verdict, Str
     )
 }
 
+/// A wave plate's bending direction at centre height 4 mm: across the ditches (x) when
+/// κx > `ratio` |κy|.
+fn bends_in_x(r: &SimResult, ratio: f64) -> Result<Verdict, String> {
+    let (kx, ky) = (
+        at_height(r, 4.0, "curvature_x")?,
+        at_height(r, 4.0, "curvature_y")?,
+    );
+    judged(
+        kx / ky.abs().max(1e-12),
+        kx > ratio * ky.abs(),
+        format!("κx {kx:.3}, κy {ky:.3} /mm"),
+    )
+}
+
+/// How far the anemone's tentacles swing from 0.5 s on (after settling onto the floor), mm:
+/// at the tips (23–26 mm from the centre) and at mid-length (13–17 mm).
+fn tentacle_swings(r: &SimResult) -> Result<(f64, f64), String> {
+    Ok((
+        band_swing(r, 23.0, 26.1, 0.5)?,
+        band_swing(r, 13.0, 17.0, 0.5)?,
+    ))
+}
+
 fn s(design: &'static str) -> Scene {
     Scene::shipped(design, &[])
 }
@@ -170,7 +193,7 @@ fn with(design: &'static str, sets: &[&str]) -> Scene {
 }
 
 /// The book's self-weight cantilever table (docs/physics.md §3.4): h, L, v_max (mm), E (Pa).
-const CANTILEVER: [(f64, f64, f64, f64); 5] = [
+pub const CANTILEVER: [(f64, f64, f64, f64); 5] = [
     (1.31, 6.23, 0.80, 3.6e4),
     (1.34, 8.18, 2.51, 3.2e4),
     (1.36, 6.78, 1.02, 3.7e4),
@@ -178,21 +201,20 @@ const CANTILEVER: [(f64, f64, f64, f64); 5] = [
     (1.15, 6.71, 1.58, 3.2e4),
 ];
 
-/// A table strip held horizontally in air, clamped over one 1 mm cell (the book's ρ = 2.2,
-/// 5 mm wide): its tip sags under its own weight.
-fn cantilever((h, l, _, e): (f64, f64, f64, f64)) -> Scene {
-    let n = l.round().max(1.0);
-    let cell = l / n;
+/// The design of a table strip (thickness `h`, free length `l`, modulus `e`) held horizontally
+/// in air, clamped over one of its `cells` cells along the free length, with `layers` particle
+/// layers: the book's ρ = 2.2 mg/mm³ and 5 mm width (docs/physics.md §3.4); its tip sags under
+/// its own weight. The lattice tests refine it; the scorecard runs it at 1 mm.
+pub fn cantilever_design(h: f64, l: f64, e: f64, cells: usize, layers: u32) -> String {
+    let cell = l / cells as f64;
     let total = l + cell;
-    Scene::Written {
-        name: format!("cantilever-h{h}-L{l}"),
-        text: format!(
-            r#"name = "cantilever-h{h}-L{l}"
+    format!(
+        r#"name = "cantilever-h{h}-L{l}"
 [material]
 youngs_modulus = {e}
 density = 2.2
 [solution]
-density = 1.2e-3
+density = 1.2e-3     # air
 viscosity = 1.8e-5
 [gel]
 outline = {{ kind = "rectangle", length = {total}, width = 5.0 }}
@@ -208,10 +230,17 @@ duration = 2.0
 model = "lattice"
 dt = 0.5
 resolution = {cell}
-layers = 2
+layers = {layers}
 "#,
-            o = 0.5 * total - cell,
-        ),
+        o = 0.5 * total - cell,
+    )
+}
+
+/// A table row's strip at the default 1 mm cells and two layers.
+fn cantilever((h, l, _, e): (f64, f64, f64, f64)) -> Scene {
+    Scene::Written {
+        name: format!("cantilever-h{h}-L{l}"),
+        text: cantilever_design(h, l, e, l.round().max(1.0) as usize, 2),
     }
 }
 
@@ -757,17 +786,7 @@ fn shapes(c: &mut Vec<Check>) {
         "at centre height 4 mm, curvature across the ditches κx > 3 |κy|",
         false,
         vec![s("wave-plate-b")],
-        |r| {
-            let (kx, ky) = (
-                at_height(r[0], 4.0, "curvature_x")?,
-                at_height(r[0], 4.0, "curvature_y")?,
-            );
-            judged(
-                kx / ky.abs().max(1e-12),
-                kx > 3.0 * ky.abs(),
-                format!("κx {kx:.3}, κy {ky:.3} /mm"),
-            )
-        },
+        |r| bends_in_x(r[0], 3.0),
     ));
     c.push(check(
         "wave-plate-c",
@@ -777,17 +796,7 @@ fn shapes(c: &mut Vec<Check>) {
         "at centre height 4 mm, κx (across the top's ditches) > 2 |κy|",
         false,
         vec![s("wave-plate-c")],
-        |r| {
-            let (kx, ky) = (
-                at_height(r[0], 4.0, "curvature_x")?,
-                at_height(r[0], 4.0, "curvature_y")?,
-            );
-            judged(
-                kx / ky.abs().max(1e-12),
-                kx > 2.0 * ky.abs(),
-                format!("κx {kx:.3}, κy {ky:.3} /mm"),
-            )
-        },
+        |r| bends_in_x(r[0], 2.0),
     ));
     c.push(check(
         "wave-plate-d",
@@ -958,10 +967,7 @@ fn shapes(c: &mut Vec<Check>) {
         false,
         vec![anemone("sea-anemone-10v", "simulate.duration=6")],
         |r| {
-            let (tip, mid) = (
-                band_swing(r[0], 23.0, 26.1, 0.5)?,
-                band_swing(r[0], 13.0, 17.0, 0.5)?,
-            );
+            let (tip, mid) = tentacle_swings(r[0])?;
             judged(
                 tip,
                 tip > 1.0 && mid > tip / 3.0,
@@ -978,10 +984,7 @@ fn shapes(c: &mut Vec<Check>) {
         false,
         vec![anemone("sea-anemone", "simulate.duration=2")],
         |r| {
-            let (tip, mid) = (
-                band_swing(r[0], 23.0, 26.1, 0.5)?,
-                band_swing(r[0], 13.0, 17.0, 0.5)?,
-            );
+            let (tip, mid) = tentacle_swings(r[0])?;
             judged(
                 tip,
                 tip > 0.2 && tip > mid,

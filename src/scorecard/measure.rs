@@ -24,24 +24,8 @@ pub fn last(r: &SimResult, name: &str) -> Read<f64> {
 
 /// `name` at time `t`, linear between samples; an error when the run did not reach `t`.
 pub fn at(r: &SimResult, name: &str, t: f64) -> Read<f64> {
-    let s = series(r, name)?;
-    let times = &r.times;
-    let end = times.last().copied().unwrap_or(0.0);
-    if t > end + 1e-9 {
-        return Err(format!(
-            "{}: the run ended at {end} s, before {t} s",
-            r.design
-        ));
-    }
-    let k = times.partition_point(|x| *x < t);
-    if k == 0 {
-        return Ok(s[0]);
-    }
-    if k >= times.len() || (times[k] - t).abs() < 1e-12 {
-        return Ok(s[k.min(s.len() - 1)]);
-    }
-    let f = (t - times[k - 1]) / (times[k] - times[k - 1]);
-    Ok(s[k - 1] * (1.0 - f) + s[k] * f)
+    r.value_at(name, t)
+        .map_err(|e| format!("{}: {e}", r.design))
 }
 
 /// The largest value of `name` and the first time it is reached.

@@ -10,7 +10,7 @@
 //! the cheapest lattice scenes), for the test suite.
 
 mod book;
-mod measure;
+pub mod measure;
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -21,7 +21,7 @@ use serde::Serialize;
 use crate::design::{LoadedDesign, Override, shipped};
 use crate::sim::{self, Silent, SimResult};
 
-pub use book::checks;
+pub use book::{CANTILEVER, cantilever_design, checks};
 
 /// A simulation a check needs: a shipped design with `--set` overrides, or a design written
 /// for the check (the cantilever of the book's table).

@@ -147,7 +147,42 @@ pub struct SimResult {
     pub wall_seconds: f64,
 }
 
+/// Why [`SimResult::value_at`] has no value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SeriesError {
+    #[error("no observable `{name}` in a {model} run (it has: {have})")]
+    NoSeries {
+        name: String,
+        model: &'static str,
+        have: String,
+    },
+    #[error("the run ended at {last} s, before the target time {time} s")]
+    Ended { last: f64, time: f64 },
+}
+
 impl SimResult {
+    /// The series `name` at time `t`, linear between samples (the first sample before the
+    /// run's start); an error when there is no such series or the run ended before `t`
+    /// (beyond a relative 1e-9, the rounding of summed time steps).
+    pub fn value_at(&self, name: &str, t: f64) -> Result<f64, SeriesError> {
+        let series = self.series.get(name).ok_or_else(|| SeriesError::NoSeries {
+            name: name.to_string(),
+            model: self.model.name(),
+            have: self.series.keys().cloned().collect::<Vec<_>>().join(", "),
+        })?;
+        let times = &self.times;
+        let k = times.partition_point(|x| *x < t);
+        if k == 0 || k >= times.len() {
+            let last = times.last().copied().unwrap_or(0.0);
+            if k >= times.len() && (t - last).abs() > 1e-9 * t.max(1.0) {
+                return Err(SeriesError::Ended { last, time: t });
+            }
+            return Ok(series[k.min(series.len() - 1)]);
+        }
+        let f = (t - times[k - 1]) / (times[k] - times[k - 1]);
+        Ok(series[k - 1] * (1.0 - f) + series[k] * f)
+    }
+
     /// An empty result for `loaded` run by `model`; steppers push into it.
     pub fn new(loaded: &LoadedDesign, model: ModelKind, reason: String, dt: f64) -> SimResult {
         SimResult {
