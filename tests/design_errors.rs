@@ -1129,3 +1129,22 @@ fn scatter_sizes_and_models_are_checked() {
     assert!(msg.contains("`simulate.scatter`"), "{msg}");
     assert!(msg.contains("kinematic model"), "{msg}");
 }
+
+#[test]
+fn saturation_reference_modulus_and_active_term_are_checked() {
+    // material.saturation (α_max) and material.reference_modulus must be positive;
+    // material.active names one of the two active terms.
+    for (set, key, want) in [
+        ("material.saturation=-0.5", "`material.saturation`", "> 0"),
+        (
+            "material.reference_modulus=0.0",
+            "`material.reference_modulus`",
+            "> 0",
+        ),
+        ("material.active=\"torque\"", "material.active", "stress"),
+    ] {
+        let msg = error_with(BASE, &[set]);
+        assert!(msg.contains(key), "{set}: {msg}");
+        assert!(msg.contains(want), "{set}: {msg}");
+    }
+}

@@ -153,6 +153,20 @@ fn the_command_writes_the_table_and_refuses_bad_arguments() {
         dir.path(),
     );
     assert_eq!(doc.status.code(), Some(2));
+    let set = gelcad(
+        &[
+            "scorecard",
+            "--set",
+            "material.saturation=0.5",
+            "--doc",
+            "doc.md",
+            "--out",
+            "y",
+        ],
+        dir.path(),
+    );
+    assert_eq!(set.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&set.stderr).contains("drop --quick, --only and --set"));
     let nomark = gelcad(&["scorecard", "--doc", "doc.md", "--out", "y"], dir.path());
     assert_eq!(nomark.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&nomark.stderr).contains("scorecard: begin"));
