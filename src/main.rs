@@ -516,7 +516,7 @@ fn cmd_simulate(
     let (result, mut files) = pipeline::simulate_files(&loaded, None, bar.as_ref())
         .map_err(|e| Failure::Run(format!("error: {}: {e}", loaded.source)))?;
     if let Some(n) = seeds {
-        let study = seed_study(&loaded, n)?;
+        let study = seed_study(&loaded, n, &result)?;
         if !quiet {
             for name in ["center_height", "curvature_x", "curvature_y", "turned_over"] {
                 if let Some(s) = study.spread.get(name) {
@@ -706,9 +706,13 @@ fn check_seeds(seeds: Option<u64>, loaded: &LoadedDesign) -> CmdResult {
     }
 }
 
-fn seed_study(loaded: &LoadedDesign, n: u64) -> Result<gelcad::sim::seeds::SeedStudy, Failure> {
-    gelcad::sim::seeds::study(loaded, n)
-        .map(|(study, _)| study)
+/// The seed study of `loaded`, whose own run (its first seed) is `first`.
+fn seed_study(
+    loaded: &LoadedDesign,
+    n: u64,
+    first: &gelcad::sim::SimResult,
+) -> Result<gelcad::sim::seeds::SeedStudy, Failure> {
+    gelcad::sim::seeds::study(loaded, n, Some(first))
         .map_err(|e| Failure::Run(format!("error: {} with seeds: {e}", loaded.source)))
 }
 
@@ -776,8 +780,8 @@ fn cmd_compare(
     files.add("compare.csv", table.into_bytes());
     if let Some(n) = seeds {
         let mut spread = String::from("design,observable,mean,std,min,max\n");
-        for l in &loaded {
-            let study = seed_study(l, n)?;
+        for (l, (_, result)) in loaded.iter().zip(&rows) {
+            let study = seed_study(l, n, result)?;
             for (name, s) in &study.spread {
                 spread += &format!(
                     "{},{name},{},{},{},{}\n",

@@ -33,12 +33,18 @@ pub struct SeedStudy {
     pub turned_over_rate: Option<f64>,
 }
 
-/// Runs `loaded` with `count` seeds from its `simulate.scatter.seed` on. The results come back
-/// in seed order whatever the thread count.
-pub fn study(loaded: &LoadedDesign, count: u64) -> Result<(SeedStudy, Vec<SimResult>), SimError> {
+/// Runs `loaded` with `count` seeds from its `simulate.scatter.seed` on, in seed order whatever
+/// the thread count. `first` is the run of `loaded` itself (that first seed) when the caller
+/// has it already (`gelcad simulate` and `compare` write its files), so it is not run twice.
+pub fn study(
+    loaded: &LoadedDesign,
+    count: u64,
+    first: Option<&SimResult>,
+) -> Result<SeedStudy, SimError> {
     let scatter = loaded.design.simulate.scatter.unwrap_or_default();
     let seeds: Vec<u64> = (0..count).map(|k| scatter.seed.wrapping_add(k)).collect();
-    let results: Vec<SimResult> = seeds
+    let skip = usize::from(first.is_some()).min(seeds.len());
+    let rest: Vec<SimResult> = seeds[skip..]
         .par_iter()
         .map(|&seed| {
             let mut one = loaded.clone();
@@ -46,8 +52,10 @@ pub fn study(loaded: &LoadedDesign, count: u64) -> Result<(SeedStudy, Vec<SimRes
             simulate(&one, None, &Silent)
         })
         .collect::<Result<_, _>>()?;
-    let finals: Vec<BTreeMap<String, f64>> = results
-        .iter()
+    let finals: Vec<BTreeMap<String, f64>> = first
+        .into_iter()
+        .take(skip)
+        .chain(&rest)
         .map(|r| {
             r.series
                 .iter()
@@ -87,16 +95,13 @@ pub fn study(loaded: &LoadedDesign, count: u64) -> Result<(SeedStudy, Vec<SimRes
         .map(|f| f.get("turned_over").map(|&t| (t != 0.0) as u8 as f64))
         .collect::<Option<Vec<f64>>>()
         .map(|t| t.iter().sum::<f64>() / t.len().max(1) as f64);
-    Ok((
-        SeedStudy {
-            design: loaded.design.name.clone(),
-            seeds,
-            finals,
-            spread,
-            turned_over_rate,
-        },
-        results,
-    ))
+    Ok(SeedStudy {
+        design: loaded.design.name.clone(),
+        seeds,
+        finals,
+        spread,
+        turned_over_rate,
+    })
 }
 
 impl SeedStudy {
