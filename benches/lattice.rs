@@ -1,6 +1,9 @@
 //! Lattice model speed (issue [lattice] item 6): whole runs at default settings, one core:
-//! uniform-current stand-ins for the body alone, then the shipped scenes with their field.
-//! Numbers and machine in docs/PERFORMANCE.md. Run: `cargo bench --bench lattice`.
+//! uniform-current stand-ins for the body alone, then the shipped scenes with their field; and
+//! the linear solver's unit of work (assemble and factor the Hessian of a step) with each of the
+//! two solvers on shipped bodies at two resolutions (issue [speed] item 1), with the entries
+//! each factor stores printed once. Numbers and machine in docs/PERFORMANCE.md.
+//! Run: `cargo bench --bench lattice` (`-- solver` for the solver group alone).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use gelcad::design::LoadedDesign;
@@ -63,5 +66,49 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+fn solver(c: &mut Criterion) {
+    use gelcad::body::lattice::Scene;
+    use gelcad::design::LinearSolverChoice;
+    use gelcad::design::Override;
+    let mut g = c.benchmark_group("solver");
+    g.sample_size(10);
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("designs");
+    for (name, resolution) in [
+        ("free-a-minus", 1.0),
+        ("free-a-minus", 0.5),
+        ("starfish-turnover", 1.0),
+        ("starfish-turnover", 0.5),
+        ("square-plate", 1.0),
+        ("square-plate", 0.5),
+        ("width-10", 1.0),
+    ] {
+        let set = Override::parse(&format!("simulate.resolution={resolution}")).unwrap();
+        let loaded = gelcad::pipeline::load_file(&root.join(format!("{name}.toml")), &[set])
+            .expect("shipped design");
+        let mut scene = Scene::new(&loaded).expect("scene");
+        eprintln!(
+            "{name} {resolution} mm auto: {:?}",
+            scene.body.linear_solver()
+        );
+        for solver in [LinearSolverChoice::Envelope, LinearSolverChoice::Sparse] {
+            scene.body.set_linear_solver(solver);
+            scene
+                .body
+                .factor_hessian(0.1)
+                .expect("positive definite at rest");
+            eprintln!(
+                "{name} {resolution} mm {solver:?}: {} unknowns, factor {} entries",
+                scene.body.unknowns(),
+                scene.body.factor_entries()
+            );
+            let label = format!("{name} {resolution} mm {solver:?}");
+            g.bench_function(label, |b| {
+                b.iter(|| scene.body.factor_hessian(0.1).unwrap())
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, solver);
 criterion_main!(benches);

@@ -353,3 +353,41 @@ fn layer_factor_table() {
 fn set(arg: &str) -> Override {
     Override::parse(arg).unwrap()
 }
+
+/// The two linear solvers (`simulate.linear_solver`) solve the same equations: a plate that
+/// does not fold ends where it ends with either, to round-off, and "auto" takes the envelope for
+/// a thin strip and the supernodal factor for a plate (docs/PERFORMANCE.md "Linear solver",
+/// where each wins on the benchmark).
+#[test]
+fn both_linear_solvers_give_the_same_plate_and_auto_picks_per_body() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("designs");
+    let load = |name: &str, extra: &[&str]| {
+        let sets: Vec<Override> = extra.iter().map(|a| set(a)).collect();
+        gelcad::pipeline::load_file(&root.join(format!("{name}.toml")), &sets).unwrap()
+    };
+    let strip = Scene::new(&load("free-a-minus", &[])).unwrap();
+    let plate = Scene::new(&load("cross-plate", &[])).unwrap();
+    use gelcad::body::lattice::solver::LinearSolver;
+    assert_eq!(strip.body.linear_solver(), LinearSolver::Envelope);
+    assert_eq!(plate.body.linear_solver(), LinearSolver::Sparse);
+    let height = |solver: &str| {
+        let loaded = load(
+            "cross-plate",
+            &[
+                "simulate.duration=5",
+                &format!("simulate.linear_solver={solver}"),
+            ],
+        );
+        let result = simulate(&loaded, None, &Silent).unwrap();
+        *result.series["center_height"].last().unwrap()
+    };
+    let (envelope, sparse) = (height("envelope"), height("sparse"));
+    assert!(
+        envelope > 0.1,
+        "the cross should have risen in 5 s: {envelope} mm"
+    );
+    assert!(
+        (envelope - sparse).abs() < 1e-9 * envelope.abs().max(1.0),
+        "envelope {envelope} mm vs sparse {sparse} mm"
+    );
+}

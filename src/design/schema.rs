@@ -841,6 +841,9 @@ pub struct Simulate {
     pub snapshot_interval: f64,
     /// Lattice model: seeded imperfections of the cast gel (absent: a perfect gel).
     pub scatter: Option<Scatter>,
+    /// Lattice model: the Newton solver's factorisation, "auto" (the cheaper for the body's
+    /// pattern, by entries stored), "envelope" or "sparse".
+    pub linear_solver: LinearSolverChoice,
 }
 
 /// Seeded imperfections (`simulate.scatter`): relative standard deviations of the thickness
@@ -870,6 +873,7 @@ impl Default for Simulate {
             integrator: Integrator::Exact,
             snapshot_interval: 10.0,
             scatter: None,
+            linear_solver: LinearSolverChoice::Auto,
         }
     }
 }
@@ -880,6 +884,19 @@ pub enum ModelChoice {
     Auto,
     Kinematic,
     Lattice,
+}
+
+/// `simulate.linear_solver`: the factorisation the lattice's Newton iterations use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LinearSolverChoice {
+    /// Whichever factor costs less by its entries (the supernodal one's weighed 0.8), re-decided
+    /// when self-contact changes the pattern.
+    Auto,
+    /// Skyline Cholesky after reverse Cuthill–McKee (hand-written).
+    Envelope,
+    /// faer's sparse Cholesky after approximate minimum degree.
+    Sparse,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -14,9 +14,10 @@
 //! ```
 //!
 //! by Newton's method with a line search; the Hessian (springs' geometric term clamped so it
-//! stays positive definite) is factored in envelope storage after a reverse Cuthill–McKee
-//! ordering (`envelope`). Rest lengths change with adsorption (`active`) without touching the
-//! structure.
+//! stays positive definite) is factored by Cholesky, in envelope storage after a reverse
+//! Cuthill–McKee ordering (`envelope`) or by faer's supernodal code after minimum degree
+//! (`sparse`), whichever costs less by the entries it stores (`solver`). Rest lengths change with adsorption
+//! (`active`) without touching the structure.
 //!
 //! The contact and friction potentials are those of the floor, obstacles and plates of the
 //! rapier world (`world`): penalty ½ k d² behind each contact plane rapier gave for the step
@@ -34,9 +35,10 @@
 use nalgebra::{Matrix3, Point3, Vector3};
 
 use super::contact::SelfContact;
-use super::envelope::{Envelope, reverse_cuthill_mckee};
+use super::solver::{LinearSolver, SpdMatrix};
 use super::volume::{RestLength, VolumeTerm, spring_scale};
 use super::world::{ContactPlane, World};
+use crate::design::LinearSolverChoice;
 use crate::geometry::mesh::{Mesh, SpringKind, cell_springs};
 
 /// Edge springs' share of a cell's stiffness (see the module comment).
@@ -231,12 +233,18 @@ pub struct Body {
     pub volume: Option<VolumeTerm>,
     /// Unknown index of each free particle (pinned: `usize::MAX`).
     dof: Vec<usize>,
-    matrix: Envelope,
+    /// `simulate.linear_solver`.
+    solver_choice: LinearSolverChoice,
+    /// The factorisation the Newton iterations use (`solver`).
+    solver: LinearSolver,
+    matrix: SpdMatrix,
     /// Spring neighbours of each particle, and the volume term's body diagonals (the matrix's
     /// graph before self-contact).
     adjacency: Vec<Vec<usize>>,
-    /// The envelope's first column of each row (`matrix`'s structure).
+    /// The envelope's first column of each row (`matrix`'s structure with the envelope).
     first: Vec<usize>,
+    /// Each unknown block's neighbouring blocks (`matrix`'s structure with the sparse solver).
+    neighbours: Vec<Vec<usize>>,
     /// The step length the stored factor was built for (None: no valid factor).
     factored_for: Option<f64>,
     /// A reused factor is replaced when an iteration's step is longer than this fraction of
@@ -332,7 +340,8 @@ impl Body {
             a.sort_unstable();
             a.dedup()
         });
-        let (dof, first) = layout(&adjacency, &pinned);
+        let structure = Structure::choose(&adjacency, &pinned, LinearSolverChoice::Auto, None)
+            .expect("a structure when there is none to keep");
         let mut on_surface = vec![false; n];
         for f in &mesh.faces {
             for &k in &f.nodes {
@@ -358,9 +367,12 @@ impl Body {
             cells: mesh.cells.clone(),
             self_contact: None,
             volume,
-            dof,
-            matrix: Envelope::new(first.clone()),
-            first,
+            dof: structure.dof,
+            solver_choice: LinearSolverChoice::Auto,
+            solver: structure.solver,
+            matrix: structure.matrix,
+            first: structure.first,
+            neighbours: structure.neighbours,
             adjacency,
             factored_for: None,
             refactor_ratio: 0.25,
@@ -381,6 +393,67 @@ impl Body {
     /// Entries the factorisation stores (memory ~ 8 bytes each).
     pub fn factor_entries(&self) -> usize {
         self.matrix.stored()
+    }
+
+    /// Sets `simulate.linear_solver` and rebuilds the linear system's structure for it (the
+    /// unknowns are renumbered).
+    pub fn set_linear_solver(&mut self, choice: LinearSolverChoice) {
+        self.solver_choice = choice;
+        let graph = self.graph();
+        if let Some(structure) = Structure::choose(&graph, &self.pinned, choice, None) {
+            self.install(structure);
+        }
+    }
+
+    /// The factorisation in use.
+    pub fn linear_solver(&self) -> LinearSolver {
+        self.solver
+    }
+
+    fn install(&mut self, structure: Structure) {
+        self.solver = structure.solver;
+        self.dof = structure.dof;
+        self.first = structure.first;
+        self.neighbours = structure.neighbours;
+        self.matrix = structure.matrix;
+        self.factored_for = None;
+    }
+
+    /// The matrix's graph: the springs' (and volume term's) couplings and the self-contact
+    /// candidates'.
+    fn graph(&self) -> Vec<Vec<usize>> {
+        let mut graph = self.adjacency.clone();
+        let Some(contact) = self.self_contact.as_ref() else {
+            return graph;
+        };
+        for (p, v) in contact.couplings() {
+            graph[p].push(v);
+            graph[v].push(p);
+        }
+        graph.iter_mut().for_each(|a| {
+            a.sort_unstable();
+            a.dedup()
+        });
+        graph
+    }
+
+    /// Assembles the Hessian of a step of `h` at the current positions, with no contacts, and
+    /// factors it: the Newton solver's unit of work, which the benchmarks time per solver.
+    pub fn factor_hessian(&mut self, h: f64) -> Result<(), StepError> {
+        let x = self.x.clone();
+        let mut rhs = vec![0.0; self.unknowns()];
+        let contacts = Contacts {
+            planes: &[],
+            lagged: &[],
+            stiffness: 0.0,
+        };
+        self.assemble(&x, &x, &x, h, &contacts, &mut rhs, Hessian::Exact);
+        self.factored_for = None;
+        self.matrix
+            .factor()
+            .map_err(|e| StepError::Indefinite(e.pivot))?;
+        self.matrix.solve(&mut rhs);
+        Ok(())
     }
 
     /// Advances the body by `h` seconds in `world`.
@@ -714,29 +787,19 @@ impl Body {
     /// candidates' couplings;
     /// returns whether it changed (the factor is then void).
     fn restructure(&mut self) -> bool {
-        let Some(contact) = self.self_contact.as_ref() else {
+        if self.self_contact.is_none() {
+            return false;
+        }
+        // The contact couplings join the spring graph and the unknowns are renumbered for the
+        // whole: with reverse Cuthill–McKee a hairpin's two legs then sit side by side in the
+        // ordering instead of widening the rows between its ends to the full matrix.
+        let graph = self.graph();
+        let Some(structure) =
+            Structure::choose(&graph, &self.pinned, self.solver_choice, Some(self))
+        else {
             return false;
         };
-        // The contact couplings join the spring graph and the unknowns are renumbered by
-        // reverse Cuthill–McKee of the whole: a hairpin's two legs then sit side by side in the
-        // ordering instead of widening the rows between its ends to the full matrix.
-        let mut graph = self.adjacency.clone();
-        for (p, v) in contact.couplings() {
-            graph[p].push(v);
-            graph[v].push(p);
-        }
-        graph.iter_mut().for_each(|a| {
-            a.sort_unstable();
-            a.dedup()
-        });
-        let (dof, first) = layout(&graph, &self.pinned);
-        if dof == self.dof && first == self.first {
-            return false;
-        }
-        self.dof = dof;
-        self.matrix = Envelope::new(first.clone());
-        self.first = first;
-        self.factored_for = None;
+        self.install(structure);
         true
     }
 
@@ -841,19 +904,12 @@ impl Body {
         rhs.iter_mut().for_each(|r| *r = 0.0);
         let dof = &self.dof;
         let matrix = &mut self.matrix;
-        let add_block = |i: usize, j: usize, b: &Matrix3<f64>, matrix: &mut Envelope| {
+        let add_block = |i: usize, j: usize, b: &Matrix3<f64>, matrix: &mut SpdMatrix| {
             let (di, dj) = (dof[i], dof[j]);
             if !with_hessian || di == usize::MAX || dj == usize::MAX {
                 return;
             }
-            for r in 0..3 {
-                for c in 0..3 {
-                    let (gi, gj) = (3 * di + r, 3 * dj + c);
-                    if gj <= gi {
-                        matrix.add(gi, gj, b[(r, c)]);
-                    }
-                }
-            }
+            matrix.add_block(di, dj, b);
         };
         let add_grad = |i: usize, g: &Vector3<f64>, rhs: &mut [f64]| {
             let d = dof[i];
@@ -970,9 +1026,13 @@ impl Body {
 
 /// Unknown index of each free particle in reverse Cuthill–McKee order of `adjacency`
 /// (`usize::MAX` for pinned ones), and the envelope's first column of each unknown's row.
-fn layout(adjacency: &[Vec<usize>], pinned: &[bool]) -> (Vec<usize>, Vec<usize>) {
+fn layout(
+    adjacency: &[Vec<usize>],
+    pinned: &[bool],
+    solver: LinearSolver,
+) -> (Vec<usize>, Vec<usize>) {
     let n = adjacency.len();
-    let order = reverse_cuthill_mckee(adjacency);
+    let order = solver.order(adjacency);
     let mut dof = vec![usize::MAX; n];
     let mut next = 0;
     for &v in &order {
@@ -998,6 +1058,82 @@ fn layout(adjacency: &[Vec<usize>], pinned: &[bool]) -> (Vec<usize>, Vec<usize>)
         }
     }
     (dof, first)
+}
+
+/// A linear system's structure: the solver, the unknowns' numbering and the empty matrix.
+struct Structure {
+    solver: LinearSolver,
+    dof: Vec<usize>,
+    first: Vec<usize>,
+    neighbours: Vec<Vec<usize>>,
+    matrix: SpdMatrix,
+}
+
+impl Structure {
+    /// The structure of `graph` for `solver`.
+    fn new(graph: &[Vec<usize>], pinned: &[bool], solver: LinearSolver) -> Structure {
+        let (dof, first) = layout(graph, pinned, solver);
+        let neighbours = block_neighbours(graph, &dof);
+        let matrix = SpdMatrix::new(solver, &first, &neighbours);
+        Structure {
+            solver,
+            dof,
+            first,
+            neighbours,
+            matrix,
+        }
+    }
+
+    /// The structure for `graph` with `choice` (`LinearSolverChoice::Auto`: the solver whose
+    /// factor costs less, entries weighed by `LinearSolver::cost_per_entry`, the envelope on a
+    /// tie), or None when `current` already
+    /// serves the graph with a solver `choice` allows (same numbering, and an envelope that
+    /// holds every coupling or the same sparse pattern), so its factor stays valid.
+    fn choose(
+        graph: &[Vec<usize>],
+        pinned: &[bool],
+        choice: LinearSolverChoice,
+        current: Option<&Body>,
+    ) -> Option<Structure> {
+        let solvers: &[LinearSolver] = match choice {
+            LinearSolverChoice::Envelope => &[LinearSolver::Envelope],
+            LinearSolverChoice::Sparse => &[LinearSolver::Sparse],
+            LinearSolverChoice::Auto => &[LinearSolver::Envelope, LinearSolver::Sparse],
+        };
+        if let Some(body) = current.filter(|b| solvers.contains(&b.solver)) {
+            let (dof, first) = layout(graph, pinned, body.solver);
+            let serves = body.dof == dof
+                && match body.solver {
+                    LinearSolver::Envelope => body.first == first,
+                    LinearSolver::Sparse => body.neighbours == block_neighbours(graph, &dof),
+                };
+            if serves {
+                return None;
+            }
+        }
+        let cost = |s: &Structure| s.matrix.stored() as f64 * s.solver.cost_per_entry();
+        solvers
+            .iter()
+            .map(|&solver| Structure::new(graph, pinned, solver))
+            .min_by(|a, b| cost(a).total_cmp(&cost(b)))
+    }
+}
+
+/// Each unknown block's neighbouring unknown blocks in `graph` (particles numbered by `dof`,
+/// pinned ones `usize::MAX` and left out), sorted: the sparse solver's pattern.
+fn block_neighbours(graph: &[Vec<usize>], dof: &[usize]) -> Vec<Vec<usize>> {
+    let blocks = dof.iter().filter(|&&d| d != usize::MAX).count();
+    let mut neighbours = vec![Vec::new(); blocks];
+    for (v, list) in graph.iter().enumerate() {
+        if dof[v] == usize::MAX {
+            continue;
+        }
+        let mine = &mut neighbours[dof[v]];
+        mine.extend(list.iter().map(|&w| dof[w]).filter(|&d| d != usize::MAX));
+        mine.sort_unstable();
+        mine.dedup();
+    }
+    neighbours
 }
 
 /// Which Hessian `Body::assemble` builds along with the gradient.

@@ -3,8 +3,10 @@
 //! The lattice's stiffness matrix couples each particle only to its neighbours, so after a
 //! reverse Cuthill–McKee ordering every row reaches back only a short way from the diagonal.
 //! Storing each row from its first non-zero to the diagonal and factoring in place keeps the
-//! cost near `n · b²` (b the mean row width) with no fill outside the envelope, in plain safe
-//! Rust with no dependency. The structure is fixed when the body is built; the values are
+//! cost near `n · b²` (b the mean row width) with no fill outside the envelope. Hand-written,
+//! and kept beside faer's supernodal factorisation (`sparse`) because it wins where the profile
+//! is narrow: on a thin strip at 1 mm it stores fewer entries and factors as fast or faster
+//! (docs/PERFORMANCE.md, "Linear solver"). The structure is fixed when the body is built; the values are
 //! refilled and refactored only when the Newton solver asks for it (`elastic`: a factor is
 //! reused across iterations and steps while it still contracts fast).
 

@@ -3,7 +3,7 @@
 //! viscous drag, the tank floor, obstacles and the electrode plates with friction, and a clamp.
 //!
 //! Pieces: `geometry::mesh` builds the lattice; [`elastic`] carries its elasticity and motion
-//! (implicit Euler, Newton on an envelope Cholesky — why not rapier's own mechanisms is said
+//! (implicit Euler, Newton on a sparse Cholesky — why not rapier's own mechanisms is said
 //! there and in docs/PERFORMANCE.md); [`world`] is the rapier world the body lives in: the
 //! floor, the design's obstacles and the electrode plates as fixed rigid bodies with colliders,
 //! and the contacts between them and the particles (f64 planes taken from rapier once per
@@ -21,6 +21,8 @@ pub mod active;
 pub mod contact;
 pub mod elastic;
 pub mod envelope;
+pub mod solver;
+pub mod sparse;
 pub mod volume;
 pub mod world;
 
@@ -83,6 +85,9 @@ impl Scene {
             material.poisson_ratio,
             pinned,
         );
+        if design.simulate.linear_solver != crate::design::LinearSolverChoice::Auto {
+            body.set_linear_solver(design.simulate.linear_solver);
+        }
         if let Some(sc) = &scatter {
             let factors = sc.modulus_factors(body.springs.len());
             for (s, f) in body.springs.iter_mut().zip(factors) {

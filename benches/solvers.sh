@@ -1,0 +1,64 @@
+#!/bin/sh
+# The lattice's two linear solvers on the same scenes (issue [speed] item 1): each design run
+# with the envelope (hand-written skyline Cholesky, reverse Cuthill–McKee) and with faer's
+# sparse Cholesky (approximate minimum degree, supernodal), one after the other on one core;
+# prints wall seconds of each and the largest difference between their final observables
+# (result.json "final", less the solver's own counts), relative to the observable's scale (its largest magnitude, 1 mm at
+# least). Numbers go to docs/PERFORMANCE.md, "Linear solver".
+# A third run with simulate.linear_solver = "auto" (the default) shows which one it picks.
+# Usage: sh benches/solvers.sh [--set KEY=VALUE ...] [DESIGN ...]
+#   (GELCAD=path/to/gelcad to pick a binary; default: the whole lattice set of the card)
+set -eu
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+GELCAD=${GELCAD:-target/release/gelcad}
+[ -x "$GELCAD" ] || cargo build --release --quiet
+sets=""
+while [ $# -gt 0 ] && [ "$1" = "--set" ]; do
+    sets="$sets --set $2"
+    shift 2
+done
+[ $# -gt 0 ] || set -- free-a-minus free-a-plus free-b-minus cross-plate square-plate \
+    wave-plate-b beam-turnover starfish-turnover curl-m2 width-4 width-10
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+echo "| design | settings | envelope s | sparse s | speed-up | auto picks | largest final difference |"
+echo "|---|---|---|---|---|---|---|"
+for name in "$@"; do
+    for solver in envelope sparse auto; do
+        # shellcheck disable=SC2086
+        "$GELCAD" simulate "designs/$name.toml" --out "$out/$name-$solver" \
+            --quiet --set simulate.linear_solver=$solver $sets >/dev/null 2>"$out/$name-$solver.err" || {
+            echo "| $name | $sets | failed with $solver: $(head -c 200 "$out/$name-$solver.err") |"
+            continue 2
+        }
+    done
+    python3 - "$out/$name-envelope/result.json" "$out/$name-sparse/result.json" \
+        "$out/$name-auto/result.json" "$name" "${sets:-defaults}" <<'PY'
+import json, sys
+a, b, auto = (json.load(open(p)) for p in sys.argv[1:4])
+# Same solver, same bytes: auto's series equal one run's exactly.
+picks = "envelope" if auto["series"] == a["series"] else "sparse" if auto["series"] == b["series"] else "both (re-decided as self-contact changes the pattern)"
+
+worst, which = 0.0, "-"
+# The solver's own work, not observables.
+SOLVER_COUNTS = {"factorizations", "newton_iterations", "step_halvings", "contact_resolves",
+                 "field_evaluations"}
+def walk(x, y, path):
+    global worst, which
+    if isinstance(x, dict):
+        for k in x:
+            if k in y and k not in SOLVER_COUNTS:
+                walk(x[k], y[k], f"{path}.{k}" if path else k)
+    elif isinstance(x, list):
+        for i, (u, v) in enumerate(zip(x, y)):
+            walk(u, v, f"{path}[{i}]")
+    elif isinstance(x, (int, float)) and isinstance(y, (int, float)) and not isinstance(x, bool):
+        d = abs(x - y) / max(1.0, abs(x), abs(y))
+        if d > worst:
+            worst, which = d, f"{path} {x:.6g} vs {y:.6g}"
+walk(a["final"], b["final"], "")
+ta, tb = a["wall_seconds"], b["wall_seconds"]
+print(f"| {sys.argv[4]} | {sys.argv[5].strip()} | {ta:.2f} | {tb:.2f} | {ta / tb:.2f}x | {picks} | {worst:.1e} ({which}) |")
+PY
+done
