@@ -15,7 +15,7 @@ cd "$root"
 rhos=${1:-"1.1 1.2 1.3 1.5"}
 sigmas=${2:-"0.34 0.5 0.6"}
 cargo build --release --quiet
-g=target/release/gelcad
+g=${CARGO_TARGET_DIR:-target}/release/gelcad
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 echo "| ρ (E kPa) | σ | width 4/6/8/10: closest ends [mm] (book: fold, fold, no, no) | beam, 40 s switch: min orientation to 70 s (book: no turn) | beam, 70 s switch: orientation at 80 s (book: turned by 75 s) | starfish centre at 40 s (book 6 mm) | free-a-plus tip_z / free-a-minus centre at 70 s [mm] |"

@@ -7,8 +7,11 @@
 # three resolutions; the 1/3 mm run is the finest affordable reference (~30 s a scene).
 # Usage: sh benches/convergence.sh [SCENE:SERIES ...]   (GELCAD=path/to/gelcad to pick a binary)
 set -eu
-GELCAD=${GELCAD:-target/release/gelcad}
-[ -x "$GELCAD" ] || cargo build --release --quiet
+# The binary of this checkout, built first (a stale one would measure old code).
+if [ -z "${GELCAD:-}" ]; then
+    cargo build --release --quiet
+    GELCAD=${CARGO_TARGET_DIR:-target}/release/gelcad
+fi
 OUT=${TMPDIR:-/tmp}/gelcad-convergence
 mkdir -p "$OUT"
 SCENES=${*:-"free-a-minus:center_height free-a-plus:tip_z cross-plate:center_height square-plate:center_height free-d-minus:tip_z"}

@@ -25,7 +25,7 @@ echo "| design | exit | wall s | peak RSS MB | failure |"
 echo "|---|---|---|---|---|"
 for name in "$@"; do
     code=0
-    /usr/bin/time -v target/release/gelcad run --quiet "designs/$name.toml" --out "$out/$name" \
+    /usr/bin/time -v "${CARGO_TARGET_DIR:-target}/release/gelcad" run --quiet "designs/$name.toml" --out "$out/$name" \
         >/dev/null 2>"$out/$name.err" || code=$?
     rss=$(sed -n 's/^[[:space:]]*Maximum resident set size (kbytes): //p' "$out/$name.err")
     wall=$(sed -n 's/^[[:space:]]*Elapsed (wall clock) time (h:mm:ss or m:ss): //p' "$out/$name.err")

@@ -16,7 +16,7 @@ cargo build --release --quiet
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 for name in free-a-minus starfish-turnover; do
-    /usr/bin/time -v target/release/gelcad simulate "designs/$name.toml" --out "$out/$name" \
+    /usr/bin/time -v "${CARGO_TARGET_DIR:-target}/release/gelcad" simulate "designs/$name.toml" --out "$out/$name" \
         >/dev/null 2>"$out/$name.time"
     rss=$(sed -n 's/^[[:space:]]*Maximum resident set size (kbytes): //p' "$out/$name.time")
     wall=$(sed -n 's/^[[:space:]]*Elapsed (wall clock) time (h:mm:ss or m:ss): //p' "$out/$name.time")

@@ -11,8 +11,11 @@
 set -eu
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
-GELCAD=${GELCAD:-target/release/gelcad}
-[ -x "$GELCAD" ] || cargo build --release --quiet
+# The binary of this checkout, built first (a stale one would measure old code).
+if [ -z "${GELCAD:-}" ]; then
+    cargo build --release --quiet
+    GELCAD=${CARGO_TARGET_DIR:-target}/release/gelcad
+fi
 sets=""
 while [ $# -gt 0 ] && [ "$1" = "--set" ]; do
     sets="$sets --set $2"
