@@ -1024,8 +1024,8 @@ impl Body {
     }
 }
 
-/// Unknown index of each free particle in reverse Cuthill–McKee order of `adjacency`
-/// (`usize::MAX` for pinned ones), and the envelope's first column of each unknown's row.
+/// Unknown index of each free particle in `solver`'s order of `adjacency` (`usize::MAX` for
+/// pinned ones), and the envelope's first column of each unknown's row.
 fn layout(
     adjacency: &[Vec<usize>],
     pinned: &[bool],
