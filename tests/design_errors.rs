@@ -1171,3 +1171,19 @@ fn saturation_reference_modulus_and_active_term_are_checked() {
         assert!(msg.contains(want), "{set}: {msg}");
     }
 }
+
+#[test]
+fn unknown_linear_solver_names_the_key_and_the_choices() {
+    let msg = error(&format!(
+        "{FLOOR}\n[simulate]\nlinear_solver = \"sparce\"\n"
+    ));
+    assert_has(
+        &msg,
+        &[
+            "`simulate.linear_solver`",
+            "unknown value `sparce`",
+            "did you mean `sparse`?",
+            "expected one of `auto`, `envelope`, `sparse`",
+        ],
+    );
+}

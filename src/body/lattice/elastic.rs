@@ -271,8 +271,9 @@ pub struct Body {
 impl Body {
     /// A body from its mesh placed in the world by `to_world`, with Young's modulus `e`
     /// (mg/(mm·s²), i.e. Pa × 1e3), density `rho` (mg/mm³) and, if given, Poisson ratio
-    /// `poisson` (a volume term on each cell, `volume`; None: the springs' own 1/4). Forces
-    /// and drag start at zero.
+    /// `poisson` (a volume term on each cell, `volume`; None: the springs' own 1/4), its
+    /// linear systems factored as `solver_choice` says (`simulate.linear_solver`). Forces and
+    /// drag start at zero.
     pub fn new(
         mesh: &Mesh,
         to_world: impl Fn(Point3<f64>) -> Point3<f64>,
@@ -280,6 +281,7 @@ impl Body {
         rho: f64,
         poisson: Option<f64>,
         pinned: Vec<bool>,
+        solver_choice: LinearSolverChoice,
     ) -> Body {
         let n = mesh.nodes.len();
         let x: Vec<Vector3<f64>> = mesh.nodes.iter().map(|p| to_world(*p).coords).collect();
@@ -340,7 +342,7 @@ impl Body {
             a.sort_unstable();
             a.dedup()
         });
-        let structure = Structure::choose(&adjacency, &pinned, LinearSolverChoice::Auto, None)
+        let structure = Structure::choose(&adjacency, &pinned, solver_choice, None)
             .expect("a structure when there is none to keep");
         let mut on_surface = vec![false; n];
         for f in &mesh.faces {
@@ -368,7 +370,7 @@ impl Body {
             self_contact: None,
             volume,
             dof: structure.dof,
-            solver_choice: LinearSolverChoice::Auto,
+            solver_choice,
             solver: structure.solver,
             matrix: structure.matrix,
             first: structure.first,
@@ -1070,25 +1072,11 @@ struct Structure {
 }
 
 impl Structure {
-    /// The structure of `graph` for `solver`.
-    fn new(graph: &[Vec<usize>], pinned: &[bool], solver: LinearSolver) -> Structure {
-        let (dof, first) = layout(graph, pinned, solver);
-        let neighbours = block_neighbours(graph, &dof);
-        let matrix = SpdMatrix::new(solver, &first, &neighbours);
-        Structure {
-            solver,
-            dof,
-            first,
-            neighbours,
-            matrix,
-        }
-    }
-
     /// The structure for `graph` with `choice` (`LinearSolverChoice::Auto`: the solver whose
     /// factor costs less, entries weighed by `LinearSolver::cost_per_entry`, the envelope on a
-    /// tie), or None when `current` already
-    /// serves the graph with a solver `choice` allows (same numbering, and an envelope that
-    /// holds every coupling or the same sparse pattern), so its factor stays valid.
+    /// tie), or None when `current` already serves the graph with a solver `choice` allows
+    /// (same numbering, and an envelope that holds every coupling or the same sparse pattern),
+    /// so its factor stays valid.
     fn choose(
         graph: &[Vec<usize>],
         pinned: &[bool],
@@ -1100,23 +1088,52 @@ impl Structure {
             LinearSolverChoice::Sparse => &[LinearSolver::Sparse],
             LinearSolverChoice::Auto => &[LinearSolver::Envelope, LinearSolver::Sparse],
         };
-        if let Some(body) = current.filter(|b| solvers.contains(&b.solver)) {
-            let (dof, first) = layout(graph, pinned, body.solver);
-            let serves = body.dof == dof
-                && match body.solver {
-                    LinearSolver::Envelope => body.first == first,
-                    LinearSolver::Sparse => body.neighbours == block_neighbours(graph, &dof),
-                };
-            if serves {
+        type Candidate = (f64, LinearSolver, Vec<usize>, Vec<usize>, Vec<Vec<usize>>);
+        let mut best: Option<(Candidate, Option<SpdMatrix>)> = None;
+        for &solver in solvers {
+            let (dof, first) = layout(graph, pinned, solver);
+            let neighbours = block_neighbours(graph, &dof);
+            let serves = |b: &Body| {
+                b.solver == solver
+                    && b.dof == dof
+                    && match solver {
+                        LinearSolver::Envelope => b.first == first,
+                        LinearSolver::Sparse => b.neighbours == neighbours,
+                    }
+            };
+            if current.is_some_and(serves) {
                 return None;
             }
+            // The envelope's size follows from its rows; the sparse factor's needs its
+            // symbolic factorisation, which the matrix keeps if it wins.
+            let (entries, matrix) = match solver {
+                LinearSolver::Envelope => (envelope_entries(&first), None),
+                LinearSolver::Sparse => {
+                    let m = SpdMatrix::new(solver, &first, &neighbours);
+                    (m.stored(), Some(m))
+                }
+            };
+            let cost = entries as f64 * solver.cost_per_entry();
+            if best.as_ref().is_none_or(|(b, _)| cost < b.0) {
+                best = Some(((cost, solver, dof, first, neighbours), matrix));
+            }
         }
-        let cost = |s: &Structure| s.matrix.stored() as f64 * s.solver.cost_per_entry();
-        solvers
-            .iter()
-            .map(|&solver| Structure::new(graph, pinned, solver))
-            .min_by(|a, b| cost(a).total_cmp(&cost(b)))
+        let ((_, solver, dof, first, neighbours), matrix) = best?;
+        let matrix = matrix.unwrap_or_else(|| SpdMatrix::new(solver, &first, &neighbours));
+        Some(Structure {
+            solver,
+            dof,
+            first,
+            neighbours,
+            matrix,
+        })
     }
+}
+
+/// Entries an envelope with rows starting at `first` stores (`Envelope::stored` before it is
+/// allocated).
+fn envelope_entries(first: &[usize]) -> usize {
+    first.iter().enumerate().map(|(i, &f)| i - f + 1).sum()
 }
 
 /// Each unknown block's neighbouring unknown blocks in `graph` (particles numbered by `dof`,

@@ -84,10 +84,8 @@ impl Scene {
             material.density,
             material.poisson_ratio,
             pinned,
+            design.simulate.linear_solver,
         );
-        if design.simulate.linear_solver != crate::design::LinearSolverChoice::Auto {
-            body.set_linear_solver(design.simulate.linear_solver);
-        }
         if let Some(sc) = &scatter {
             let factors = sc.modulus_factors(body.springs.len());
             for (s, f) in body.springs.iter_mut().zip(factors) {
