@@ -192,6 +192,35 @@ fn shipped_designs() -> Vec<(String, String)> {
         .collect()
 }
 
+/// Loads one mutation of a shipped design: Ok(true) accepted, Ok(false) rejected with a
+/// rendered error, Err the failure to report.
+fn load_mutation(designs: &[(String, String)], case: u64) -> Result<bool, String> {
+    // Each case has its own generator, so the cases are the same whichever thread runs them.
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15 ^ case.wrapping_mul(0xd1b5_4a32_d192_ed03));
+    rng.next();
+    let (name, text) = rng.pick(designs).clone();
+    let bytes = mutate(&mut rng, &text);
+    let outcome = std::panic::catch_unwind(|| {
+        gelcad::pipeline::load_bytes(&name, &bytes, &[])
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    });
+    match outcome {
+        Ok(Ok(())) => Ok(true),
+        Ok(Err(msg)) if !msg.starts_with("error: ") => {
+            Err(format!("case {case}: unrendered error {msg}"))
+        }
+        Ok(Err(msg)) if msg.contains("NaN") && !msg.contains("nan") => {
+            Err(format!("case {case}: {msg}"))
+        }
+        Ok(Err(_)) => Ok(false),
+        Err(_) => Err(format!(
+            "case {case}: panic on a mutation of {name}:\n{}",
+            String::from_utf8_lossy(&bytes)
+        )),
+    }
+}
+
 #[test]
 fn ten_thousand_mutations_never_panic() {
     let designs = shipped_designs();
@@ -199,33 +228,35 @@ fn ten_thousand_mutations_never_panic() {
         designs.len() >= 20,
         "expected the book's designs in designs/"
     );
-    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    // Loading runs the pre-flight (meshing): the cases are shared out over the cores.
+    const CASES: u64 = 10_000;
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()) as u64;
+    let outcomes: Vec<Result<bool, String>> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|t| {
+                let designs = &designs;
+                scope.spawn(move || {
+                    (t..CASES)
+                        .step_by(threads as usize)
+                        .map(|case| load_mutation(designs, case))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|w| {
+                w.join()
+                    .expect("a fuzz worker panicked outside catch_unwind")
+            })
+            .collect()
+    });
     let (mut accepted, mut rejected) = (0, 0);
-    for case in 0..10_000 {
-        let (name, text) = rng.pick(&designs).clone();
-        let bytes = mutate(&mut rng, &text);
-        let outcome = std::panic::catch_unwind(|| {
-            gelcad::pipeline::load_bytes(&name, &bytes, &[])
-                .map(|_| ())
-                .map_err(|e| e.to_string())
-        });
+    for outcome in outcomes {
         match outcome {
-            Ok(Ok(())) => accepted += 1,
-            Ok(Err(msg)) => {
-                assert!(
-                    msg.starts_with("error: "),
-                    "case {case}: unrendered error {msg}"
-                );
-                assert!(
-                    !msg.contains("NaN") || msg.contains("nan"),
-                    "case {case}: {msg}"
-                );
-                rejected += 1;
-            }
-            Err(_) => panic!(
-                "case {case}: panic on a mutation of {name}:\n{}",
-                String::from_utf8_lossy(&bytes)
-            ),
+            Ok(true) => accepted += 1,
+            Ok(false) => rejected += 1,
+            Err(failure) => panic!("{failure}"),
         }
     }
     // The mutations must exercise both paths, or the test proves nothing.

@@ -27,16 +27,21 @@
 //! volume): with β = 0.1 for edges and 0.4 for face diagonals a cubic lattice is isotropic with
 //! Young's modulus E (its Poisson ratio is 1/4, the Cauchy value: central springs cannot
 //! represent the gel's 1/2). A lattice with few layers lumps its in-plane stiffness on the
-//! layers, which overstates bending stiffness (two layers at ±h/2 give 3× b h³/12); the in-plane
-//! springs of each cell are scaled so that the lumped second moment of the cell's column equals
-//! the continuum's (`bending_scale`). The self-weight cantilever of docs/physics.md §3.4 checks the result
-//! (`tests/lattice_validation.rs`, docs/VALIDATION.md).
+//! layers, which overstates bending stiffness (two layers at ±h/2 give 3× b h³/12) and, more
+//! quietly, its plate Poisson ratio: two layers have no node inside the thickness to take up the
+//! through-thickness strain of plate bending, so their D₁₂/D₁₁ is that of the layer faces alone,
+//! 1/2 instead of 1/4, and a plate under an isotropic surface strain bends (1 + ν) further
+//! (docs/physics.md §3.2). The in-plane springs of each cell — edges along each axis and the layer
+//! faces' diagonals, three scales — are set so that the plate bending stiffness of the cell's
+//! column (D₁₁, D₂₂, D₁₂, through-thickness strain relaxed) is the continuum lattice's
+//! (`plate_scales`). The self-weight cantilever of docs/physics.md §3.4 and the free strips'
+//! convergence check the result (`tests/lattice_validation.rs`, docs/VALIDATION.md).
 
 use nalgebra::{Matrix3, Point3, Vector3};
 
 use super::contact::SelfContact;
 use super::solver::{LinearSolver, SpdMatrix};
-use super::volume::{RestLength, VolumeTerm, spring_scale};
+use super::volume::{LATTICE_POISSON, RestLength, VolumeTerm, spring_scale};
 use super::world::{ContactPlane, World};
 use crate::design::LinearSolverChoice;
 use crate::geometry::mesh::{Mesh, SpringKind, cell_springs};
@@ -45,8 +50,6 @@ use crate::geometry::mesh::{Mesh, SpringKind, cell_springs};
 pub const BETA_EDGE: f64 = 0.1;
 /// Face diagonals' share.
 pub const BETA_DIAGONAL: f64 = 0.4;
-/// The cubic lattice's C₁₁ in units of E (12 β_edge).
-const C11_CUBE: f64 = 12.0 * BETA_EDGE;
 
 /// A spring of the body.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -293,19 +296,25 @@ impl Body {
             .collect();
         let mut k = vec![0.0; mesh.springs.len()];
         let layers = mesh.layers;
+        // The springs keep their own ν = 1/4 in bending; the gel's enters through the volume
+        // term (three layers or more, `volume`).
         let shear = poisson.map_or(1.0, spring_scale);
-        for (c, (cell, &vol)) in mesh.cells.iter().zip(&mesh.cell_volumes).enumerate() {
-            let _ = c;
-            let scale = bending_scale(&mesh.nodes, cell, layers);
+        for (cell, &vol) in mesh.cells.iter().zip(&mesh.cell_volumes) {
+            let scales = plate_scales(&mesh.nodes, cell, layers, LATTICE_POISSON);
+            let first_axis = mesh.nodes[cell[1]] - mesh.nodes[cell[0]];
+            let second_axis = mesh.nodes[cell[3]] - mesh.nodes[cell[0]];
             for (a, b, kind) in cell_springs(cell) {
                 let s = &mesh.springs[index[&(a, b)]];
-                let beta = match kind {
-                    SpringKind::EdgeInPlane | SpringKind::EdgeThrough => BETA_EDGE,
-                    _ => BETA_DIAGONAL,
+                let (beta, f) = match kind {
+                    SpringKind::EdgeInPlane => {
+                        let d = mesh.nodes[b] - mesh.nodes[a];
+                        let along_first = d.dot(&first_axis).abs() >= d.dot(&second_axis).abs();
+                        (BETA_EDGE, scales.edge[usize::from(!along_first)])
+                    }
+                    SpringKind::DiagonalInPlane => (BETA_DIAGONAL, scales.diagonal),
+                    SpringKind::EdgeThrough => (BETA_EDGE, 1.0),
+                    SpringKind::DiagonalThrough => (BETA_DIAGONAL, 1.0),
                 };
-                let in_plane =
-                    matches!(kind, SpringKind::EdgeInPlane | SpringKind::DiagonalInPlane);
-                let f = if in_plane { scale } else { 1.0 };
                 k[index[&(a, b)]] += shear * f * beta * e * vol / (s.rest * s.rest);
             }
         }
@@ -1200,61 +1209,208 @@ fn friction_slope(r: f64, eps: f64) -> f64 {
     }
 }
 
-/// Factor on a cell's in-plane springs that makes the lumped bending stiffness of its column
-/// equal the continuum's (module comment). With `n = layers − 1` cells through the thickness,
-/// in-plane springs sit on the layers (trapezoidal rule for ∫z²: × (1 + 2/n²)) and the diagonals
-/// of side faces act at each cell's mid-height (midpoint rule: × (1 − 1/n²)); their C₁₁ shares
-/// come from the cell's actual aspect ratio.
-pub fn bending_scale(nodes: &[Point3<f64>], cell: &[usize; 8], layers: usize) -> f64 {
-    let (in_plane, through) = c11_shares(nodes, cell);
-    let n = (layers - 1) as f64;
-    let target = C11_CUBE;
-    let lumped_in = in_plane * (1.0 + 2.0 / (n * n));
-    let lumped_through = through * (1.0 - 1.0 / (n * n));
-    ((target - lumped_through) / lumped_in).max(0.05)
+/// Scales on a cell's in-plane springs (module comment): `edge[0]` on its edges along its first
+/// axis (corner 0 → 1), `edge[1]` along its second (0 → 3), `diagonal` on the diagonals of its
+/// layer faces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlateScales {
+    pub edge: [f64; 2],
+    pub diagonal: f64,
 }
 
-/// C₁₁ (along the cell's first edge, units of E) carried by in-plane springs and by the
-/// diagonals of side faces, for the cell's shape.
-pub fn c11_shares(nodes: &[Point3<f64>], cell: &[usize; 8]) -> (f64, f64) {
+/// Smallest scale given to a spring family: flat cells (more layers than cubic cells need) can
+/// ask for less than nothing from the in-plane edges.
+const MIN_SCALE: f64 = 0.05;
+
+/// The plate bending stiffness per unit area, in units of E, of a column of `n` cells shaped like
+/// one of sides `ex`, `ey`, `ez`, with the given scales on its in-plane springs: `[D11, D22, D12]`.
+///
+/// Homogeneous bending (κx, κy) strains a spring at height z by −z (cₓ² κx + c_y² κy) (cₓ the
+/// cosine of its angle to x); in-plane springs sit on the layers, side-face diagonals at each
+/// cell's mid-height. Each cell's through-thickness strain is free and minimises the energy — the
+/// plate's σ_zz = 0, which the cell's through edges and side diagonals allow only as far as they
+/// have nodes inside the thickness (none with two layers).
+fn column_bending(ex: f64, ey: f64, ez: f64, n: usize, scales: PlateScales) -> [f64; 3] {
+    let h = n as f64 * ez;
+    let c2 = ex * ex / (ex * ex + ey * ey);
+    let cxz = ex * ex / (ex * ex + ez * ez);
+    let cyz = ey * ey / (ey * ey + ez * ez);
+    let mut d = [0.0; 3];
+    for j in 0..n {
+        let z0 = -0.5 * h + j as f64 * ez;
+        let z1 = z0 + ez;
+        let zm = 0.5 * (z0 + z1);
+        // Two springs of each in-plane family on each of the cell's two layers.
+        let layer = 2.0 * ez * (z0 * z0 + z1 * z1);
+        let mut k = Matrix3::zeros(); // energy ½ vᵀ k v in v = (κx, κy, ε_zz)
+        k[(0, 0)] += layer * BETA_EDGE * scales.edge[0];
+        k[(1, 1)] += layer * BETA_EDGE * scales.edge[1];
+        let diagonal = Vector3::new(c2, 1.0 - c2, 0.0);
+        k += layer * BETA_DIAGONAL * scales.diagonal * diagonal * diagonal.transpose();
+        k[(2, 2)] += 4.0 * ez * BETA_EDGE;
+        let xz = Vector3::new(-zm * cxz, 0.0, 1.0 - cxz);
+        let yz = Vector3::new(0.0, -zm * cyz, 1.0 - cyz);
+        k += 4.0 * ez * BETA_DIAGONAL * (xz * xz.transpose() + yz * yz.transpose());
+        let relax = |a: usize, b: usize| k[(a, b)] - k[(a, 2)] * k[(2, b)] / k[(2, 2)];
+        d[0] += relax(0, 0);
+        d[1] += relax(1, 1);
+        d[2] += relax(0, 1);
+    }
+    d
+}
+
+/// The scales that give the column of `cell` (`layers − 1` cells like it through the
+/// thickness) the plate bending stiffness of a continuum of Poisson ratio `nu`: D₁₁ = D₂₂ =
+/// E h³ / (12 (1 − ν²)) and D₁₂ = ν D₁₁ (the body passes the springs' own 1/4; two layers
+/// reach up to the faces' own 1/2). Each D is linear in the scales, so they follow in
+/// closed form: the diagonals from D₁₂ (the edges carry none), then each axis's edges from its
+/// D. Where an axis's edges would fall below [`MIN_SCALE`] (cells flatter than about 2 : 1), they
+/// stay there and the diagonals make up the bending stiffness instead of the Poisson ratio, as
+/// far as they can: beyond about 3 : 1 the side diagonals alone are stiffer than the plate.
+pub fn plate_scales(
+    nodes: &[Point3<f64>],
+    cell: &[usize; 8],
+    layers: usize,
+    nu: f64,
+) -> PlateScales {
     let ex = (nodes[cell[1]] - nodes[cell[0]]).norm();
     let ey = (nodes[cell[3]] - nodes[cell[0]]).norm();
     let ez = (nodes[cell[4]] - nodes[cell[0]]).norm();
-    let cos4 = |a: f64, b: f64| {
-        let c2 = a * a / (a * a + b * b);
-        c2 * c2
+    let n = layers - 1;
+    let h = n as f64 * ez;
+    let d11 = h.powi(3) / (12.0 * (1.0 - nu * nu));
+    let target = [d11, d11, nu * d11];
+    let at = |edge: [f64; 2], diagonal: f64| {
+        column_bending(ex, ey, ez, n, PlateScales { edge, diagonal })
     };
-    // 4 edges along x; 4 in-plane diagonals; 4 side diagonals in the x–z faces.
-    let in_plane = 4.0 * BETA_EDGE + 4.0 * BETA_DIAGONAL * cos4(ex, ey);
-    let through = 4.0 * BETA_DIAGONAL * cos4(ex, ez);
-    (in_plane, through)
+    let base = at([0.0, 0.0], 0.0);
+    let per_edge = [
+        at([1.0, 0.0], 0.0)[0] - base[0],
+        at([0.0, 1.0], 0.0)[1] - base[1],
+    ];
+    let unit = at([0.0, 0.0], 1.0);
+    let per_diagonal = [unit[0] - base[0], unit[1] - base[1], unit[2] - base[2]];
+    let diagonal = ((target[2] - base[2]) / per_diagonal[2]).max(MIN_SCALE);
+    let edge = [0, 1].map(|i| (target[i] - base[i] - diagonal * per_diagonal[i]) / per_edge[i]);
+    if edge.iter().all(|&f| f >= MIN_SCALE) {
+        return PlateScales { edge, diagonal };
+    }
+    let edge = edge.map(|f| f.max(MIN_SCALE));
+    let needed = [0, 1].map(|i| (target[i] - base[i] - edge[i] * per_edge[i]) / per_diagonal[i]);
+    PlateScales {
+        edge,
+        diagonal: (0.5 * (needed[0] + needed[1])).max(MIN_SCALE),
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    #[test]
-    fn cubic_lattice_shares_add_up_to_c11() {
-        let nodes: Vec<Point3<f64>> = [
+    fn cell_of(ex: f64, ey: f64, ez: f64) -> Vec<Point3<f64>> {
+        [
             [0., 0., 0.],
-            [1., 0., 0.],
-            [1., 1., 0.],
-            [0., 1., 0.],
-            [0., 0., 1.],
-            [1., 0., 1.],
-            [1., 1., 1.],
-            [0., 1., 1.],
+            [ex, 0., 0.],
+            [ex, ey, 0.],
+            [0., ey, 0.],
+            [0., 0., ez],
+            [ex, 0., ez],
+            [ex, ey, ez],
+            [0., ey, ez],
         ]
         .iter()
         .map(|p| Point3::from(*p))
-        .collect();
-        let cell = [0, 1, 2, 3, 4, 5, 6, 7];
-        let (a, b) = c11_shares(&nodes, &cell);
-        assert!((a + b - C11_CUBE).abs() < 1e-12);
-        // Two layers: the layer springs carry 3× the second moment, the side diagonals none.
-        assert!((bending_scale(&nodes, &cell, 2) - C11_CUBE / (3.0 * a)).abs() < 1e-12);
-        // Many layers: no correction.
-        assert!((bending_scale(&nodes, &cell, 200) - 1.0).abs() < 1e-3);
+        .collect()
+    }
+
+    const CELL: [usize; 8] = [0, 1, 2, 3, 4, 5, 6, 7];
+
+    /// Plate theory (Timoshenko, *Theory of Plates and Shells*, §1–2): D₁₁ = E h³ / (12 (1 − ν²)),
+    /// D₁₂ = ν D₁₁, here with the springs' ν = 1/4.
+    fn plate_theory(h: f64) -> [f64; 3] {
+        plate_theory_nu(h, 0.25)
+    }
+
+    fn plate_theory_nu(h: f64, nu: f64) -> [f64; 3] {
+        let d = h.powi(3) / (12.0 * (1.0 - nu * nu));
+        [d, d, nu * d]
+    }
+
+    #[test]
+    fn unscaled_cubic_columns_tend_to_plate_theory_and_two_layers_have_poisson_one_half() {
+        let one = PlateScales {
+            edge: [1.0, 1.0],
+            diagonal: 1.0,
+        };
+        // Two layers: the faces' springs alone, 3× the second moment and D₁₂/D₁₁ = 1/2.
+        let d = column_bending(1.0, 1.0, 1.0, 1, one);
+        assert!((d[0] / plate_theory(1.0)[0] - 2.25).abs() < 1e-12);
+        assert!((d[2] / d[0] - 0.5).abs() < 1e-12);
+        // 128 cells through: the continuum lattice, within 0.1 %.
+        let n = 128;
+        let d = column_bending(1.0 / n as f64, 1.0 / n as f64, 1.0 / n as f64, n, one);
+        let t = plate_theory(1.0);
+        for i in 0..3 {
+            assert!(
+                (d[i] / t[i] - 1.0).abs() < 1e-3,
+                "{i}: {} vs {}",
+                d[i],
+                t[i]
+            );
+        }
+    }
+
+    #[test]
+    fn plate_scales_give_the_plate_its_bending_stiffness_and_poisson_ratio() {
+        // Cubic two-layer cells: edges 2/3, diagonals 2/9.
+        let s = plate_scales(&cell_of(1.0, 1.0, 1.0), &CELL, 2, LATTICE_POISSON);
+        assert!((s.edge[0] - 2.0 / 3.0).abs() < 1e-12 && (s.edge[1] - 2.0 / 3.0).abs() < 1e-12);
+        assert!((s.diagonal - 2.0 / 9.0).abs() < 1e-12);
+        // Oblong cells, three layers: all three stiffnesses exact.
+        for (ex, ey, ez, layers) in [(0.6, 0.5, 0.5, 3), (0.5, 0.5, 0.5, 3), (0.3, 0.3, 0.25, 5)] {
+            let s = plate_scales(&cell_of(ex, ey, ez), &CELL, layers, LATTICE_POISSON);
+            let n = layers - 1;
+            let d = column_bending(ex, ey, ez, n, s);
+            let t = plate_theory(n as f64 * ez);
+            for i in 0..3 {
+                assert!(
+                    (d[i] / t[i] - 1.0).abs() < 1e-9,
+                    "{ex} {ey} {ez} {layers} {i}"
+                );
+            }
+        }
+        // Other ratios at two layers, up to the faces' own 1/2.
+        for nu in [0.3, 0.45, 0.49] {
+            let s = plate_scales(&cell_of(1.0, 1.0, 1.0), &CELL, 2, nu);
+            let d = column_bending(1.0, 1.0, 1.0, 1, s);
+            let t = plate_theory_nu(1.0, nu);
+            for i in 0..3 {
+                assert!((d[i] / t[i] - 1.0).abs() < 1e-9, "ν {nu}, {i}");
+            }
+        }
+        // Many cubic layers: hardly scaled.
+        let s = plate_scales(&cell_of(0.025, 0.025, 0.025), &CELL, 41, LATTICE_POISSON);
+        assert!(
+            s.edge
+                .iter()
+                .chain([&s.diagonal])
+                .all(|f| (f - 1.0).abs() < 0.02),
+            "{s:?}"
+        );
+    }
+
+    #[test]
+    fn flat_cells_keep_the_floor_and_their_bending_stiffness() {
+        // 1.1 × 1.1 × 0.5 mm cells, three layers: the edges would need less than nothing, the
+        // diagonals make up D₁₁.
+        let s = plate_scales(&cell_of(1.1, 1.1, 0.5), &CELL, 3, LATTICE_POISSON);
+        assert_eq!(s.edge, [MIN_SCALE, MIN_SCALE]);
+        let d = column_bending(1.1, 1.1, 0.5, 2, s);
+        assert!((d[0] / plate_theory(1.0)[0] - 1.0).abs() < 1e-9);
+        // Four cells through a 1 mm plate of 1 mm cells: the side diagonals alone are stiffer
+        // than the plate, and every family stays at the floor.
+        let s = plate_scales(&cell_of(1.0, 1.0, 0.25), &CELL, 5, LATTICE_POISSON);
+        assert_eq!((s.edge, s.diagonal), ([MIN_SCALE, MIN_SCALE], MIN_SCALE));
+        assert!(column_bending(1.0, 1.0, 0.25, 4, s)[0] > plate_theory(1.0)[0]);
     }
 }
