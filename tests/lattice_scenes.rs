@@ -198,6 +198,21 @@ fn one_millimetre_free_strips_are_within_five_percent_of_half_a_millimetre() {
     }
 }
 
+#[test]
+fn runs_under_one_array_share_one_field_and_give_the_same_result() {
+    // Issue [speed] item 3: a study's runs under the same electrodes factorise the field once
+    // (`field::FieldCache`). free-a-minus and free-a-plus differ only in the voltage pattern,
+    // which the field's unit solutions superpose; the shared run must be the unshared one.
+    let fields = gelcad::field::FieldCache::new();
+    let minus = lattice(&shipped("free-a-minus"));
+    let shared = gelcad::sim::simulate_shared(&minus, &fields, &Silent).unwrap();
+    gelcad::sim::simulate_shared(&lattice(&shipped("free-a-plus")), &fields, &Silent).unwrap();
+    assert_eq!(fields.builds(), 1);
+    let alone = simulate(&minus, None, &Silent).unwrap();
+    assert_eq!(shared.series, alone.series);
+    assert_eq!(shared.final_values, alone.final_values);
+}
+
 /// Largest distance from a point of `a`, mirrored by `mirror`, to the nearest point of `b`, mm.
 fn mismatch(a: &[[f64; 3]], b: &[[f64; 3]], mirror: impl Fn([f64; 3]) -> [f64; 3]) -> f64 {
     a.iter()

@@ -1,5 +1,10 @@
 //! From a design file to the field solver: the `[electrodes]` section becomes a [`Layout`], a
 //! program step a voltage pattern, `[field]` the solver choice, discretisation and image planes.
+//! [`FieldCache`] shares one factorisation among the runs of a study.
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use nalgebra::{Point3, Vector3};
 
@@ -157,6 +162,50 @@ pub fn planes_from_design(design: &Design) -> ImagePlanes {
         floor: design.field.insulating_floor.then_some(0.0),
         surface: design.field.surface_height,
         ..ImagePlanes::default()
+    }
+}
+
+/// Factorised fields shared by the runs of one study (seeds, calibration, joint fit,
+/// scorecard): runs whose electrodes, `[field]` settings and conductivity agree — whatever their
+/// gel, material or program — use one factorisation and its unit solutions. Thread-safe: runs
+/// asking for the same field at once wait for one build. Dropped with the study, so a field
+/// lives as long as the study that made it.
+#[derive(Debug, Default)]
+pub struct FieldCache {
+    fields: Mutex<HashMap<String, Arc<OnceLock<FieldBuild>>>>,
+    builds: AtomicUsize,
+}
+
+type FieldBuild = Result<Arc<DesignField>, FieldError>;
+
+impl FieldCache {
+    pub fn new() -> FieldCache {
+        FieldCache::default()
+    }
+
+    /// `design`'s field, built on the first request for its layout.
+    pub fn get(&self, design: &Design) -> FieldBuild {
+        // Everything `DesignField::from_design` reads.
+        let key = serde_json::to_string(&(
+            &design.electrodes,
+            &design.field,
+            design.solution.conductivity,
+        ))
+        .expect("a design's sections serialise");
+        let slot = {
+            let mut fields = self.fields.lock().unwrap_or_else(|e| e.into_inner());
+            fields.entry(key).or_default().clone()
+        };
+        slot.get_or_init(|| {
+            self.builds.fetch_add(1, Ordering::Relaxed);
+            DesignField::from_design(design).map(Arc::new)
+        })
+        .clone()
+    }
+
+    /// How many fields were built (not taken from the cache).
+    pub fn builds(&self) -> usize {
+        self.builds.load(Ordering::Relaxed)
     }
 }
 

@@ -31,7 +31,7 @@ pub mod uniform;
 pub use csm::{ChargeSystem, Kernel, PatternField};
 pub use csm2d::{Csm2d, LineKernel};
 pub use csm3d::{Csm3d, PatchKernel};
-pub use design::{DesignField, layout_from_design, pattern_from_step};
+pub use design::{DesignField, FieldCache, layout_from_design, pattern_from_step};
 pub use error::FieldError;
 pub use images::ImagePlanes;
 pub use layout::{Discretisation, Electrode, Layout, Plate, PlateBasis, Potential};

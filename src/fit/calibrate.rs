@@ -14,6 +14,7 @@ use serde::Serialize;
 
 use crate::design::validate::MAX_DURATION;
 use crate::design::{DesignError, LoadedDesign, Override};
+use crate::field::FieldCache;
 use crate::sim::{self, Progress, SeriesError, SimError, SimResult};
 
 /// An observable's value at a time, `center_height@40=6` on the command line.
@@ -172,8 +173,10 @@ pub fn calibrate(
     let base = load(&[])?;
     let start = current_value(&base, parameter)?;
     let mut trials: Vec<Trial> = Vec::new();
+    // Every trial under the same electrodes uses one field (σ as the parameter makes one each).
+    let fields = FieldCache::new();
     let mut observe = |p: f64| -> Result<f64, CalibrationError> {
-        let r = run(load, parameter, p, target, progress)?;
+        let r = run(load, parameter, p, target, &fields, progress)?;
         let obs = value_at(&r, target)?;
         trials.push(Trial {
             parameter: p,
@@ -468,6 +471,7 @@ fn run(
     parameter: &str,
     p: f64,
     target: &Target,
+    fields: &FieldCache,
     progress: &dyn Progress,
 ) -> Result<SimResult, CalibrationError> {
     let set = |s: String| Override::parse(&s).map_err(CalibrationError::Input);
@@ -476,7 +480,7 @@ fn run(
         set(format!("simulate.duration={:e}", target.time))?,
     ];
     let loaded = load(&overrides)?;
-    sim::simulate(&loaded, None, progress).map_err(|source| CalibrationError::Trial {
+    sim::simulate_shared(&loaded, fields, progress).map_err(|source| CalibrationError::Trial {
         parameter: parameter.to_string(),
         value: p,
         source,

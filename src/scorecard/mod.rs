@@ -19,6 +19,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::design::{LoadedDesign, Override, shipped};
+use crate::field::FieldCache;
 use crate::sim::{self, Silent, SimResult};
 
 pub use book::{
@@ -179,11 +180,13 @@ pub fn run(
     }
     let done = AtomicUsize::new(0);
     let total = scenes.len();
+    // Scenes under the same electrodes (the free strips, the seeded casts) share one field.
+    let fields = FieldCache::new();
     let results: Vec<Result<SimResult, String>> = scenes
         .par_iter()
         .map(|s| {
             let r = s.load(extra).and_then(|loaded| {
-                sim::simulate(&loaded, None, &Silent).map_err(|e| e.to_string())
+                sim::simulate_shared(&loaded, &fields, &Silent).map_err(|e| e.to_string())
             });
             let wall = r.as_ref().map(|r| r.wall_seconds).unwrap_or(f64::NAN);
             progress(

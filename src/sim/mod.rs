@@ -12,7 +12,7 @@ pub use crate::body::Snapshot;
 use crate::body::{self, BodyError, Excitation, Model};
 use crate::control::{Drive, ProgramError, ProgramRunner};
 use crate::design::{Design, Electrodes, Fixture, LoadedDesign, ModelChoice, Placement};
-use crate::field::{DesignField, FieldError, FieldSolver};
+use crate::field::{DesignField, FieldCache, FieldError, FieldSolver};
 use crate::geometry::mesh::SurfaceFace;
 
 mod preflight;
@@ -286,6 +286,21 @@ pub fn simulate(
     )?;
     result.wall_seconds = started.elapsed().as_secs_f64();
     Ok(result)
+}
+
+/// [`simulate`] with the field taken from (or built into) a study's `fields`, so runs sharing
+/// an electrode layout factorise it once. The result is the same as unshared; its
+/// `wall_seconds` leaves out a field another run built.
+pub fn simulate_shared(
+    loaded: &LoadedDesign,
+    fields: &FieldCache,
+    progress: &dyn Progress,
+) -> Result<SimResult, SimError> {
+    let field = match loaded.design.electrodes {
+        Electrodes::Uniform(_) => None,
+        _ => Some(fields.get(&loaded.design)?),
+    };
+    simulate(loaded, field.as_deref(), progress)
 }
 
 /// The loop: steps `model` through `runner`'s program at `dt` (shortened to land on step

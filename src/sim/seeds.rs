@@ -8,8 +8,9 @@ use std::collections::BTreeMap;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::{Silent, SimError, SimResult, simulate};
+use super::{Silent, SimError, SimResult, simulate_shared};
 use crate::design::LoadedDesign;
+use crate::field::FieldCache;
 
 /// One observable over the seeds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -44,12 +45,14 @@ pub fn study(
     let scatter = loaded.design.simulate.scatter.unwrap_or_default();
     let seeds: Vec<u64> = (0..count).map(|k| scatter.seed.wrapping_add(k)).collect();
     let skip = usize::from(first.is_some()).min(seeds.len());
+    // Scatter changes the gel, never the electrodes: one field for every seed.
+    let fields = FieldCache::new();
     let rest: Vec<SimResult> = seeds[skip..]
         .par_iter()
         .map(|&seed| {
             let mut one = loaded.clone();
             one.design.simulate.scatter = Some(crate::design::Scatter { seed, ..scatter });
-            simulate(&one, None, &Silent)
+            simulate_shared(&one, &fields, &Silent)
         })
         .collect::<Result<_, _>>()?;
     let finals: Vec<BTreeMap<String, f64>> = first

@@ -25,6 +25,7 @@ use serde::Serialize;
 use super::calibrate::{CalibrationError, Target, current_value};
 use super::least_squares::{self, Failure, Options, Outcome, Point};
 use crate::design::{DesignError, LoadedDesign, Override};
+use crate::field::FieldCache;
 use crate::num::num;
 use crate::sim::{self, Silent, SimError, SimResult};
 
@@ -225,6 +226,9 @@ struct Setup<'a> {
     durations: Vec<Option<f64>>,
     scales: Vec<f64>,
     notes: Vec<String>,
+    /// The scenes' fields, shared by every trial (a parameter that moves the electrodes or σ
+    /// gets a field of its own).
+    fields: FieldCache,
 }
 
 impl<'a> Setup<'a> {
@@ -281,6 +285,7 @@ impl<'a> Setup<'a> {
             durations,
             scales,
             notes,
+            fields: FieldCache::new(),
         })
     }
 
@@ -307,7 +312,7 @@ impl<'a> Setup<'a> {
             .map(|text| Override::parse(&text).map_err(RunFailure::Override))
             .collect::<Result<Vec<_>, _>>()?;
         let loaded = (self.scenes[s].load)(&set).map_err(RunFailure::Design)?;
-        let r = sim::simulate(&loaded, None, &Silent).map_err(RunFailure::Sim)?;
+        let r = sim::simulate_shared(&loaded, &self.fields, &Silent).map_err(RunFailure::Sim)?;
         self.members[s]
             .iter()
             .map(|&i| match (self.observations[i].measure)(&r) {
