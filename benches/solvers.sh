@@ -46,7 +46,7 @@ picks = "envelope" if auto["series"] == a["series"] else "sparse" if auto["serie
 worst, which = 0.0, "-"
 # The solver's own work, not observables.
 SOLVER_COUNTS = {"factorizations", "newton_iterations", "step_halvings", "contact_resolves",
-                 "field_evaluations"}
+                 "field_evaluations", "krylov_iterations"}
 def walk(x, y, path):
     global worst, which
     if isinstance(x, dict):

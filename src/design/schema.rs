@@ -844,7 +844,17 @@ pub struct Simulate {
     /// Lattice model: the Newton solver's factorisation, "auto" (the cheaper for the body's
     /// pattern, by entries stored), "envelope" or "sparse".
     pub linear_solver: LinearSolverChoice,
+    /// Lattice model: most conjugate-gradient products per Newton iteration between
+    /// factorisations, the kept factor preconditioning them; 0: the kept factor's own
+    /// direction (modified Newton).
+    pub krylov_iterations: u32,
 }
+
+/// `simulate.krylov_iterations` when absent. Against 0 (the kept factor's direction alone,
+/// refactored when it contracts slowly): starfish-turnover 2,839 → 635 factorisations,
+/// width-10 4,858 → 929 (docs/PERFORMANCE.md "Linear solver"). 8 saves more factorisations
+/// (starfish 396) than its extra products (13k → 23k) are worth.
+pub const KRYLOV_ITERATIONS: u32 = 4;
 
 /// Seeded imperfections (`simulate.scatter`): relative standard deviations of the thickness
 /// (per lattice column) and of the stiffness (per spring), drawn from a normal law cut at
@@ -874,6 +884,7 @@ impl Default for Simulate {
             snapshot_interval: 10.0,
             scatter: None,
             linear_solver: LinearSolverChoice::Auto,
+            krylov_iterations: KRYLOV_ITERATIONS,
         }
     }
 }

@@ -908,6 +908,13 @@ fn check_simulate(c: &mut Checker, design: &Design) {
             );
         }
     }
+    c.at_most(
+        &["simulate.krylov_iterations"],
+        s.krylov_iterations as f64,
+        64.0,
+        "",
+        "conjugate-gradient products per Newton iteration; past a few dozen a fresh factorisation is cheaper",
+    );
     if let Some(layers) = s.layers.filter(|&l| l < 2) {
         c.fail(
             p(&["simulate.layers"]),

@@ -13,10 +13,12 @@
 //!        + the self-contact barrier (`contact`) + the cells' volume term (`volume`, an option)
 //! ```
 //!
-//! by Newton's method with a line search; the Hessian (springs' geometric term clamped so it
-//! stays positive definite) is factored by Cholesky, in envelope storage after a reverse
-//! Cuthill–McKee ordering (`envelope`) or by faer's supernodal code after minimum degree
-//! (`sparse`), whichever costs less by the entries it stores (`solver`). Rest lengths change with adsorption
+//! by Newton's method with a line search; the Hessian (springs' geometric term clamped where
+//! compression makes it indefinite) is factored by Cholesky now and then, and between
+//! factorisations the kept factor preconditions conjugate gradients on the current Hessian
+//! (`krylov_direction`). The factor is the envelope's, after a reverse Cuthill–McKee
+//! ordering (`envelope`), or faer's supernodal one after minimum degree (`sparse`), whichever
+//! costs less by the entries it stores (`solver`). Rest lengths change with adsorption
 //! (`active`) without touching the structure.
 //!
 //! The contact and friction potentials are those of the floor, obstacles and plates of the
@@ -95,6 +97,10 @@ struct LaggedContact {
 /// two halvings cost less than 400 alone (starfish-turnover 1 232 against 1 501
 /// factorisations; 100 left a step unconverged after two halvings; docs/PERFORMANCE.md).
 pub const MAX_ITERATIONS: usize = 200;
+
+/// Relative residual at which the conjugate gradients stop: an inexact Newton direction whose
+/// error is far below the step's own contraction.
+const KRYLOV_TOLERANCE: f64 = 1e-2;
 
 /// Most times a step that missed Newton's tolerance is halved (`Body::step`): it ends as at most
 /// 2^`MAX_HALVINGS` parts.
@@ -181,6 +187,8 @@ pub struct StepStats {
     pub newton_iterations: usize,
     /// Hessian factorisations (the dominant cost; 0 when an earlier factor served).
     pub factorizations: usize,
+    /// Conjugate-gradient iterations spent with a kept factor (`Body::krylov_iterations`).
+    pub krylov_iterations: usize,
     /// Whether Newton met its tolerance within its iteration limit.
     pub converged: bool,
     /// Times the step was solved again because rapier's contacts at its end were not those
@@ -202,6 +210,7 @@ impl StepStats {
     fn absorb(&mut self, part: &StepStats) {
         self.newton_iterations += part.newton_iterations;
         self.factorizations += part.factorizations;
+        self.krylov_iterations += part.krylov_iterations;
         self.contact_rounds += part.contact_rounds;
         self.halvings += part.halvings;
     }
@@ -253,6 +262,14 @@ pub struct Body {
     /// A reused factor is replaced when an iteration's step is longer than this fraction of
     /// the previous one (slow contraction).
     pub refactor_ratio: f64,
+    /// Most conjugate-gradient iterations an iteration with a kept factor spends on the current
+    /// Hessian, the factor as preconditioner (`krylov_direction`); 0: the kept factor's own
+    /// direction (plain modified Newton).
+    pub krylov_iterations: usize,
+    /// The current Hessian's blocks for the conjugate-gradient products (unknown indices),
+    /// the springs' apart (`Blocks::Listed`).
+    products: Vec<(usize, usize, Matrix3<f64>)>,
+    spring_products: Vec<(usize, usize, Matrix3<f64>)>,
     /// Newton stops when no particle moves more than this in an iteration, mm: 10 nm, far below
     /// what any observable resolves (1e-6 tripled the iterations of a starfish resting on its
     /// tips and moved its centre by 0.1 µm).
@@ -387,6 +404,9 @@ impl Body {
             adjacency,
             factored_for: None,
             refactor_ratio: 0.25,
+            krylov_iterations: crate::design::KRYLOV_ITERATIONS as usize,
+            products: Vec::new(),
+            spring_products: Vec::new(),
             tolerance: 1e-5,
             max_iterations: MAX_ITERATIONS,
             penetration_limit: 0.5 * shortest,
@@ -542,6 +562,7 @@ impl Body {
             let (x, s) = self.solve(h, &x0, &contacts, last.as_deref())?;
             stats.newton_iterations += s.newton_iterations;
             stats.factorizations += s.factorizations;
+            stats.krylov_iterations += s.krylov_iterations;
             stats.converged = s.converged;
             stats.last_correction = s.last_correction;
             for p in &x {
@@ -685,11 +706,16 @@ impl Body {
             }
         }
         let mut gradient = vec![0.0; m];
-        // Modified Newton: the factor of an earlier Hessian (of this step or an earlier one) is
-        // kept while its steps still contract by at least `refactor_ratio` per iteration and
-        // the full step is accepted; otherwise the Hessian is rebuilt at the current x. In the
-        // quasi-static scenes the Hessian hardly changes from step to step (rest lengths move
-        // by ~1e-4 per step), so most steps need no factorisation at all.
+        // Inexact Newton on a kept factor: the factor of an earlier Hessian (of this step or
+        // an earlier one) preconditions conjugate gradients on the current Hessian
+        // (`krylov_direction`), and is rebuilt at the current x only when they miss their
+        // tolerance within `krylov_iterations` products or the line search cuts the step. In
+        // the quasi-static scenes the Hessian hardly changes from step to step (rest lengths
+        // move by ~1e-4 per step), so most steps need no factorisation at all. A slowly
+        // contracting Newton (contact or friction switching, a snap-through) is then no
+        // reason to refactor: the direction is already the current Hessian's. With
+        // `krylov_iterations` 0 the kept factor's own direction is taken, and a step that
+        // contracts by less than `refactor_ratio` refactors.
         let mut fresh_needed = self.factored_for != Some(h);
         let mut previous_step = f64::INFINITY;
         let mut iteration = 0;
@@ -697,7 +723,14 @@ impl Body {
             iteration += 1;
             stats.newton_iterations = iteration;
             let fresh = fresh_needed;
-            let kind = if fresh { Hessian::Exact } else { Hessian::None };
+            let krylov = !fresh && self.krylov_iterations > 0;
+            let kind = if fresh {
+                Hessian::Exact
+            } else if krylov {
+                Hessian::Product
+            } else {
+                Hessian::None
+            };
             self.assemble(&x, x0, &target, h, contacts, &mut rhs, kind);
             if fresh {
                 self.factored_for = None;
@@ -718,7 +751,23 @@ impl Body {
             // rhs holds −∇Φ; solve H Δ = −∇Φ (H possibly an earlier Hessian: still positive
             // definite, so Δ is a descent direction).
             gradient.copy_from_slice(&rhs);
-            self.matrix.solve(&mut rhs);
+            let mut krylov_short = false;
+            if krylov {
+                let mut d = vec![0.0; m];
+                let k = krylov_direction(
+                    &mut self.matrix,
+                    &self.products,
+                    &self.spring_products,
+                    &gradient,
+                    self.krylov_iterations,
+                    &mut d,
+                );
+                stats.krylov_iterations += k.iterations;
+                krylov_short = !k.converged;
+                rhs.copy_from_slice(&d);
+            } else {
+                self.matrix.solve(&mut rhs);
+            }
             let directional: f64 = -gradient.iter().zip(&rhs).map(|(g, d)| g * d).sum::<f64>();
             // Self-contact caps the step: no pair may cross, no node leave the broad phase's
             // reach (`contact::SelfContact::max_step`).
@@ -768,7 +817,11 @@ impl Body {
             }
             // A stale factor that shortens the step (line search) or contracts slowly is
             // replaced; a fresh one always gets its next iteration.
-            if !fresh && (alpha < alpha_max || step_max > self.refactor_ratio * previous_step) {
+            if !fresh
+                && (alpha < alpha_max
+                    || (!krylov && step_max > self.refactor_ratio * previous_step)
+                    || krylov_short)
+            {
                 fresh_needed = true;
             }
             previous_step = step_max;
@@ -909,18 +962,36 @@ impl Body {
         hessian: Hessian,
     ) {
         let with_hessian = hessian != Hessian::None;
-        if with_hessian {
-            self.matrix.clear();
-        }
         rhs.iter_mut().for_each(|r| *r = 0.0);
         let dof = &self.dof;
-        let matrix = &mut self.matrix;
-        let add_block = |i: usize, j: usize, b: &Matrix3<f64>, matrix: &mut SpdMatrix| {
+        // Where the Hessian's blocks go: the matrix to factor, or the list the conjugate
+        // gradients multiply by (the same terms either way).
+        let mut matrix = match hessian {
+            Hessian::None => Blocks::Dropped,
+            Hessian::Product => {
+                self.products.clear();
+                self.spring_products.clear();
+                Blocks::Listed {
+                    blocks: &mut self.products,
+                    springs: &mut self.spring_products,
+                }
+            }
+            Hessian::Exact | Hessian::Clamped => {
+                self.matrix.clear();
+                Blocks::Matrix(&mut self.matrix)
+            }
+        };
+        let matrix = &mut matrix;
+        let add_block = |i: usize, j: usize, b: &Matrix3<f64>, matrix: &mut Blocks| {
             let (di, dj) = (dof[i], dof[j]);
-            if !with_hessian || di == usize::MAX || dj == usize::MAX {
+            if di == usize::MAX || dj == usize::MAX {
                 return;
             }
-            matrix.add_block(di, dj, b);
+            match matrix {
+                Blocks::Dropped => {}
+                Blocks::Matrix(m) => m.add_block(di, dj, b),
+                Blocks::Listed { blocks, .. } => blocks.push((di, dj, *b)),
+            }
         };
         let add_grad = |i: usize, g: &Vector3<f64>, rhs: &mut [f64]| {
             let d = dof[i];
@@ -976,6 +1047,11 @@ impl Body {
                 _ => 1.0 - s.rest / l,
             };
             let block = s.k * (nn + geometric * (Matrix3::identity() - nn));
+            if let Blocks::Listed { springs, .. } = matrix {
+                // A spring's four blocks are ±one: multiplied once (`krylov_direction`).
+                springs.push((dof[s.a], dof[s.b], block));
+                continue;
+            }
             add_block(s.a, s.a, &block, matrix);
             add_block(s.b, s.b, &block, matrix);
             add_block(s.a, s.b, &(-block), matrix);
@@ -1167,10 +1243,123 @@ fn block_neighbours(graph: &[Vec<usize>], dof: &[usize]) -> Vec<Vec<usize>> {
 enum Hessian {
     /// Gradient only (the stored factor is reused).
     None,
+    /// The springs' full geometric stiffness, as a list of blocks to multiply by (the stored
+    /// factor is reused as the conjugate gradients' preconditioner).
+    Product,
     /// The springs' full geometric stiffness.
     Exact,
     /// Geometric stiffness of compressed springs dropped: positive definite.
     Clamped,
+}
+
+/// Where `Body::assemble` puts the Hessian's blocks.
+enum Blocks<'a> {
+    Dropped,
+    Matrix(&'a mut SpdMatrix),
+    /// (row block, column block, block), both triangles, and each spring's block once (its
+    /// two unknowns, `usize::MAX` where pinned): y = H v by one pass.
+    Listed {
+        blocks: &'a mut Vec<(usize, usize, Matrix3<f64>)>,
+        springs: &'a mut Vec<(usize, usize, Matrix3<f64>)>,
+    },
+}
+
+/// What the conjugate gradients did (`krylov_direction`).
+struct Krylov {
+    iterations: usize,
+    /// The relative residual reached `KRYLOV_TOLERANCE`.
+    converged: bool,
+}
+
+/// An inexact Newton direction: conjugate gradients on H d = r with H the listed blocks, from
+/// d = 0, preconditioned by the kept factor of an earlier Hessian. Its first iterate is the
+/// kept factor's own direction, optimally scaled, so a factor close to H converges in one or
+/// two products and a stale one still gives a descent direction while it lasts; the
+/// factorisation, not the products, is what a step costs (docs/PERFORMANCE.md). Stops at
+/// negative curvature (H indefinite past a buckling): the iterate so far, or the kept factor's
+/// direction if that is the first, is still a descent direction. Written by hand: faer's
+/// iterative solvers take a dense or sparse matrix, not a factor of another one as
+/// preconditioner together with block products.
+fn krylov_direction(
+    factor: &mut SpdMatrix,
+    blocks: &[(usize, usize, Matrix3<f64>)],
+    springs: &[(usize, usize, Matrix3<f64>)],
+    r0: &[f64],
+    most: usize,
+    d: &mut [f64],
+) -> Krylov {
+    let m = r0.len();
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let product = |v: &[f64], out: &mut [f64]| {
+        out.iter_mut().for_each(|o| *o = 0.0);
+        let at = |i: usize| {
+            if i == usize::MAX {
+                Vector3::zeros()
+            } else {
+                Vector3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2])
+            }
+        };
+        let mut add = |i: usize, w: Vector3<f64>| {
+            if i != usize::MAX {
+                for c in 0..3 {
+                    out[3 * i + c] += w[c];
+                }
+            }
+        };
+        for &(i, j, b) in blocks {
+            add(i, b * at(j));
+        }
+        for &(a, b, k) in springs {
+            let w = k * (at(a) - at(b));
+            add(a, w);
+            add(b, -w);
+        }
+    };
+    d.iter_mut().for_each(|x| *x = 0.0);
+    let mut r = r0.to_vec();
+    let mut z = r.clone();
+    factor.solve(&mut z);
+    let mut p = z.clone();
+    let mut q = vec![0.0; m];
+    let mut rz = dot(&r, &z);
+    let norm0 = dot(r0, r0).sqrt();
+    let mut done = Krylov {
+        iterations: 0,
+        converged: false,
+    };
+    if norm0 == 0.0 {
+        done.converged = true;
+        return done;
+    }
+    for k in 0..most {
+        product(&p, &mut q);
+        done.iterations = k + 1;
+        let curvature = dot(&p, &q);
+        if !(curvature > 0.0) {
+            if k == 0 {
+                d.copy_from_slice(&z);
+            }
+            return done;
+        }
+        let a = rz / curvature;
+        for i in 0..m {
+            d[i] += a * p[i];
+            r[i] -= a * q[i];
+        }
+        if dot(&r, &r).sqrt() <= KRYLOV_TOLERANCE * norm0 {
+            done.converged = true;
+            return done;
+        }
+        z.copy_from_slice(&r);
+        factor.solve(&mut z);
+        let rz_next = dot(&r, &z);
+        let beta = rz_next / rz;
+        rz = rz_next;
+        for i in 0..m {
+            p[i] = z[i] + beta * p[i];
+        }
+    }
+    done
 }
 
 /// Distance at or below which a particle counts as touching for the Hessian, mm.
@@ -1306,6 +1495,114 @@ pub fn plate_scales(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A chain of `n` particles joined by springs of block `k · (e eᵀ + 0.3 I)` along x,
+    /// plus a mass term `m I` on each: the current Hessian's lists, and the same matrix
+    /// assembled for a factor.
+    #[allow(clippy::type_complexity)]
+    fn chain(
+        n: usize,
+        k: f64,
+        m: f64,
+    ) -> (
+        Vec<(usize, usize, Matrix3<f64>)>,
+        Vec<(usize, usize, Matrix3<f64>)>,
+        SpdMatrix,
+    ) {
+        let e = Vector3::new(1.0, 0.2, -0.1).normalize();
+        let spring =
+            |s: usize| k * (1.0 + 0.1 * s as f64) * (e * e.transpose() + 0.3 * Matrix3::identity());
+        let diagonal: Vec<_> = (0..n).map(|i| (i, i, m * Matrix3::identity())).collect();
+        let springs: Vec<_> = (0..n - 1).map(|s| (s, s + 1, spring(s))).collect();
+        let neighbours: Vec<Vec<usize>> = (0..n)
+            .map(|b| {
+                [b.checked_sub(1), (b + 1 < n).then_some(b + 1)]
+                    .into_iter()
+                    .flatten()
+                    .collect()
+            })
+            .collect();
+        let mut matrix = SpdMatrix::new(LinearSolver::Sparse, &[], &neighbours);
+        for (i, _, d) in &diagonal {
+            matrix.add_block(*i, *i, d);
+        }
+        for (a, b, kb) in &springs {
+            matrix.add_block(*a, *a, kb);
+            matrix.add_block(*b, *b, kb);
+            matrix.add_block(*b, *a, &(-kb));
+        }
+        (diagonal, springs, matrix)
+    }
+
+    /// H v from the lists, written out block by block (not through `krylov_direction`).
+    fn times(
+        diagonal: &[(usize, usize, Matrix3<f64>)],
+        springs: &[(usize, usize, Matrix3<f64>)],
+        v: &[f64],
+    ) -> Vec<f64> {
+        let mut out = vec![0.0; v.len()];
+        let at = |i: usize| Vector3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
+        for (i, _, d) in diagonal {
+            let w = d * at(*i);
+            (0..3).for_each(|c| out[3 * i + c] += w[c]);
+        }
+        for (a, b, k) in springs {
+            let w = k * (at(*a) - at(*b));
+            (0..3).for_each(|c| {
+                out[3 * a + c] += w[c];
+                out[3 * b + c] -= w[c];
+            });
+        }
+        out
+    }
+
+    #[test]
+    fn conjugate_gradients_with_a_kept_factor_solve_the_current_hessian() {
+        let n = 12;
+        let r: Vec<f64> = (0..3 * n).map(|i| (0.9 * i as f64).cos()).collect();
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let residual = |d: &[f64], diag: &[_], springs: &[_]| {
+            let hd = times(diag, springs, d);
+            norm(&hd.iter().zip(&r).map(|(a, b)| a - b).collect::<Vec<_>>()) / norm(&r)
+        };
+        // The factor of the matrix itself: one product, the exact solution.
+        let (diag, springs, mut matrix) = chain(n, 5.0, 1.0);
+        matrix.factor().unwrap();
+        let mut d = vec![0.0; 3 * n];
+        let k = krylov_direction(&mut matrix, &diag, &springs, &r, 8, &mut d);
+        assert!(
+            k.converged && k.iterations == 1,
+            "{} iterations",
+            k.iterations
+        );
+        assert!(residual(&d, &diag, &springs) < 1e-12);
+        // A factor of springs 3× softer (a stale Hessian): a few more products, the current
+        // Hessian's solution to the stated relative residual; the kept factor's own direction
+        // alone is far off.
+        let (_, _, mut stale) = chain(n, 5.0 / 3.0, 1.0);
+        stale.factor().unwrap();
+        let mut own = r.clone();
+        stale.solve(&mut own);
+        assert!(residual(&own, &diag, &springs) > 0.3);
+        let k = krylov_direction(&mut stale, &diag, &springs, &r, 20, &mut d);
+        assert!(
+            k.converged && k.iterations > 1,
+            "{} iterations",
+            k.iterations
+        );
+        assert!(residual(&d, &diag, &springs) <= KRYLOV_TOLERANCE);
+        // A budget too small to converge says so.
+        let k = krylov_direction(&mut stale, &diag, &springs, &r, 1, &mut d);
+        assert!(!k.converged && k.iterations == 1);
+        // Negative curvature on the first product (H indefinite: negative masses): the kept
+        // factor's direction, a descent direction of the factored model.
+        let neg: Vec<_> = diag.iter().map(|(i, j, b)| (*i, *j, -30.0 * b)).collect();
+        let k = krylov_direction(&mut matrix, &neg, &springs, &r, 8, &mut d);
+        let mut exact = r.clone();
+        matrix.solve(&mut exact);
+        assert!(!k.converged && k.iterations == 1);
+        assert_eq!(d, exact);
+    }
 
     fn cell_of(ex: f64, ey: f64, ez: f64) -> Vec<Point3<f64>> {
         [

@@ -86,6 +86,7 @@ impl Scene {
             pinned,
             design.simulate.linear_solver,
         );
+        body.krylov_iterations = design.simulate.krylov_iterations as usize;
         if let Some(sc) = &scatter {
             let factors = sc.modulus_factors(body.springs.len());
             for (s, f) in body.springs.iter_mut().zip(factors) {
@@ -745,6 +746,7 @@ struct Effort {
     lag: f64,
     iterations: u64,
     factorizations: u64,
+    krylov_iterations: u64,
     contact_rounds: u64,
     halvings: u64,
 }
@@ -811,6 +813,7 @@ impl Model for Lattice {
         }
         e.iterations += stats.newton_iterations as u64;
         e.factorizations += stats.factorizations as u64;
+        e.krylov_iterations += stats.krylov_iterations as u64;
         e.contact_rounds += stats.contact_rounds as u64;
         e.halvings += stats.halvings as u64;
         self.obs = scene.observables(Some(self.obs.tip_angle));
@@ -862,6 +865,8 @@ impl Model for Lattice {
                 ("layers", (self.scene.mesh.layers as u64).into()),
                 ("newton_iterations", e.iterations.into()),
                 ("factorizations", e.factorizations.into()),
+                // Hessian products of the conjugate gradients with a kept factor.
+                ("krylov_iterations", e.krylov_iterations.into()),
                 ("field_evaluations", self.faces.evaluations.into()),
                 ("contact_resolves", e.contact_rounds.into()),
                 ("step_halvings", e.halvings.into()),

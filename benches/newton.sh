@@ -1,0 +1,67 @@
+#!/bin/sh
+# Newton between factorisations (issue [speed] item 2): each design run with the kept factor's
+# own direction, refactored when Newton contracts slowly (simulate.krylov_iterations = 0), and
+# with the default, the kept factor preconditioning conjugate gradients on the current Hessian;
+# one after the other on one core. Prints wall seconds (result.json), factorisations, Newton
+# iterations and products of each, and the largest difference between their final
+# observables (result.json "final", less the solver's own counts) relative to the
+# observable's scale (its largest magnitude, 1 mm at least). Numbers go to
+# docs/PERFORMANCE.md, "Linear solver".
+# Usage: sh benches/newton.sh [--set KEY=VALUE ...] [DESIGN ...]
+#   (GELCAD=path/to/gelcad to pick a binary; default: the lattice scenes of the card)
+set -eu
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+if [ -z "${GELCAD:-}" ]; then
+    cargo build --release --quiet
+    GELCAD=${CARGO_TARGET_DIR:-target}/release/gelcad
+fi
+sets=""
+while [ $# -gt 0 ] && [ "$1" = "--set" ]; do
+    sets="$sets --set $2"
+    shift 2
+done
+[ $# -gt 0 ] || set -- free-a-minus free-a-plus free-b-minus square-plate beam-turnover \
+    starfish-turnover width-10
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+echo "| design | modified Newton s | default s | speed-up | factorisations | Newton iterations | products | largest final difference |"
+echo "|---|---|---|---|---|---|---|---|"
+for name in "$@"; do
+    for k in 0 default; do
+        extra=""
+        [ "$k" = default ] || extra="--set simulate.krylov_iterations=$k"
+        # shellcheck disable=SC2086
+        "$GELCAD" simulate "designs/$name.toml" --out "$out/$name-$k" --quiet $extra $sets \
+            >/dev/null 2>"$out/$name-$k.err" || {
+            echo "| $name | failed ($k): $(head -c 200 "$out/$name-$k.err") |"
+            continue 2
+        }
+    done
+    python3 - "$out/$name-0/result.json" "$out/$name-default/result.json" "$name" <<'PY'
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+COUNTS = {"factorizations", "newton_iterations", "step_halvings", "contact_resolves",
+          "field_evaluations", "krylov_iterations"}
+worst, which = 0.0, "-"
+def walk(x, y, path):
+    global worst, which
+    if isinstance(x, dict):
+        for k in x:
+            if k in y and k not in COUNTS:
+                walk(x[k], y[k], f"{path}.{k}" if path else k)
+    elif isinstance(x, list):
+        for i, (u, v) in enumerate(zip(x, y)):
+            walk(u, v, f"{path}[{i}]")
+    elif isinstance(x, (int, float)) and isinstance(y, (int, float)) and not isinstance(x, bool):
+        d = abs(x - y) / max(1.0, abs(x), abs(y))
+        if d > worst:
+            worst, which = d, f"{path} {x:.6g} vs {y:.6g}"
+walk(a["final"], b["final"], "")
+fa, fb = a["final"], b["final"]
+ta, tb = a["wall_seconds"], b["wall_seconds"]
+print(f"| {sys.argv[3]} | {ta:.2f} | {tb:.2f} | {ta / tb:.2f}x | {fa['factorizations']:,} → {fb['factorizations']:,}"
+      f" | {fa['newton_iterations']:,} → {fb['newton_iterations']:,} | {fb.get('krylov_iterations', 0):,}"
+      f" | {worst:.1e} ({which}) |")
+PY
+done
