@@ -1335,7 +1335,8 @@ fn krylov_direction(
         product(&p, &mut q);
         done.iterations = k + 1;
         let curvature = dot(&p, &q);
-        if !(curvature > 0.0) {
+        // Not positive, or NaN: no step along p to take.
+        if curvature.is_nan() || curvature <= 0.0 {
             if k == 0 {
                 d.copy_from_slice(&z);
             }
