@@ -1117,12 +1117,14 @@ fn turning_over_and_curling(c: &mut Vec<Check>) {
         "§6.3",
         "beam, up operator 70 s then shifted right",
         "turned over to the right (in 5 s)",
-        "turned right at the end: its +x end on the floor facing it, the −x end off it",
+        "turned right at the end, first so after the switch at 70 s: its +x end on the floor facing it, the −x end off it",
         false,
         vec![s("beam-turnover")],
         move |r| {
             let (now, words) = beam(r[0])?;
-            judged(now, now == 1.0, words)
+            // A beam that falls right before the operator moves has not been turned by it.
+            let right = first_time(r[0], "turned_over", |x| x == 1.0)?;
+            judged(now, now == 1.0 && right.is_some_and(|t| t >= 70.0), words)
         },
     ));
     c.push(check(
