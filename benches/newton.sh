@@ -38,30 +38,15 @@ for name in "$@"; do
             continue 2
         }
     done
-    python3 - "$out/$name-0/result.json" "$out/$name-default/result.json" "$name" <<'PY'
+    diff=$(python3 benches/final_difference.py "$out/$name-0/result.json" \
+        "$out/$name-default/result.json")
+    python3 - "$out/$name-0/result.json" "$out/$name-default/result.json" "$name" "$diff" <<'PY'
 import json, sys
 a, b = (json.load(open(p)) for p in sys.argv[1:3])
-COUNTS = {"factorizations", "newton_iterations", "step_halvings", "contact_resolves",
-          "field_evaluations", "krylov_iterations"}
-worst, which = 0.0, "-"
-def walk(x, y, path):
-    global worst, which
-    if isinstance(x, dict):
-        for k in x:
-            if k in y and k not in COUNTS:
-                walk(x[k], y[k], f"{path}.{k}" if path else k)
-    elif isinstance(x, list):
-        for i, (u, v) in enumerate(zip(x, y)):
-            walk(u, v, f"{path}[{i}]")
-    elif isinstance(x, (int, float)) and isinstance(y, (int, float)) and not isinstance(x, bool):
-        d = abs(x - y) / max(1.0, abs(x), abs(y))
-        if d > worst:
-            worst, which = d, f"{path} {x:.6g} vs {y:.6g}"
-walk(a["final"], b["final"], "")
 fa, fb = a["final"], b["final"]
 ta, tb = a["wall_seconds"], b["wall_seconds"]
 print(f"| {sys.argv[3]} | {ta:.2f} | {tb:.2f} | {ta / tb:.2f}x | {fa['factorizations']:,} → {fb['factorizations']:,}"
       f" | {fa['newton_iterations']:,} → {fb['newton_iterations']:,} | {fb.get('krylov_iterations', 0):,}"
-      f" | {worst:.1e} ({which}) |")
+      f" | {sys.argv[4]} |")
 PY
 done

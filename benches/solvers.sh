@@ -36,32 +36,15 @@ for name in "$@"; do
             continue 2
         }
     done
+    diff=$(python3 benches/final_difference.py "$out/$name-envelope/result.json" \
+        "$out/$name-sparse/result.json")
     python3 - "$out/$name-envelope/result.json" "$out/$name-sparse/result.json" \
-        "$out/$name-auto/result.json" "$name" "${sets:-defaults}" <<'PY'
+        "$out/$name-auto/result.json" "$name" "${sets:-defaults}" "$diff" <<'PY'
 import json, sys
 a, b, auto = (json.load(open(p)) for p in sys.argv[1:4])
 # Same solver, same bytes: auto's series equal one run's exactly.
 picks = "envelope" if auto["series"] == a["series"] else "sparse" if auto["series"] == b["series"] else "both (re-decided as self-contact changes the pattern)"
-
-worst, which = 0.0, "-"
-# The solver's own work, not observables.
-SOLVER_COUNTS = {"factorizations", "newton_iterations", "step_halvings", "contact_resolves",
-                 "field_evaluations", "krylov_iterations"}
-def walk(x, y, path):
-    global worst, which
-    if isinstance(x, dict):
-        for k in x:
-            if k in y and k not in SOLVER_COUNTS:
-                walk(x[k], y[k], f"{path}.{k}" if path else k)
-    elif isinstance(x, list):
-        for i, (u, v) in enumerate(zip(x, y)):
-            walk(u, v, f"{path}[{i}]")
-    elif isinstance(x, (int, float)) and isinstance(y, (int, float)) and not isinstance(x, bool):
-        d = abs(x - y) / max(1.0, abs(x), abs(y))
-        if d > worst:
-            worst, which = d, f"{path} {x:.6g} vs {y:.6g}"
-walk(a["final"], b["final"], "")
 ta, tb = a["wall_seconds"], b["wall_seconds"]
-print(f"| {sys.argv[4]} | {sys.argv[5].strip()} | {ta:.2f} | {tb:.2f} | {ta / tb:.2f}x | {picks} | {worst:.1e} ({which}) |")
+print(f"| {sys.argv[4]} | {sys.argv[5].strip()} | {ta:.2f} | {tb:.2f} | {ta / tb:.2f}x | {picks} | {sys.argv[6]} |")
 PY
 done
