@@ -10,17 +10,7 @@
 # Usage: sh benches/newton.sh [--set KEY=VALUE ...] [DESIGN ...]
 #   (GELCAD=path/to/gelcad to pick a binary; default: the lattice scenes of the card)
 set -eu
-root=$(cd "$(dirname "$0")/.." && pwd)
-cd "$root"
-if [ -z "${GELCAD:-}" ]; then
-    cargo build --release --quiet
-    GELCAD=${CARGO_TARGET_DIR:-target}/release/gelcad
-fi
-sets=""
-while [ $# -gt 0 ] && [ "$1" = "--set" ]; do
-    sets="$sets --set $2"
-    shift 2
-done
+. "$(dirname "$0")/common.sh"
 [ $# -gt 0 ] || set -- free-a-minus free-a-plus free-b-minus square-plate beam-turnover \
     starfish-turnover width-10
 out=$(mktemp -d)

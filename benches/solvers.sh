@@ -9,18 +9,7 @@
 # Usage: sh benches/solvers.sh [--set KEY=VALUE ...] [DESIGN ...]
 #   (GELCAD=path/to/gelcad to pick a binary; default: the whole lattice set of the card)
 set -eu
-root=$(cd "$(dirname "$0")/.." && pwd)
-cd "$root"
-# The binary of this checkout, built first (a stale one would measure old code).
-if [ -z "${GELCAD:-}" ]; then
-    cargo build --release --quiet
-    GELCAD=${CARGO_TARGET_DIR:-target}/release/gelcad
-fi
-sets=""
-while [ $# -gt 0 ] && [ "$1" = "--set" ]; do
-    sets="$sets --set $2"
-    shift 2
-done
+. "$(dirname "$0")/common.sh"
 [ $# -gt 0 ] || set -- free-a-minus free-a-plus free-b-minus cross-plate square-plate \
     wave-plate-b beam-turnover starfish-turnover curl-m2 width-4 width-10
 out=$(mktemp -d)
