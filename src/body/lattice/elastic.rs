@@ -753,18 +753,17 @@ impl Body {
             gradient.copy_from_slice(&rhs);
             let mut krylov_short = false;
             if krylov {
-                let mut d = vec![0.0; m];
+                // The direction overwrites rhs; `gradient` keeps −∇Φ.
                 let k = krylov_direction(
                     &mut self.matrix,
                     &self.products,
                     &self.spring_products,
                     &gradient,
                     self.krylov_iterations,
-                    &mut d,
+                    &mut rhs,
                 );
                 stats.krylov_iterations += k.iterations;
                 krylov_short = !k.converged;
-                rhs.copy_from_slice(&d);
             } else {
                 self.matrix.solve(&mut rhs);
             }
