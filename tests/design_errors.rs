@@ -1187,3 +1187,27 @@ fn unknown_linear_solver_names_the_key_and_the_choices() {
         ],
     );
 }
+
+#[test]
+fn krylov_iterations_out_of_range_names_the_key_and_the_bound() {
+    // Above the bound: refused with the key, its line and the bound.
+    let msg = error(&format!("{FLOOR}\n[simulate]\nkrylov_iterations = 65\n"));
+    assert_has(
+        &msg,
+        &[
+            "`simulate.krylov_iterations`",
+            "must be at most 64",
+            "got 65",
+            "a fresh factorisation is cheaper",
+        ],
+    );
+    // Negative: not an unsigned count, refused by the parser at the value.
+    let msg = error(&format!("{FLOOR}\n[simulate]\nkrylov_iterations = -1\n"));
+    assert_has(
+        &msg,
+        &[
+            "`simulate.krylov_iterations`",
+            "invalid value: integer `-1`",
+        ],
+    );
+}
