@@ -1211,3 +1211,18 @@ fn krylov_iterations_out_of_range_names_the_key_and_the_bound() {
         ],
     );
 }
+
+#[test]
+fn desorption_ratio_out_of_range_names_the_key_and_the_bounds() {
+    for bad in ["1.5", "-0.1"] {
+        let msg = error(&format!("{FLOOR}\n[material]\ndesorption_ratio = {bad}\n"));
+        assert_has(
+            &msg,
+            &[
+                "`material.desorption_ratio`",
+                "must be between 0 and 1",
+                &format!("got {bad}"),
+            ],
+        );
+    }
+}

@@ -594,3 +594,33 @@ fn a_lattice_only_observable_in_a_kinematic_scene_is_a_design_error() {
         "{text}"
     );
 }
+
+/// docs/physics.md §2.2, one-sided occupancy: each link keeps its two faces' occupancies,
+/// never negative, and bends by their difference. Without desorption (r = 0) that difference
+/// obeys the signed law exactly (the analytic argument in `chem`), so beam-alternating's tip is
+/// the signed law's to 1e-9 mm at every sample; at r = 1 a current leaving a loaded face also
+/// strips it, so the strip is the signed law's only while every link faces the way it started
+/// (its tip link short of the vertical: nothing to strip yet) and ends past it by more than 1 mm
+/// at 150 s, after the reversal at 60 s.
+#[test]
+fn one_sided_occupancy_keeps_the_signed_law_without_desorption() {
+    let signed = run("beam-alternating", &[]);
+    let none = run("beam-alternating", &["material.desorption_ratio=0.0"]);
+    let full = run("beam-alternating", &["material.desorption_ratio=1.0"]);
+    for (a, b) in signed.series["tip_y"].iter().zip(&none.series["tip_y"]) {
+        assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+    }
+    // Until the tip link turns past the vertical every face keeps the sign of its current.
+    let upright = signed.series["tip_angle"]
+        .iter()
+        .take_while(|a| a.abs() < std::f64::consts::FRAC_PI_2)
+        .count();
+    assert!(upright > 10, "{upright} samples");
+    for k in 0..upright {
+        let (a, b) = (signed.series["tip_y"][k], full.series["tip_y"][k]);
+        assert!((a - b).abs() < 1e-9, "t {}: {a} vs {b}", signed.times[k]);
+    }
+    let after = at(&signed, "tip_y", 150.0);
+    let stripped = at(&full, "tip_y", 150.0);
+    assert!(stripped < after - 1.0, "{stripped} vs {after} mm");
+}

@@ -98,7 +98,8 @@ impl KinematicParams {
         KinematicParams {
             law: AdsorptionLaw::new(m.adsorption, m.dissociation)
                 .saturating(m.saturation)
-                .absorbing(m.absorption_capacity),
+                .absorbing(m.absorption_capacity)
+                .one_sided(m.desorption_ratio),
             integrator,
             // p_dv, scaled by E_ref / E under the stress term (`Material::active_gain`).
             curvature_normalisation: m.active_gain(),
@@ -118,6 +119,10 @@ pub struct KinematicModel {
     /// Charge density passed through each free link's faces, mC/mm² (docs/physics.md §2.2,
     /// absorption); empty when the law does not absorb.
     charge: Vec<f64>,
+    /// Under the one-sided law, each free link's two face occupancies (its top face, whose
+    /// normal is the link's, and its bottom face); `adsorption` is their difference. Empty
+    /// under the signed law.
+    faces: Vec<[f64; 2]>,
     angle: Vec<f64>,
     sin: Vec<f64>,
     cos: Vec<f64>,
@@ -184,6 +189,11 @@ impl KinematicModel {
             } else {
                 Vec::new()
             },
+            faces: if params.law.is_one_sided() {
+                vec![[0.0; 2]; n]
+            } else {
+                Vec::new()
+            },
             angle: vec![0.0; n],
             sin: vec![0.0; n],
             cos: vec![1.0; n],
@@ -226,6 +236,10 @@ impl KinematicModel {
     pub fn set_adsorption(&mut self, ads: &[f64]) {
         let n = self.links().min(ads.len());
         self.adsorption[..n].copy_from_slice(&ads[..n]);
+        // One-sided: a positive state is held by the top face, a negative one by the bottom.
+        for (f, a) in self.faces.iter_mut().zip(&ads[..n]) {
+            *f = [a.max(0.0), (-a).max(0.0)];
+        }
         self.update_shape();
     }
 
@@ -248,19 +262,38 @@ impl KinematicModel {
         let i_n = dot(current, g.normal);
         let s = self.law_step(dt);
         // ν[j] = −sin θ e_t + cos θ e_n, so ν·i = −sin θ i_t + cos θ i_n.
-        if s.absorbs() {
-            for j in 0..self.adsorption.len() {
-                let flux = -self.sin[j] * i_t + self.cos[j] * i_n;
+        self.adsorb(&s, |_, sin, cos| -sin * i_t + cos * i_n);
+        self.update_shape();
+    }
+
+    /// Advances every free link's adsorption over one step `s`, `flux(j, sin θ_j, cos θ_j)`
+    /// being ν·i at link j (mA/mm²).
+    fn adsorb(&mut self, s: &AdsorptionStep, flux: impl Fn(usize, f64, f64) -> f64) {
+        let n = self.adsorption.len();
+        if !self.faces.is_empty() {
+            // The charge is the same through both faces; without absorption it is not kept.
+            for j in 0..n {
+                let f = flux(j, self.sin[j], self.cos[j]);
+                let q = self.charge.get(j).copied().unwrap_or(0.0);
+                let (faces, q) = s.apply_faces(self.faces[j], q, f);
+                self.faces[j] = faces;
+                self.adsorption[j] = faces[0] - faces[1];
+                if let Some(c) = self.charge.get_mut(j) {
+                    *c = q;
+                }
+            }
+        } else if s.absorbs() {
+            for j in 0..n {
+                let f = flux(j, self.sin[j], self.cos[j]);
                 (self.adsorption[j], self.charge[j]) =
-                    s.apply_absorbing(self.adsorption[j], self.charge[j], flux);
+                    s.apply_absorbing(self.adsorption[j], self.charge[j], f);
             }
         } else {
-            for j in 0..self.adsorption.len() {
-                let flux = -self.sin[j] * i_t + self.cos[j] * i_n;
-                self.adsorption[j] = s.apply(self.adsorption[j], flux);
+            for j in 0..n {
+                let f = flux(j, self.sin[j], self.cos[j]);
+                self.adsorption[j] = s.apply(self.adsorption[j], f);
             }
         }
-        self.update_shape();
     }
 
     /// One step of `dt` s in a general field: `normal_current` receives the link midpoints and
@@ -275,15 +308,7 @@ impl KinematicModel {
         let mut flux = vec![0.0; n];
         normal_current(&mid, &nu, &mut flux);
         let s = self.law_step(dt);
-        if s.absorbs() {
-            for ((ads, q), f) in self.adsorption.iter_mut().zip(&mut self.charge).zip(&flux) {
-                (*ads, *q) = s.apply_absorbing(*ads, *q, *f);
-            }
-        } else {
-            for (ads, f) in self.adsorption.iter_mut().zip(&flux) {
-                *ads = s.apply(*ads, *f);
-            }
-        }
+        self.adsorb(&s, |j, _, _| flux[j]);
         self.update_shape();
     }
 

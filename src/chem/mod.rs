@@ -46,6 +46,21 @@
 //! how the source changes within the step (docs/VALIDATION.md "Adsorption law"). The state
 //! advances with [`AdsorptionStep::apply_absorbing`]; [`AdsorptionStep::apply`] is the law
 //! without absorption.
+//!
+//! One-sided occupancy (`material.desorption_ratio` = r, off by default): α is the fraction of
+//! an element's sites that hold a surfactant molecule, so it cannot go negative, and the book
+//! finds adsorption much faster than desorption (docs/physics.md §2.2). The current entering an
+//! element adsorbs as in [2.7]; the current leaving it pulls its surfactant off r times as fast,
+//! until none is left:
+//!
+//! ```text
+//!     dα/dt = −a_r (i · n) − d α,   a_r = a for i·n < 0, r·a for i·n > 0,   α ≥ 0
+//! ```
+//!
+//! Over a step with i·n held the solution is monotone between α and its limit, so stopping it at
+//! 0 keeps the exact integrator exact. The signed state of the book's one-dimensional models is
+//! the difference of a strip's two faces ([`AdsorptionStep::apply_faces`]): at r = 1 it follows
+//! the signed law exactly.
 
 pub use crate::design::Integrator;
 
@@ -59,6 +74,9 @@ pub struct AdsorptionLaw {
     pub saturation: Option<f64>,
     /// q_cap of the absorption slow-down, mC/mm²; None: no absorption.
     pub absorption_capacity: Option<f64>,
+    /// r of the one-sided occupancy law (α ≥ 0, desorption r times as fast as adsorption);
+    /// None: the book's signed law.
+    pub desorption_ratio: Option<f64>,
 }
 
 /// One time step of the law: α ← `decay`·α − `gain`·(i·n) for the linear law; with
@@ -72,6 +90,8 @@ pub struct AdsorptionStep {
     saturating: Option<Saturating>,
     /// q_cap, mC/mm², when the law absorbs.
     capacity: Option<f64>,
+    /// r, when the law is one-sided.
+    desorption_ratio: Option<f64>,
 }
 
 /// What a saturating step needs to form its decay and gain per element.
@@ -88,6 +108,7 @@ impl AdsorptionLaw {
             dissociation,
             saturation: None,
             absorption_capacity: None,
+            desorption_ratio: None,
         }
     }
 
@@ -102,6 +123,28 @@ impl AdsorptionLaw {
         AdsorptionLaw {
             absorption_capacity: capacity,
             ..self
+        }
+    }
+
+    /// The same law with one-sided occupancy and desorption ratio r = `ratio` (None: signed).
+    pub fn one_sided(self, ratio: Option<f64>) -> AdsorptionLaw {
+        AdsorptionLaw {
+            desorption_ratio: ratio,
+            ..self
+        }
+    }
+
+    /// Whether α is an occupancy (≥ 0, one state per face) rather than the signed state.
+    pub fn is_one_sided(&self) -> bool {
+        self.desorption_ratio.is_some()
+    }
+
+    /// The uptake coefficient for normal current density `i_n`: a, or r·a where the current
+    /// leaves the element under the one-sided law.
+    fn uptake(&self, i_n: f64) -> f64 {
+        match self.desorption_ratio {
+            Some(r) if i_n > 0.0 => r * self.adsorption,
+            _ => self.adsorption,
         }
     }
 
@@ -121,7 +164,7 @@ impl AdsorptionLaw {
 
     /// The decay rate at normal current density `i_n`, 1/s: d, plus a|i_n|/α_max when saturating.
     fn decay_rate(&self, i_n: f64) -> f64 {
-        self.decay_rate_at(self.adsorption, i_n)
+        self.decay_rate_at(self.uptake(i_n), i_n)
     }
 
     /// [`Self::decay_rate`] with the adsorption coefficient `a` in place of the law's own.
@@ -135,14 +178,23 @@ impl AdsorptionLaw {
     /// dα/dt at state `alpha` with normal current density `i_n` = i·n (mA/mm²), for a fresh
     /// gel (no charge passed yet when the law absorbs).
     pub fn rate(&self, alpha: f64, i_n: f64) -> f64 {
-        -self.adsorption * i_n - self.decay_rate(i_n) * alpha
+        let rate = -self.uptake(i_n) * i_n - self.decay_rate(i_n) * alpha;
+        if self.is_one_sided() && alpha <= 0.0 {
+            rate.max(0.0)
+        } else {
+            rate
+        }
     }
 
     /// The value α tends to under a constant `i_n` (None when the decay rate is 0: it grows
     /// without bound), without absorption.
     pub fn equilibrium(&self, i_n: f64) -> Option<f64> {
         let rate = self.decay_rate(i_n);
-        (rate > 0.0).then(|| -self.adsorption * i_n / rate)
+        let limit = (rate > 0.0).then(|| -self.uptake(i_n) * i_n / rate);
+        match self.desorption_ratio {
+            Some(_) => limit.map(|a| a.max(0.0)),
+            None => limit,
+        }
     }
 
     /// The exact solution after time `t` from `alpha0` under a constant `i_n` (without
@@ -169,6 +221,7 @@ impl AdsorptionLaw {
                 integrator,
             }),
             capacity: self.absorption_capacity,
+            desorption_ratio: self.desorption_ratio,
         }
     }
 
@@ -215,18 +268,48 @@ impl AdsorptionStep {
     /// absorbing law's elements advance with [`Self::apply_absorbing`]).
     #[inline]
     pub fn apply(&self, alpha: f64, i_n: f64) -> f64 {
-        match &self.saturating {
-            None => self.decay * alpha - self.gain * i_n,
+        self.advance(alpha, i_n, 1.0)
+    }
+
+    /// α after one step with the uptake coefficient scaled by `activity` (1 without
+    /// absorption; a factor of 1 leaves every product bit for bit as it was).
+    #[inline]
+    fn advance(&self, alpha: f64, i_n: f64, activity: f64) -> f64 {
+        let scale = match self.desorption_ratio {
+            Some(r) if i_n > 0.0 => r * activity,
+            _ => activity,
+        };
+        let next = match &self.saturating {
+            // The gain is linear in a, the decay does not depend on it.
+            None => self.decay * alpha - scale * self.gain * i_n,
             Some(s) => {
-                let (decay, gain) = linear_step(
-                    s.integrator,
-                    s.law.adsorption,
-                    s.law.decay_rate(i_n),
-                    self.dt,
-                );
+                let a = scale * s.law.adsorption;
+                let (decay, gain) =
+                    linear_step(s.integrator, a, s.law.decay_rate_at(a, i_n), self.dt);
                 decay * alpha - gain * i_n
             }
+        };
+        // Monotone over a held step: where it would cross 0 the sites are empty, and stay so.
+        match self.desorption_ratio {
+            Some(_) => next.max(0.0),
+            None => next,
         }
+    }
+
+    /// Whether α is a one-sided occupancy ([`AdsorptionLaw::one_sided`]).
+    pub fn is_one_sided(&self) -> bool {
+        self.desorption_ratio.is_some()
+    }
+
+    /// The occupancies of a strip's two faces after one step, `faces[0]` the face whose
+    /// outward normal the signed `i_n` is taken along and `faces[1]` the opposite one, with
+    /// the charge density `charge` both have passed; returns them and the charge after the
+    /// step. The signed state of a one-dimensional model is `faces[0] − faces[1]`.
+    #[inline]
+    pub fn apply_faces(&self, faces: [f64; 2], charge: f64, i_n: f64) -> ([f64; 2], f64) {
+        let (front, q) = self.apply_absorbing(faces[0], charge, i_n);
+        let (back, _) = self.apply_absorbing(faces[1], charge, -i_n);
+        ([front, back], q)
     }
 
     /// Whether the step reads and advances the passed charge ([`Self::apply_absorbing`]).
@@ -244,17 +327,7 @@ impl AdsorptionStep {
             return (self.apply(alpha, i_n), q1);
         };
         let activity = mean_activity(cap, charge, q1);
-        let alpha = match &self.saturating {
-            // The gain is linear in a, the decay does not depend on it.
-            None => self.decay * alpha - activity * self.gain * i_n,
-            Some(s) => {
-                let a = activity * s.law.adsorption;
-                let (decay, gain) =
-                    linear_step(s.integrator, a, s.law.decay_rate_at(a, i_n), self.dt);
-                decay * alpha - gain * i_n
-            }
-        };
-        (alpha, q1)
+        (self.advance(alpha, i_n, activity), q1)
     }
 
     /// Whether repeated application stays bounded (|decay| < 1, or = 1 for d = 0).
@@ -491,5 +564,95 @@ mod tests {
         assert!(!law.step(Integrator::Explicit, 4.1).is_stable());
         assert!(law.step(Integrator::Explicit, 3.0).oscillates());
         assert!(law.step(Integrator::Exact, 1e3).is_stable());
+    }
+
+    /// A flux history with reversals, pauses and a change of magnitude (mA/mm², per 1 s step).
+    fn reversing_flux(k: usize) -> f64 {
+        match (k / 40) % 4 {
+            0 => -0.1,
+            1 => 0.25,
+            2 => 0.0,
+            _ => -0.05 * (1.0 + (k % 7) as f64),
+        }
+    }
+
+    #[test]
+    fn one_sided_faces_without_desorption_follow_the_signed_law() {
+        // Analytic: at r = 0 a face loses surfactant only by d, so the difference of a strip's
+        // two faces obeys d(t − b)/dt = −a f − d (t − b), the signed law [2.7] itself, whatever
+        // the flux history; neither face is ever stripped to 0, and both keep filling.
+        for integrator in [Integrator::Exact, Integrator::Explicit] {
+            for saturation in [None, Some(0.3)] {
+                // Saturating, each face's decay is its own: only the bounds are the same.
+                let base = AdsorptionLaw::new(2.19e-2, 2.01e-3).saturating(saturation);
+                let signed = base.step(integrator, 1.0);
+                let one_sided = base.one_sided(Some(0.0)).step(integrator, 1.0);
+                let (mut alpha, mut faces) = (0.0, [0.0; 2]);
+                for k in 0..400 {
+                    let f = reversing_flux(k);
+                    alpha = signed.apply(alpha, f);
+                    faces = one_sided.apply_faces(faces, 0.0, f).0;
+                    if saturation.is_none() {
+                        assert!((faces[0] - faces[1] - alpha).abs() < 1e-12, "step {k}");
+                    }
+                    assert!(faces[0] >= 0.0 && faces[1] >= 0.0);
+                    if let Some(max) = saturation {
+                        assert!(faces[0] < max && faces[1] < max, "{faces:?}");
+                    }
+                }
+                if saturation.is_none() {
+                    assert!(faces[0] > 0.1 && faces[1] > 0.1, "{faces:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn one_sided_desorption_stops_at_empty_sites() {
+        // Analytic: with α0 on a face and the current leaving it (i·n = f > 0), r = 1,
+        // α(t) = (α0 + a f / d) e^(−d t) − a f / d until it reaches 0 at
+        // t0 = ln(1 + α0 d / (a f)) / d, then 0 for good. Stepped exactly at dt = 1 s it
+        // matches to 1e-12 and is exactly 0 from the first step past t0.
+        let (a, d, f, alpha0) = (2.19e-2, 2.01e-3, 0.1, 0.05);
+        let law = AdsorptionLaw::new(a, d).one_sided(Some(1.0));
+        let s = law.step(Integrator::Exact, 1.0);
+        let t0 = (1.0 + alpha0 * d / (a * f)).ln() / d;
+        let mut alpha = alpha0;
+        for k in 1..=60 {
+            alpha = s.apply(alpha, f);
+            let t = k as f64;
+            let want = ((alpha0 + a * f / d) * (-d * t).exp() - a * f / d).max(0.0);
+            assert!((alpha - want).abs() < 1e-12, "t {t}: {alpha} vs {want}");
+            if t > t0 {
+                assert_eq!(alpha, 0.0, "t {t}");
+            }
+        }
+        assert!(t0 > 20.0 && t0 < 25.0, "t0 {t0}");
+        // The rate and the limit agree: nothing to remove from an empty face.
+        assert_eq!(law.rate(0.0, f), 0.0);
+        assert_eq!(law.equilibrium(f), Some(0.0));
+        assert!((law.equilibrium(-f).unwrap() - a * f / d).abs() < 1e-12);
+    }
+
+    #[test]
+    fn desorption_ratio_scales_the_stripping_and_not_the_uptake() {
+        // At ratio r a leaving current strips a face at r·a·f (d = 0: exactly linear in time)
+        // and an entering current adsorbs at a·f whatever r. So a strip reversed from α on
+        // its front face changes its signed state at (1 + r)·a·f while the front still holds
+        // surfactant: the signed law's rate at r = 0, twice it at r = 1.
+        let (a, f, alpha0) = (2.0e-2, 0.1, 0.05);
+        for r in [0.0, 0.25, 1.0] {
+            let s = AdsorptionLaw::new(a, 0.0)
+                .one_sided(Some(r))
+                .step(Integrator::Exact, 1.0);
+            assert!((s.apply(0.0, -f) - a * f).abs() < 1e-15);
+            assert!((s.apply(alpha0, f) - (alpha0 - r * a * f)).abs() < 1e-15);
+            let (faces, _) = s.apply_faces([alpha0, 0.0], 0.0, f);
+            let change = alpha0 - (faces[0] - faces[1]);
+            assert!(
+                (change - (1.0 + r) * a * f).abs() < 1e-15,
+                "r {r}: {change}"
+            );
+        }
     }
 }

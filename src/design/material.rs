@@ -93,6 +93,10 @@ pub struct MaterialSpec {
     /// the charge passed through a surface element and vanishes at q_cap; absent: no
     /// absorption.
     pub absorption_capacity: Option<f64>,
+    /// r of the one-sided occupancy law (docs/physics.md §2.2): α ≥ 0 on every face, the
+    /// current leaving a face desorbs r times as fast as the entering current adsorbs; absent:
+    /// the book's signed law.
+    pub desorption_ratio: Option<f64>,
     /// The active term: a surface stress (default) or a strain.
     pub active: Option<ActiveTerm>,
     /// E at which a and p_dv were identified, Pa (the stress term scales them by it over E).
@@ -116,6 +120,8 @@ pub struct Material {
     pub saturation: Option<f64>,
     /// q_cap of the absorption slow-down, mC/mm²; None: no absorption.
     pub absorption_capacity: Option<f64>,
+    /// r of the one-sided occupancy law; None: signed.
+    pub desorption_ratio: Option<f64>,
     pub active: ActiveTerm,
     pub reference_modulus: f64,
     /// ν of the lattice's volume term; None: the springs' own 1/4, no volume term.
@@ -152,6 +158,7 @@ impl Preset {
                 swelling: [1.4; 3],
                 saturation: None,
                 absorption_capacity: None,
+                desorption_ratio: None,
                 active: ActiveTerm::Stress,
                 // Table 3.1's strips are PAMPS at E = 3.5e4 Pa (docs/physics.md §2.4, §3.4).
                 reference_modulus: 3.5e4,
@@ -168,6 +175,7 @@ impl Preset {
                 swelling: [1.4; 3],
                 saturation: None,
                 absorption_capacity: None,
+                desorption_ratio: None,
                 active: ActiveTerm::Stress,
                 // Table 3.1's strips are PAMPS at E = 3.5e4 Pa (docs/physics.md §2.4, §3.4).
                 reference_modulus: 3.5e4,
@@ -195,6 +203,7 @@ impl MaterialSpec {
                 .unwrap_or(base.swelling),
             saturation: self.saturation.or(base.saturation),
             absorption_capacity: self.absorption_capacity.or(base.absorption_capacity),
+            desorption_ratio: self.desorption_ratio.or(base.desorption_ratio),
             active: self.active.unwrap_or(base.active),
             reference_modulus: self.reference_modulus.unwrap_or(base.reference_modulus),
             poisson_ratio: self.poisson_ratio.or(base.poisson_ratio),

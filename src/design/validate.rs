@@ -321,6 +321,15 @@ fn check_material(c: &mut Checker, m: &super::MaterialSpec) {
             "the springs alone give 1/4; a volume term cannot reach 1/2 (docs/physics.md §3.2)",
         );
     }
+    if let Some(r) = m.desorption_ratio {
+        c.within(
+            &path("desorption_ratio"),
+            r,
+            0.0,
+            1.0,
+            "desorption as fast as adsorption (1) or slower, down to none (0)",
+        );
+    }
     if let Some(cap) = m.absorption_capacity {
         c.positive(&path("absorption_capacity"), cap, "mC/mm²");
     }

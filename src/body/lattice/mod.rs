@@ -127,10 +127,18 @@ impl Scene {
                 mesh.layers as u32,
             )?,
         };
+        // One-sided occupancy puts a strip's whole strain on the face the current enters, where
+        // the signed law splits it ±p_l α over both: twice the strain per α keeps the
+        // curvature of a strip in a held current (docs/physics.md §3.2).
+        let faces_factor = if material.desorption_ratio.is_some() {
+            2.0
+        } else {
+            1.0
+        };
         let surface = Surface::new(
             &mesh,
             &body.springs,
-            material.active_gain() * factor,
+            material.active_gain() * factor * faces_factor,
             material.absorption_capacity.is_some(),
         );
         let probe = Probe::new(
@@ -762,7 +770,8 @@ impl Lattice {
             scene,
             law: AdsorptionLaw::new(material.adsorption, material.dissociation)
                 .saturating(material.saturation)
-                .absorbing(material.absorption_capacity),
+                .absorbing(material.absorption_capacity)
+                .one_sided(material.desorption_ratio),
             integrator: loaded.design.simulate.integrator,
             obs,
             strain: SurfaceStrain::default(),
