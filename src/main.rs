@@ -115,7 +115,9 @@ enum Command {
         #[command(flatten)]
         set: SetArgs,
     },
-    /// Simulate several designs and tabulate their final observables side by side.
+    /// Simulate several designs and tabulate their final observables side by side (the runs
+    /// go over the cores and share a field where the electrodes are the same; same files
+    /// whatever the thread count, RAYON_NUM_THREADS).
     Compare {
         /// Design files (TOML), two or more.
         #[arg(required = true, num_args = 2..)]
@@ -130,7 +132,9 @@ enum Command {
         #[command(flatten)]
         set: SetArgs,
     },
-    /// Simulate DESIGN for each value of one parameter and tabulate the final observables.
+    /// Simulate DESIGN for each value of one parameter and tabulate the final observables
+    /// (the runs go over the cores and share the field; same files whatever the thread count,
+    /// RAYON_NUM_THREADS).
     Sweep {
         /// Design file (TOML).
         design: PathBuf,
@@ -396,6 +400,17 @@ fn progress(quiet: bool) -> Box<dyn Progress> {
         Box::new(Silent)
     } else {
         Box::new(Bar::default())
+    }
+}
+
+/// Progress of a study's parallel runs: one line on stderr as each finishes (none when quiet).
+fn finished_line(labels: &[String], quiet: bool) -> impl Fn(usize, f64) + Sync + '_ {
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    move |k, wall| {
+        let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        if !quiet {
+            eprintln!("  [{n}/{}] {} ({wall:.1} s)", labels.len(), labels[k]);
+        }
     }
 }
 
@@ -759,12 +774,13 @@ fn cmd_compare(
         }
     }
     writable(out)?;
+    let labels: Vec<String> = loaded.iter().map(|l| l.design.name.clone()).collect();
+    let runs = pipeline::simulate_files_all(&loaded, &finished_line(&labels, quiet));
     let mut files = Artifacts::new();
     let mut rows = Vec::new();
-    for l in &loaded {
-        let bar = progress(quiet);
-        let (result, sim_files) = pipeline::simulate_files(l, None, bar.as_ref())
-            .map_err(|e| Failure::Run(format!("error: {}: {e}", l.source)))?;
+    for (l, run) in loaded.iter().zip(runs) {
+        let (result, sim_files) =
+            run.map_err(|e| Failure::Run(format!("error: {}: {e}", l.source)))?;
         for name in sim_files.names() {
             files.add(
                 format!("{}/{name}", l.design.name),
@@ -818,16 +834,16 @@ fn cmd_sweep(
         })
         .collect::<Result<Vec<_>, _>>()?;
     writable(out)?;
+    let labels: Vec<String> = values.iter().map(|v| format!("{param}={v}")).collect();
+    let runs = pipeline::simulate_files_all(&variants, &finished_line(&labels, quiet));
     let mut files = Artifacts::new();
     let mut rows = Vec::new();
-    for (v, l) in values.iter().zip(&variants) {
-        let bar = progress(quiet);
-        let (result, sim_files) = pipeline::simulate_files(l, None, bar.as_ref())
-            .map_err(|e| Failure::Run(format!("error: {} with {param}={v}: {e}", l.source)))?;
-        let label = format!("{param}={v}");
+    for ((v, l), (label, run)) in values.iter().zip(&variants).zip(labels.iter().zip(runs)) {
+        let (result, sim_files) =
+            run.map_err(|e| Failure::Run(format!("error: {} with {param}={v}: {e}", l.source)))?;
         for name in sim_files.names() {
             files.add(
-                format!("{}/{name}", sanitize(&label)),
+                format!("{}/{name}", sanitize(label)),
                 sim_files.get(name).unwrap_or_default().to_vec(),
             );
         }

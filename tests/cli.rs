@@ -848,3 +848,99 @@ fn compare_seeds_tabulates_each_designs_spread() {
         assert!(out.join(design).join("seeds.csv").is_file());
     }
 }
+
+/// Every file under `dir`, relative path → bytes, with result.json's `wall_seconds` line (the
+/// only thing a run's timing changes) taken out.
+fn tree(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut files = std::collections::BTreeMap::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                todo.push(p);
+                continue;
+            }
+            let mut bytes = std::fs::read(&p).unwrap();
+            if p.file_name().is_some_and(|n| n == "result.json") {
+                let text = String::from_utf8(bytes).unwrap();
+                bytes = text
+                    .lines()
+                    .filter(|l| !l.contains("\"wall_seconds\""))
+                    .collect::<Vec<_>>()
+                    .join("\n")
+                    .into_bytes();
+            }
+            let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
+            files.insert(rel, bytes);
+        }
+    }
+    files
+}
+
+/// Two output trees hold the same files with the same bytes.
+fn assert_same_tree(a: &Path, b: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let (ta, tb) = (tree(a), tree(b));
+    assert_eq!(ta.keys().collect::<Vec<_>>(), tb.keys().collect::<Vec<_>>());
+    for (name, bytes) in &ta {
+        assert!(bytes == &tb[name], "{name} differs");
+    }
+    ta
+}
+
+#[test]
+fn sweep_and_compare_run_in_parallel_with_the_same_bytes_whatever_the_threads() {
+    // The runs of a study go over the cores and share the field of their electrodes; their
+    // files are the same bytes on one thread and on four, and a variant's series is the one
+    // `gelcad simulate` writes for it alone.
+    let dir = tempfile::tempdir().unwrap();
+    let design = repo().join("designs/free-a-minus.toml");
+    let d = design.to_str().unwrap();
+    let run = |threads: &str, args: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_gelcad"))
+            .args(args)
+            .env("RAYON_NUM_THREADS", threads)
+            .current_dir(dir.path())
+            .output()
+            .expect("gelcad runs");
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    };
+    let sweep = ["sweep", d, "--param", "program.step[0].duration"];
+    for (threads, out) in [("1", "one"), ("4", "four")] {
+        run(
+            threads,
+            &[&sweep[..], &["--values", "2,4,6", "--out", out, "-q"]].concat(),
+        );
+    }
+    let one = assert_same_tree(&dir.path().join("one"), &dir.path().join("four"));
+    assert!(one.len() > 10, "{:?}", one.keys());
+    run(
+        "1",
+        &[
+            "simulate",
+            d,
+            "--set",
+            "program.step[0].duration=4",
+            "--out",
+            "alone",
+            "-q",
+        ],
+    );
+    let alone = std::fs::read(dir.path().join("alone/series.csv")).unwrap();
+    assert_eq!(one["program.step_0_.duration=4/series.csv"], alone);
+
+    let plus = repo().join("designs/free-a-plus.toml");
+    let compare = ["compare", d, plus.to_str().unwrap(), "--set"];
+    for (threads, out) in [("1", "c1"), ("4", "c4")] {
+        run(
+            threads,
+            &[
+                &compare[..],
+                &["program.step[0].duration=3", "--out", out, "-q"],
+            ]
+            .concat(),
+        );
+    }
+    let c1 = assert_same_tree(&dir.path().join("c1"), &dir.path().join("c4"));
+    assert!(c1.contains_key("compare.csv") && c1.contains_key("free-a-plus/series.csv"));
+}
