@@ -690,7 +690,8 @@ impl Model for Kinematic {
             Drive::CurrentDensity(i) => *i,
             _ => 0.0,
         };
-        let mut named: Vec<(&'static str, f64)> = OBSERVABLES.iter().copied().zip(o).collect();
+        let mut named = Vec::with_capacity(OBSERVABLES.len() + 1);
+        named.extend(OBSERVABLES.iter().copied().zip(o));
         named.push(("current_density", i));
         named
     }

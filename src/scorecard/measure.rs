@@ -250,6 +250,7 @@ mod tests {
             surface: None,
             warnings: Vec::new(),
             wall_seconds: 0.0,
+            recording: Vec::new(),
         }
     }
 

@@ -145,6 +145,11 @@ pub struct SimResult {
     pub warnings: Vec<String>,
     /// Wall-clock time of the simulation, s: the one field that differs between identical runs.
     pub wall_seconds: f64,
+    /// The series being recorded, in the order the model gives them, until [`Self::finish`]
+    /// files them into `series` (a map lookup per sample would cost as much as a kinematic
+    /// step).
+    #[serde(skip)]
+    pub(crate) recording: Vec<(String, Vec<f64>)>,
 }
 
 /// Why [`SimResult::value_at`] has no value.
@@ -198,10 +203,12 @@ impl SimResult {
             surface: None,
             warnings: Vec::new(),
             wall_seconds: 0.0,
+            recording: Vec::new(),
         }
     }
 
-    /// Appends one sample of every observable; all series stay as long as `times`.
+    /// Appends one sample of every observable; all series stay as long as `times` (they are
+    /// in `series` once [`Self::finish`] has run).
     pub fn push(&mut self, time: f64, observables: &[(&str, f64)]) -> Result<(), SimError> {
         for (name, v) in observables {
             if !v.is_finite() {
@@ -213,15 +220,31 @@ impl SimResult {
                 });
             }
         }
+        let samples = self.times.len();
         self.times.push(time);
-        for (name, v) in observables {
-            self.series.entry(name.to_string()).or_default().push(*v);
+        for (k, (name, v)) in observables.iter().enumerate() {
+            // The model names its observables in the same order every step.
+            match self.recording.get_mut(k) {
+                Some((n, s)) if n == name => s.push(*v),
+                _ => match self.recording.iter_mut().find(|(n, _)| n == name) {
+                    Some((_, s)) => s.push(*v),
+                    None => {
+                        let mut s = Vec::with_capacity(samples + 1);
+                        s.push(*v);
+                        self.recording.push((name.to_string(), s));
+                    }
+                },
+            }
         }
         Ok(())
     }
 
-    /// Fills `final` with the last value of every series (scene outcomes are added by steppers).
+    /// Files the recorded series into `series` and fills `final` with the last value of every
+    /// series (scene outcomes are added by steppers).
     pub fn finish(&mut self) {
+        for (name, s) in std::mem::take(&mut self.recording) {
+            self.series.entry(name).or_default().extend(s);
+        }
         for (name, s) in &self.series {
             if let Some(v) = s.last() {
                 self.final_values
