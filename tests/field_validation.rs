@@ -1032,3 +1032,23 @@ fn bad_cylinders_are_rejected() {
     ));
     assert!(Csm3d::plates(Layout::new(vec![plate, cyl(0.0, 2.5, 10.0)]), &d, floor).is_ok());
 }
+
+/// The shipped 16-strip array (free-a-minus, the width series, beam-turnover) is mirror
+/// symmetric, so its 2-D system is solved as two halves (docs/PERFORMANCE.md "Field solver");
+/// the gel offset of free-d-minus does not touch the electrodes.
+#[test]
+fn the_shipped_strip_array_is_solved_by_its_mirror() {
+    for name in ["free-a-minus", "free-d-minus", "beam-turnover"] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("designs")
+            .join(format!("{name}.toml"));
+        let loaded = gelcad::pipeline::load_file(&path, &[]).unwrap();
+        match gelcad::field::DesignField::from_design(&loaded.design).unwrap() {
+            gelcad::field::DesignField::Csm2d(s) => {
+                let mirror = s.discretised().mirror.as_ref().expect(name);
+                assert_eq!(mirror.len(), s.unknowns());
+            }
+            _ => panic!("{name}: not the 2-D solver"),
+        }
+    }
+}

@@ -50,7 +50,101 @@ pub(crate) fn solve_units(
     } else {
         constrained_normal(p.as_ref().submatrix(0, 0, m, n), &rhs, charge)
     };
-    factor_solve(k, g, m, n)
+    factor_solve(k, g, n + 1, m == n, m)
+}
+
+/// [`solve_units`] for a square system whose unknowns pair up under a mirror symmetry of the
+/// layout: `mirror[j]` is the unknown mirroring j (j itself on the mirror plane), with
+/// P(mirror i, mirror j) = P(i, j) and equal charge weights on mirrored unknowns. Every
+/// solution splits into a part even under the mirror (φ0 and the neutrality row belong to it)
+/// and an odd one, each a system of about n/2 unknowns on one unknown of each pair: two
+/// factorisations of a quarter of the work each, the same solution up to rounding. A row's
+/// image is the same equation, so `p` holds only the rows of those unknowns, j ≤ mirror[j] in
+/// order ([`mirror_rows`]), over all n columns (plus the spare row and column `assemble`
+/// leaves): half the assembly and half the memory (`field::csm2d` finds the mirror of a strip
+/// array).
+pub(crate) fn solve_units_mirrored(
+    p: Mat<f64>,
+    owner: &[usize],
+    ne: usize,
+    charge: &[f64],
+    mirror: &[usize],
+) -> Result<DMatrix<f64>, FieldError> {
+    let n = p.ncols() - 1;
+    let even = mirror_rows(mirror);
+    if mirror.len() != n || (0..n).any(|j| mirror[mirror[j]] != j) || p.nrows() != even.len() + 1 {
+        return Err(FieldError::BadDiscretisation(
+            "a mirrored solve needs an involution of the unknowns and one row per pair".into(),
+        ));
+    }
+    // The odd part is zero on the plane: its unknowns are the paired ones, and so its rows.
+    let odd_rows: Vec<usize> = (0..even.len())
+        .filter(|&a| even[a] < mirror[even[a]])
+        .collect();
+    let odd: Vec<usize> = odd_rows.iter().map(|&a| even[a]).collect();
+    let (r, o) = (even.len(), odd.len());
+    let unit = |i: usize, e: usize| if owner[i] == e { 1.0 } else { 0.0 };
+    let k_even = Mat::<f64>::from_fn(r + 1, r + 1, |a, b| match (a < r, b < r) {
+        (true, true) => {
+            let j = even[b];
+            if mirror[j] == j {
+                p[(a, j)]
+            } else {
+                p[(a, j)] + p[(a, mirror[j])]
+            }
+        }
+        (true, false) => -1.0,
+        (false, true) => {
+            let j = even[b];
+            if mirror[j] == j {
+                charge[j]
+            } else {
+                charge[j] + charge[mirror[j]]
+            }
+        }
+        (false, false) => 0.0,
+    });
+    let g_even = Mat::<f64>::from_fn(r + 1, ne, |a, e| {
+        if a < r {
+            0.5 * (unit(even[a], e) + unit(mirror[even[a]], e))
+        } else {
+            0.0
+        }
+    });
+    let k_odd = Mat::<f64>::from_fn(o, o, |a, b| {
+        let (i, j) = (odd_rows[a], odd[b]);
+        p[(i, j)] - p[(i, mirror[j])]
+    });
+    let g_odd = Mat::<f64>::from_fn(o, ne, |a, e| {
+        0.5 * (unit(odd[a], e) - unit(mirror[odd[a]], e))
+    });
+    drop(p);
+    let u = factor_solve(k_even, g_even, r + 1, true, n)?;
+    let w = if o > 0 {
+        factor_solve(k_odd, g_odd, o, true, n)?
+    } else {
+        DMatrix::zeros(0, ne)
+    };
+    let mut x = DMatrix::<f64>::zeros(n + 1, ne);
+    let mut odd_index = vec![usize::MAX; n];
+    for (a, &j) in odd.iter().enumerate() {
+        odd_index[j] = a;
+    }
+    for e in 0..ne {
+        for (a, &j) in even.iter().enumerate() {
+            let w_j = if mirror[j] == j {
+                0.0
+            } else {
+                w[(odd_index[j], e)]
+            };
+            x[(j, e)] = u[(a, e)] + w_j;
+            if mirror[j] != j {
+                x[(mirror[j], e)] = u[(a, e)] - w_j;
+            }
+        }
+        x[(n, e)] = u[(r, e)];
+    }
+    Ok(x)
 }
 
 /// Least squares with Σq = 0 exact: the KKT system [BᵀB c; cᵀ 0] of the normal equations,
@@ -76,14 +170,22 @@ fn constrained_normal(p: MatRef<'_, f64>, rhs: &Mat<f64>, charge: &[f64]) -> (Ma
     (k, g)
 }
 
+/// The unknowns whose rows a mirrored system keeps: one of each pair (the lower index) and
+/// those on the plane, in order.
+pub(crate) fn mirror_rows(mirror: &[usize]) -> Vec<usize> {
+    (0..mirror.len()).filter(|&j| j <= mirror[j]).collect()
+}
+
 /// LU of `k` in place (faer's blocked partial-pivoting LU: an order of magnitude faster than
 /// nalgebra's unblocked one on the 1,000–2,000 unknowns of a 16-strip array; sequential, so
-/// deterministic), the pivot check, and the first n + 1 rows of the solution.
+/// deterministic), the pivot check, and the first `keep` rows of the solution. `square`: a
+/// collocation system (else the normal equations of `m` rows); `m` names the rows in messages.
 fn factor_solve(
     mut k: Mat<f64>,
     mut g: Mat<f64>,
+    keep: usize,
+    square: bool,
     m: usize,
-    n: usize,
 ) -> Result<DMatrix<f64>, FieldError> {
     let (size, ne) = (k.nrows(), g.ncols());
     let par = Par::Seq;
@@ -106,12 +208,11 @@ fn factor_solve(
     let dmax = diag.iter().copied().fold(0.0f64, f64::max);
     let dmin = diag.iter().copied().fold(f64::INFINITY, f64::min);
     // Normal equations square the pivot spread; allow for it.
-    let floor = if m == n { 1e-13 } else { 1e-15 };
+    let floor = if square { 1e-13 } else { 1e-15 };
     if diag.iter().any(|d| d.is_nan()) || dmin <= dmax * floor {
         return Err(FieldError::Singular(format!(
-            "collocation matrix ({} unknowns, {m} rows) is singular or nearly so (pivot ratio \
-             {:e}); are two electrodes coincident or the discretisation degenerate?",
-            n + 1,
+            "collocation matrix ({size} unknowns, {m} rows) is singular or nearly so (pivot \
+             ratio {:e}); are two electrodes coincident or the discretisation degenerate?",
             if dmax > 0.0 { dmin / dmax } else { 0.0 }
         )));
     }
@@ -125,7 +226,7 @@ fn factor_solve(
         par,
         MemStack::new(&mut buf),
     );
-    Ok(DMatrix::<f64>::from_fn(n + 1, ne, |i, e| g[(i, e)]))
+    Ok(DMatrix::<f64>::from_fn(keep, ne, |i, e| g[(i, e)]))
 }
 
 #[cfg(test)]

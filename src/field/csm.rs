@@ -22,7 +22,7 @@ use std::borrow::Cow;
 use nalgebra::{DMatrix, DVector, Point3, Vector3};
 
 use super::assembly::assemble;
-use super::collocation::solve_units;
+use super::collocation::{mirror_rows, solve_units, solve_units_mirrored};
 use super::images::{ImagePlanes, Mirror, ZMap};
 use super::layout::{Layout, Potential};
 use super::{FieldError, FieldSolver, MILLIAMPS_PER_AMP, Sample, check_point};
@@ -163,6 +163,10 @@ pub struct Discretised<S> {
     /// Extra fit points (electrode index, point) for least-squares collocation; empty = the
     /// square system, one collocation point per unknown.
     pub fit: Vec<(usize, Point3<f64>)>,
+    /// For each unknown, the unknown mirroring it under a mirror symmetry of the layout and of
+    /// the kernel (itself on the plane), when the discretisation has one: the square system
+    /// then splits into its even and odd parts (`collocation::solve_units_mirrored`).
+    pub mirror: Option<Vec<usize>>,
 }
 
 // Not derived: a derive would demand `S: Default`, which sources need not be.
@@ -174,6 +178,7 @@ impl<S> Default for Discretised<S> {
             owner: Vec::new(),
             test_points: Vec::new(),
             fit: Vec::new(),
+            mirror: None,
         }
     }
 }
@@ -258,17 +263,22 @@ impl<K: Kernel> ChargeSystem<K> {
                 "{m} collocation rows for {n} unknowns"
             )));
         }
-        let p = assemble(
-            &kernel,
-            &disc,
-            &copies,
-            &rows,
-            &row_owner,
-            ne,
-            planes.is_free_space(),
-        );
         let charge: Vec<f64> = disc.sources.iter().map(|s| kernel.net_charge(s)).collect();
-        let sol = solve_units(p, &row_owner, ne, &charge)?;
+        let free = planes.is_free_space();
+        let sol = match &disc.mirror {
+            Some(mirror) if m == n && mirror.len() == n => {
+                // A row's mirror image is the same equation: one row of each pair is assembled.
+                let keep = mirror_rows(mirror);
+                let kept: Vec<Point3<f64>> = keep.iter().map(|&i| rows[i]).collect();
+                let kept_owner: Vec<usize> = keep.iter().map(|&i| row_owner[i]).collect();
+                let p = assemble(&kernel, &disc, &copies, &kept, &kept_owner, ne, free);
+                solve_units_mirrored(p, &row_owner, ne, &charge, mirror)?
+            }
+            _ => {
+                let p = assemble(&kernel, &disc, &copies, &rows, &row_owner, ne, free);
+                solve_units(p, &row_owner, ne, &charge)?
+            }
+        };
         if sol.iter().any(|v| !v.is_finite()) {
             return Err(FieldError::Singular("unit solutions are not finite".into()));
         }

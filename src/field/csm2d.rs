@@ -94,7 +94,8 @@ impl ChargeSystem<LineKernel> {
                 "horizontal insulating planes need horizontal strips in the 2-D model".into(),
             ));
         }
-        let d = discretise(&layout, &axis, disc)?;
+        let mut d = discretise(&layout, &axis, disc)?;
+        d.mirror = mirror_of(&d, &axis);
         ChargeSystem::new(LineKernel { axis }, layout, planes, d)
     }
 }
@@ -181,4 +182,177 @@ fn discretise(
         }
     }
     Ok(out)
+}
+
+/// How close (mm, relative to the layout's size) a mirrored point must land on another.
+const MIRROR_TOLERANCE: f64 = 1e-9;
+
+/// The mirror symmetry of a discretised strip array, if it has one: reflection in the vertical
+/// plane along the strips through the mean of the collocation points, mapping every collocation
+/// point and its line charge onto another's and each electrode's onto one electrode's. The line
+/// kernel depends only on distances across the strips, so the reflection is a symmetry of P, and
+/// horizontal image planes commute with it. None for vertical strips or an asymmetric layout.
+fn mirror_of(d: &Discretised<Point3<f64>>, axis: &Vector3<f64>) -> Option<Vec<usize>> {
+    let normal = axis.cross(&Vector3::z());
+    if normal.norm() < 1e-6 {
+        return None;
+    }
+    let normal = normal.normalize();
+    let n = d.collocation.len();
+    let along = |p: &Point3<f64>| p.coords.dot(&normal);
+    let centre = d.collocation.iter().map(along).sum::<f64>() / n as f64;
+    let reflect = |p: &Point3<f64>| p - normal * (2.0 * (along(p) - centre));
+    let scale = d
+        .collocation
+        .iter()
+        .map(|p| p.coords.norm())
+        .fold(1.0f64, f64::max);
+    let tol = MIRROR_TOLERANCE * scale;
+    // Collocation points sorted across the strips; each reflection is looked up by bisection.
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| along(&d.collocation[a]).total_cmp(&along(&d.collocation[b])));
+    let keys: Vec<f64> = order.iter().map(|&i| along(&d.collocation[i])).collect();
+    let mut mirror = vec![usize::MAX; n];
+    let mut electrode = vec![usize::MAX; d.owner.iter().max().map_or(0, |e| e + 1)];
+    for (i, image) in mirror.iter_mut().enumerate() {
+        let (c, s) = (reflect(&d.collocation[i]), reflect(&d.sources[i]));
+        let key = along(&c);
+        let first = keys.partition_point(|k| *k < key - tol);
+        let j = order[first..]
+            .iter()
+            .take_while(|&&j| along(&d.collocation[j]) <= key + tol)
+            .copied()
+            .find(|&j| (d.collocation[j] - c).norm() <= tol && (d.sources[j] - s).norm() <= tol)?;
+        let (e, f) = (d.owner[i], d.owner[j]);
+        if electrode[e] == usize::MAX {
+            electrode[e] = f;
+        } else if electrode[e] != f {
+            return None;
+        }
+        *image = j;
+    }
+    let involution = (0..n).all(|i| mirror[mirror[i]] == i);
+    let paired = electrode
+        .iter()
+        .enumerate()
+        .all(|(e, &f)| f == usize::MAX || electrode[f] == e);
+    (involution && paired).then_some(mirror)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field::FieldSolver;
+    use crate::field::layout::{Electrode, Plate, Potential};
+
+    fn strip(label: &str, x: f64, w: f64) -> Electrode {
+        Electrode::plate(
+            label,
+            Plate::axis_aligned(Point3::new(x, 0.0, 10.0), [w, 40.0], 2),
+        )
+    }
+
+    /// Six strips placed symmetrically about x = 1, with (`odd`) a seventh on the plane.
+    fn array(odd: bool) -> Layout {
+        let mut e: Vec<Electrode> = [-15.0, -9.0, -4.0]
+            .iter()
+            .flat_map(|&x| {
+                [
+                    strip(&format!("l{x}"), 1.0 + x, 3.0),
+                    strip(&format!("r{x}"), 1.0 - x, 3.0),
+                ]
+            })
+            .collect();
+        if odd {
+            e.push(strip("c", 1.0, 2.0));
+        }
+        Layout::new(e)
+    }
+
+    /// The same layout factorised with its mirror (two half systems) and without (one LU):
+    /// largest difference of φ and of i over points around the strips, relative to the
+    /// largest |φ| and |i| there.
+    fn mirrored_against_full(layout: Layout, planes: ImagePlanes) -> (f64, f64) {
+        let axis = Vector3::y();
+        let disc = Discretisation::default();
+        let d = discretise(&layout, &axis, &disc).unwrap();
+        let mirror = mirror_of(&d, &axis).expect("a symmetric layout has a mirror");
+        let full =
+            ChargeSystem::new(LineKernel { axis }, layout.clone(), planes, d.clone()).unwrap();
+        let halves = ChargeSystem::new(
+            LineKernel { axis },
+            layout.clone(),
+            planes,
+            Discretised {
+                mirror: Some(mirror),
+                ..d
+            },
+        )
+        .unwrap();
+        let v: Vec<Potential> = (0..layout.electrodes.len())
+            .map(|k| Potential::Fixed([10.0, -10.0, 3.0, 0.0, -7.0, 10.0, 5.0][k]))
+            .collect();
+        let (a, b) = (
+            full.with_pattern(&v).unwrap(),
+            halves.with_pattern(&v).unwrap(),
+        );
+        let (mut dphi, mut di, mut phi, mut i) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for x in [-16.0, -9.5, -2.0, 0.5, 1.0, 4.0, 13.0] {
+            for z in [0.5, 3.0, 8.0, 12.5] {
+                let p = Point3::new(x, 2.0, z);
+                let (s, t) = (a.try_sample(&p).unwrap(), b.try_sample(&p).unwrap());
+                dphi = dphi.max((s.phi - t.phi).abs());
+                di = di.max((s.current_density - t.current_density).norm());
+                phi = phi.max(s.phi.abs());
+                i = i.max(s.current_density.norm());
+            }
+        }
+        (dphi / phi, di / i)
+    }
+
+    #[test]
+    fn a_mirrored_array_solves_as_two_halves_to_rounding() {
+        // Reference: the full LU of the same system. Even and odd parts are an exact
+        // decomposition, so the two agree to rounding (1e-10 of the largest |φ| and |i|), with
+        // and without a strip on the mirror plane and with an insulating floor.
+        for (odd, planes) in [
+            (false, ImagePlanes::none()),
+            (true, ImagePlanes::none()),
+            (
+                true,
+                ImagePlanes {
+                    floor: Some(0.0),
+                    ..ImagePlanes::none()
+                },
+            ),
+        ] {
+            let (phi, i) = mirrored_against_full(array(odd), planes);
+            assert!(
+                phi < 1e-10 && i < 1e-10,
+                "odd {odd}: φ {phi:.1e}, i {i:.1e}"
+            );
+        }
+    }
+
+    #[test]
+    fn an_asymmetric_array_has_no_mirror() {
+        let axis = Vector3::y();
+        let disc = Discretisation::default();
+        let symmetric = discretise(&array(true), &axis, &disc).unwrap();
+        assert!(mirror_of(&symmetric, &axis).is_some());
+        // Unequal gaps, or unequal widths: no reflection maps the points.
+        for moved in [
+            Layout::new(vec![
+                strip("a", -6.0, 4.0),
+                strip("b", 0.0, 4.0),
+                strip("c", 5.0, 4.0),
+            ]),
+            Layout::new(vec![strip("a", -5.0, 4.0), strip("b", 5.0, 3.0)]),
+        ] {
+            let d = discretise(&moved, &axis, &disc).unwrap();
+            assert!(mirror_of(&d, &axis).is_none());
+        }
+        // Strips along z have no horizontal mirror across them.
+        assert!(mirror_of(&symmetric, &Vector3::z()).is_none());
+    }
 }
