@@ -142,10 +142,7 @@ impl AdsorptionLaw {
     /// The uptake coefficient for normal current density `i_n`: a, or r·a where the current
     /// leaves the element under the one-sided law.
     fn uptake(&self, i_n: f64) -> f64 {
-        match self.desorption_ratio {
-            Some(r) if i_n > 0.0 => r * self.adsorption,
-            _ => self.adsorption,
-        }
+        stripping_factor(self.desorption_ratio, i_n) * self.adsorption
     }
 
     /// Whether the elements need their passed charge q (an absorption capacity is set).
@@ -236,6 +233,15 @@ impl AdsorptionLaw {
     }
 }
 
+/// The factor on a under the one-sided law with ratio `ratio`: r where the current leaves the
+/// element (i·n > 0), else 1 (and 1 under the signed law, None).
+fn stripping_factor(ratio: Option<f64>, i_n: f64) -> f64 {
+    match ratio {
+        Some(r) if i_n > 0.0 => r,
+        _ => 1.0,
+    }
+}
+
 /// (decay, gain) of one step of dα/dt = −a i_n − d α over `dt`.
 fn linear_step(integrator: Integrator, a: f64, d: f64, dt: f64) -> (f64, f64) {
     match integrator {
@@ -275,10 +281,7 @@ impl AdsorptionStep {
     /// absorption; a factor of 1 leaves every product bit for bit as it was).
     #[inline]
     fn advance(&self, alpha: f64, i_n: f64, activity: f64) -> f64 {
-        let scale = match self.desorption_ratio {
-            Some(r) if i_n > 0.0 => r * activity,
-            _ => activity,
-        };
+        let scale = stripping_factor(self.desorption_ratio, i_n) * activity;
         let next = match &self.saturating {
             // The gain is linear in a, the decay does not depend on it.
             None => self.decay * alpha - scale * self.gain * i_n,
@@ -294,11 +297,6 @@ impl AdsorptionStep {
             Some(_) => next.max(0.0),
             None => next,
         }
-    }
-
-    /// Whether α is a one-sided occupancy ([`AdsorptionLaw::one_sided`]).
-    pub fn is_one_sided(&self) -> bool {
-        self.desorption_ratio.is_some()
     }
 
     /// The occupancies of a strip's two faces after one step, `faces[0]` the face whose
