@@ -53,10 +53,17 @@ fn bench(c: &mut Criterion) {
     g.bench_function("starfish-25mm-60s", |b| {
         b.iter(|| simulate(&star, None, &Silent).unwrap())
     });
-    // The shipped scenes themselves, with the charge-simulation field (issue targets: free-a-minus
-    // ≤ 1 s, starfish-turnover ≤ 5 s). The field's factorisation is part of each run.
+    // The shipped scenes themselves, with their charge-simulation field, the field's
+    // factorisation part of each run. Targets (issue [speed], one core): free-a-minus ≤ 0.15 s,
+    // starfish-turnover ≤ 1 s, beam-turnover ≤ 1 s, width-10 ≤ 4 s; docs/PERFORMANCE.md states
+    // where each stands and what stands in the way.
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("designs");
-    for name in ["free-a-minus", "starfish-turnover"] {
+    for name in [
+        "free-a-minus",
+        "starfish-turnover",
+        "beam-turnover",
+        "width-10",
+    ] {
         let loaded = gelcad::pipeline::load_file(&root.join(format!("{name}.toml")), &[])
             .expect("shipped design");
         g.bench_function(name, |b| {

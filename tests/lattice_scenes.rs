@@ -362,8 +362,8 @@ fn curl_scenes_wrap_the_spacer() {
     // kept touched; the book's M2 and M3 spacers were wrapped in about 180 s. The shipped designs
     // at full length (180 s, default dt and resolution; ~1 s each in release): the upright
     // strip bends onto the spacer and over its top. Measured (docs/VALIDATION.md "Curling around
-    // a spacer"): contact arc 90° first at 29.7 s (M2) / 18.9 s (M3), 100° / 101° at 180 s, the
-    // tip turned 114° toward the spacer, peak surface strain 0.28 / 0.16. Criterion: at 180 s
+    // a spacer"): contact arc 90° first at 57.6 s (M2) / 35.4 s (M3), 100° / 101° at 180 s, the
+    // tip turned 114° toward the spacer, peak surface strain 0.27 / 0.17. Criterion: at 180 s
     // the strip touches the spacer over more than 1.5 rad (86°) of its arc with at least 8
     // particles (the contact runs along both edges of the strip), the median arc over 60–180 s
     // is above 1.5 rad too (held, not a passing touch), the tip has turned past the spacer's

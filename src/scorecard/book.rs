@@ -124,16 +124,25 @@ const ARCH_CRITERION: &str = "the casts arch both ways: one with κx > 2 κy and
 /// Six casts of a design with seeded imperfections: 5 % (one standard deviation) on the
 /// thickness of each lattice column and the stiffness of each spring, seeds 1–6. The size is
 /// our choice; the book only says thickness scatters even from one mold (docs/physics.md §5.2).
-fn seeded(design: &'static str) -> Vec<Scene> {
+/// `extra` are further settings of every cast.
+fn seeded(design: &'static str, extra: &[&str]) -> Vec<Scene> {
     (1..=6)
-        .map(|k| Scene::Shipped {
-            design,
-            sets: vec![format!(
+        .map(|k| {
+            let mut sets = vec![format!(
                 "simulate.scatter={{ thickness = 0.05, modulus = 0.05, seed = {k} }}"
-            )],
+            )];
+            sets.extend(extra.iter().map(|s| s.to_string()));
+            Scene::Shipped { design, sets }
         })
         .collect()
 }
+
+/// How long the square's and the cross's casts run before their shape is judged. The shipped
+/// designs stop at 20 s, where the book compares their heights; the square has not chosen its
+/// arch by then (its casts still dome at centre 4.1 mm and choose at 30–40 s, 5.3–6.4 mm), and
+/// it leaves the law's small-α range (p_l |α| > 0.3, docs/physics.md §2.2) at 41.7–42.0 s, the
+/// cross at 45 s: 40 s is the longest run inside the law on both.
+const CAST_SHAPE_RUN: &str = "program.step[0].duration=40";
 
 /// Which way each cast arched: κx/κy at the end (or when the centre first reaches
 /// `height`), and whether both directions occur.
@@ -864,7 +873,7 @@ fn shapes(c: &mut Vec<Check>) {
         "unstable: its bending direction unpredictable",
         ARCH_CRITERION,
         false,
-        seeded("wave-plate-a"),
+        seeded("wave-plate-a", &[]),
         |r| arch_directions(r, Some(4.0)),
     ));
     c.push(check(
@@ -1013,21 +1022,21 @@ fn shapes(c: &mut Vec<Check>) {
     c.push(check(
         "square-arch",
         "§5.1",
-        "the square under a cathode, six casts (5 % thickness and stiffness scatter)",
+        "the square under a cathode, six casts (5 % thickness and stiffness scatter), 40 s",
         "arches in an unpredictable direction",
         ARCH_CRITERION,
         false,
-        seeded("square-plate"),
+        seeded("square-plate", &[CAST_SHAPE_RUN]),
         |r| arch_directions(r, None),
     ));
     c.push(check(
         "cross-stable",
         "§5.1",
-        "the cross under a cathode, six casts (5 % thickness and stiffness scatter)",
+        "the cross under a cathode, six casts (5 % thickness and stiffness scatter), 40 s",
         "domes reliably",
         "every cast a dome: κx and κy within 5 % of each other",
         false,
-        seeded("cross-plate"),
+        seeded("cross-plate", &[CAST_SHAPE_RUN]),
         |r| {
             let worst = r
                 .iter()
@@ -1112,34 +1121,71 @@ fn turning_over_and_curling(c: &mut Vec<Check>) {
         };
         Ok((now, format!("{words}; orientation {o:.2}")))
     };
-    c.push(check(
-        "beam-turnover-70",
-        "§6.3",
-        "beam, up operator 70 s then shifted right",
-        "turned over to the right (in 5 s)",
-        "turned right at the end, first so after the switch at 70 s: its +x end on the floor facing it, the −x end off it",
-        false,
-        vec![s("beam-turnover")],
-        move |r| {
-            let (now, words) = beam(r[0])?;
-            // A beam that falls right before the operator moves has not been turned by it.
-            let right = first_time(r[0], "turned_over", |x| x == 1.0)?;
-            judged(now, now == 1.0 && right.is_some_and(|t| t >= 70.0), words)
-        },
-    ));
-    c.push(check(
-        "beam-turnover-40",
-        "§6.3",
-        "beam, up operator 40 s then shifted right",
-        "does not turn over (an asymmetric convex shape)",
-        "not turned right at the end",
-        false,
-        vec![with("beam-turnover", &["program.step[0].duration=40"])],
-        move |r| {
-            let (now, words) = beam(r[0])?;
-            judged(now, now != 1.0, words)
-        },
-    ));
+    // The chapter's rows at its own solution (0.3505 S/m, as the designs ship it, calibrated on
+    // starfish-centre-at-switch) and again at the default 0.6 S/m it replaces for this chapter
+    // only: the card shows what the per-chapter calibration buys (docs/VALIDATION.md "Solution
+    // conductivity and net weight").
+    let default_solution = format!(
+        "solution.conductivity={}",
+        crate::design::Solution::default().conductivity
+    );
+    for (id, observation, solution) in [
+        (
+            "beam-turnover-70",
+            "beam, up operator 70 s then shifted right",
+            None,
+        ),
+        (
+            "beam-turnover-70-default-solution",
+            "beam, up operator 70 s then shifted right, at the default solution (0.6 S/m)",
+            Some(default_solution.as_str()),
+        ),
+    ] {
+        let sets: Vec<&str> = solution.into_iter().collect();
+        c.push(check(
+            id,
+            "§6.3",
+            observation,
+            "turned over to the right (in 5 s)",
+            "turned right at the end, first so after the switch at 70 s: its +x end on the floor facing it, the −x end off it",
+            false,
+            vec![with("beam-turnover", &sets)],
+            move |r| {
+                let (now, words) = beam(r[0])?;
+                // A beam that falls right before the operator moves has not been turned by it.
+                let right = first_time(r[0], "turned_over", |x| x == 1.0)?;
+                judged(now, now == 1.0 && right.is_some_and(|t| t >= 70.0), words)
+            },
+        ));
+    }
+    for (id, observation, solution) in [
+        (
+            "beam-turnover-40",
+            "beam, up operator 40 s then shifted right",
+            None,
+        ),
+        (
+            "beam-turnover-40-default-solution",
+            "beam, up operator 40 s then shifted right, at the default solution (0.6 S/m)",
+            Some(default_solution.as_str()),
+        ),
+    ] {
+        let mut sets = vec!["program.step[0].duration=40"];
+        sets.extend(solution);
+        c.push(check(
+            id,
+            "§6.3",
+            observation,
+            "does not turn over (an asymmetric convex shape)",
+            "not turned right at the end",
+            false,
+            vec![with("beam-turnover", &sets)],
+            move |r| {
+                let (now, words) = beam(r[0])?;
+                judged(now, now != 1.0, words)
+            },
+        ));
+    }
     let turned = |r: &SimResult| -> Result<(bool, Option<f64>), String> {
         Ok((
             last(r, "turned_over")? > 0.5,
@@ -1171,16 +1217,30 @@ fn turning_over_and_curling(c: &mut Vec<Check>) {
             )
         },
     ));
-    c.push(measured(
-        "starfish-centre-at-switch",
-        "§6.3",
-        "starfish centre height at the switch (40 s)",
-        "about 6 mm",
-        (6.0, Tol::Rel(0.2), "mm"),
-        true,
-        vec![s("starfish-turnover")],
-        |r| at(r[0], "center_height", 40.0),
-    ));
+    for (id, observation, solution) in [
+        (
+            "starfish-centre-at-switch",
+            "starfish centre height at the switch (40 s): the observation the chapter's solution is calibrated on",
+            None,
+        ),
+        (
+            "starfish-centre-at-switch-default-solution",
+            "starfish centre height at the switch (40 s), at the default solution (0.6 S/m)",
+            Some(default_solution.as_str()),
+        ),
+    ] {
+        let sets: Vec<&str> = solution.into_iter().collect();
+        c.push(measured(
+            id,
+            "§6.3",
+            observation,
+            "about 6 mm",
+            (6.0, Tol::Rel(0.2), "mm"),
+            true,
+            vec![with("starfish-turnover", &sets)],
+            |r| at(r[0], "center_height", 40.0),
+        ));
+    }
     c.push(check(
         "starfish-checkerboard",
         "§6.3",
