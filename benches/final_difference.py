@@ -1,7 +1,10 @@
 """The largest difference between two runs' final observables (result.json "final"), less the
 solver's own counts, relative to the observable's scale (its largest magnitude, 1 mm at least).
-Shared by benches/solvers.sh and benches/newton.sh:
+Shared by benches/solvers.sh, benches/newton.sh and benches/speed_unchanged.sh:
     python3 benches/final_difference.py A/result.json B/result.json  ->  "1.1e-01 (tip_y a vs b)"
+    python3 benches/final_difference.py A/result.json B/result.json --except tip_y
+leaves the named observables out (say tip_y, the lateral tip of a body symmetric about y = 0,
+whose side is a round-off choice).
 """
 import json
 import sys
@@ -11,14 +14,14 @@ SOLVER_COUNTS = {"factorizations", "newton_iterations", "step_halvings", "contac
                  "field_evaluations", "krylov_iterations"}
 
 
-def largest(a, b):
+def largest(a, b, skip=()):
     worst, which = 0.0, "-"
 
     def walk(x, y, path):
         nonlocal worst, which
         if isinstance(x, dict):
             for k in x:
-                if k in y and k not in SOLVER_COUNTS:
+                if k in y and k not in SOLVER_COUNTS and k not in skip:
                     walk(x[k], y[k], f"{path}.{k}" if path else k)
         elif isinstance(x, list):
             for i, (u, v) in enumerate(zip(x, y)):
@@ -34,4 +37,6 @@ def largest(a, b):
 
 if __name__ == "__main__":
     a, b = (json.load(open(p))["final"] for p in sys.argv[1:3])
-    print(largest(a, b))
+    rest = sys.argv[3:]
+    skip = set(rest[1:]) if rest[:1] == ["--except"] else set()
+    print(largest(a, b, skip))
