@@ -36,7 +36,8 @@ def largest(a, b, skip=()):
 
 
 if __name__ == "__main__":
-    a, b = (json.load(open(p))["final"] for p in sys.argv[1:3])
     rest = sys.argv[3:]
-    skip = set(rest[1:]) if rest[:1] == ["--except"] else set()
-    print(largest(a, b, skip))
+    if len(sys.argv) < 3 or (rest and (rest[0] != "--except" or len(rest) < 2)):
+        sys.exit("usage: final_difference.py A/result.json B/result.json [--except KEY ...]")
+    a, b = (json.load(open(p))["final"] for p in sys.argv[1:3])
+    print(largest(a, b, set(rest[1:])))

@@ -1,6 +1,6 @@
 #!/bin/sh
-# Peak memory (and wall time) of whole lattice runs, issue [lattice] item 6: the targets are
-# starfish-turnover <= 200 MB peak and free-a-minus (no memory target; reported alongside).
+# Peak memory (and wall time) of whole lattice runs: the target is starfish-turnover <= 50 MB
+# peak (issue [speed]); free-a-minus has none and is reported alongside.
 # Builds the release binary and runs `gelcad simulate` under GNU time (`/usr/bin/time -v`,
 # "Maximum resident set size"); the field's set-up and every result file are included.
 # Run from anywhere: sh benches/memory.sh  (prints one line per design; numbers go in

@@ -26,7 +26,7 @@ for name in "$@"; do
         # shellcheck disable=SC2086
         "$GELCAD" simulate "designs/$name.toml" --out "$out/$name-$k" --quiet $extra $sets \
             >/dev/null 2>"$out/$name-$k.err" || {
-            echo "| $name | failed ($k): $(head -c 200 "$out/$name-$k.err" | tr '\n|' '  ') |"
+            echo "| $name | failed ($k): $(head -c 200 "$out/$name-$k.err" | tr '\n|' '  ') | | | | | |"
             continue 2
         }
     done
@@ -51,6 +51,11 @@ for key, xs in a["series"].items():
             if parted is None or i < parted[0]:
                 parted = (i, key)
             break
+# A run that an `until` ended at another time has parted where the shorter one stops.
+if len(a["times"]) != len(b["times"]):
+    n = min(len(a["times"]), len(b["times"]))
+    if parted is None or n - 1 < parted[0]:
+        parted = (n - 1, "length")
 at = "never" if parted is None else f"{a['times'][parted[0]]:.1f} s ({parted[1]})"
 print(f"| {sys.argv[3]} | {a['model']} | {a['wall_seconds']:.2f} | {b['wall_seconds']:.2f} | {sys.argv[4]}"
       f" | {sys.argv[5]} | {at} |")

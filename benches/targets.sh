@@ -6,7 +6,8 @@
 # each, and the centre height at the end as a check of what the variant changes.
 # Numbers go to docs/PERFORMANCE.md, "Targets". The targets' own benchmark is
 # `cargo bench --bench lattice`.
-# Usage: sh benches/targets.sh [DESIGN ...]   (GELCAD=path/to/gelcad to pick a binary)
+# Usage: sh benches/targets.sh [--set KEY=VALUE ...] [DESIGN ...]
+#   (GELCAD=path/to/gelcad to pick a binary; the --set apply to every run)
 set -eu
 . "$(dirname "$0")/common.sh"
 [ $# -gt 0 ] || set -- free-a-minus starfish-turnover beam-turnover width-10
@@ -19,9 +20,9 @@ for name in "$@"; do
         extra=""
         [ "$variant" = defaults ] || extra="--set $variant"
         # shellcheck disable=SC2086
-        "$GELCAD" simulate "designs/$name.toml" --out "$out/run" --quiet $extra \
+        "$GELCAD" simulate "designs/$name.toml" --out "$out/run" --quiet $extra $sets \
             >/dev/null 2>"$out/err" || {
-            echo "| $name | $variant | failed: $(head -c 200 "$out/err" | tr '\n|' '  ') |"
+            echo "| $name | $variant | failed: $(head -c 200 "$out/err" | tr '\n|' '  ') | | | |"
             continue
         }
         python3 - "$out/run/result.json" "$name" "$variant" <<'PY'

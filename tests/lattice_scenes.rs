@@ -340,8 +340,8 @@ fn default_design_converges_at_every_step() {
 #[test]
 fn beam_turnover_converges_after_halving_steps() {
     // beam-turnover at dt = 0.1 s with the kept factor's own direction (krylov_iterations 0):
-    // with 200 iterations and no halving 7 of 1000 steps (74.1 s on, during the turnover)
-    // missed the tolerance, with 400 still 4; they converge as halves (`elastic::Body::step`).
+    // through the fold and the turnover some steps miss the tolerance in Newton's 200
+    // iterations, and converge as halves (`elastic::Body::step`).
     // Criterion: no Newton warning (every part of every step within 1e-5 mm), and at least one
     // step was halved — the path that made it so. At the default (conjugate gradients on the
     // current Hessian between factorisations) every step converges whole.

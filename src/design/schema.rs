@@ -851,9 +851,9 @@ pub struct Simulate {
 }
 
 /// `simulate.krylov_iterations` when absent. Against 0 (the kept factor's direction alone,
-/// refactored when it contracts slowly): starfish-turnover 2,839 → 635 factorisations,
-/// width-10 4,858 → 929 (docs/PERFORMANCE.md "Linear solver"). 8 saves more factorisations
-/// (starfish 396) than its extra products (13k → 23k) are worth.
+/// refactored when it contracts slowly): starfish-turnover 632 → 211 factorisations,
+/// width-10 4,942 → 937 (docs/PERFORMANCE.md "Linear solver"). 2, 6 or 8 gain nothing
+/// measurable (CHANGELOG.md).
 pub const KRYLOV_ITERATIONS: u32 = 4;
 
 /// Seeded imperfections (`simulate.scatter`): relative standard deviations of the thickness

@@ -137,6 +137,26 @@ fn seeded(design: &'static str, extra: &[&str]) -> Vec<Scene> {
         .collect()
 }
 
+/// A chapter-8 row (docs/physics.md §6.3) at the designs' own solution, 0.3505 S/m calibrated on
+/// starfish-centre-at-switch, and its twin at the default solution that calibration replaces
+/// for this chapter only, so that the card shows what it buys (docs/VALIDATION.md "Solution
+/// conductivity and net weight"). `row` builds a check from its id, observation and the
+/// settings its scenes add.
+fn at_both_solutions(
+    c: &mut Vec<Check>,
+    [id, twin]: [&'static str; 2],
+    [observation, twin_observation]: [&'static str; 2],
+    row: impl Fn(&'static str, &'static str, Vec<String>) -> Check,
+) {
+    let default = crate::design::Solution::default().conductivity;
+    c.push(row(id, observation, Vec::new()));
+    c.push(row(
+        twin,
+        twin_observation,
+        vec![format!("solution.conductivity={default}")],
+    ));
+}
+
 /// How long the square's and the cross's casts run before their shape is judged. The shipped
 /// designs stop at 20 s, where the book compares their heights; the square has not chosen its
 /// arch by then (its casts still dome at centre 4.1 mm and choose at 30–40 s, 5.3–6.4 mm), and
@@ -1121,71 +1141,61 @@ fn turning_over_and_curling(c: &mut Vec<Check>) {
         };
         Ok((now, format!("{words}; orientation {o:.2}")))
     };
-    // The chapter's rows at its own solution (0.3505 S/m, as the designs ship it, calibrated on
-    // starfish-centre-at-switch) and again at the default 0.6 S/m it replaces for this chapter
-    // only: the card shows what the per-chapter calibration buys (docs/VALIDATION.md "Solution
-    // conductivity and net weight").
-    let default_solution = format!(
-        "solution.conductivity={}",
-        crate::design::Solution::default().conductivity
-    );
-    for (id, observation, solution) in [
-        (
-            "beam-turnover-70",
+    at_both_solutions(
+        c,
+        ["beam-turnover-70", "beam-turnover-70-default-solution"],
+        [
             "beam, up operator 70 s then shifted right",
-            None,
-        ),
-        (
-            "beam-turnover-70-default-solution",
-            "beam, up operator 70 s then shifted right, at the default solution (0.6 S/m)",
-            Some(default_solution.as_str()),
-        ),
-    ] {
-        let sets: Vec<&str> = solution.into_iter().collect();
-        c.push(check(
-            id,
-            "§6.3",
-            observation,
-            "turned over to the right (in 5 s)",
-            "turned right at the end, first so after the switch at 70 s: its +x end on the floor facing it, the −x end off it",
-            false,
-            vec![with("beam-turnover", &sets)],
-            move |r| {
-                let (now, words) = beam(r[0])?;
-                // A beam that falls right before the operator moves has not been turned by it.
-                let right = first_time(r[0], "turned_over", |x| x == 1.0)?;
-                judged(now, now == 1.0 && right.is_some_and(|t| t >= 70.0), words)
-            },
-        ));
-    }
-    for (id, observation, solution) in [
-        (
-            "beam-turnover-40",
+            "beam, up operator 70 s then shifted right, at the default solution",
+        ],
+        |id, observation, sets| {
+            check(
+                id,
+                "§6.3",
+                observation,
+                "turned over to the right (in 5 s)",
+                "turned right at the end, first so after the switch at 70 s: its +x end on the floor facing it, the −x end off it",
+                false,
+                vec![Scene::Shipped {
+                    design: "beam-turnover",
+                    sets,
+                }],
+                move |r| {
+                    let (now, words) = beam(r[0])?;
+                    // A beam that falls right before the operator moves has not been turned by it.
+                    let right = first_time(r[0], "turned_over", |x| x == 1.0)?;
+                    judged(now, now == 1.0 && right.is_some_and(|t| t >= 70.0), words)
+                },
+            )
+        },
+    );
+    at_both_solutions(
+        c,
+        ["beam-turnover-40", "beam-turnover-40-default-solution"],
+        [
             "beam, up operator 40 s then shifted right",
-            None,
-        ),
-        (
-            "beam-turnover-40-default-solution",
-            "beam, up operator 40 s then shifted right, at the default solution (0.6 S/m)",
-            Some(default_solution.as_str()),
-        ),
-    ] {
-        let mut sets = vec!["program.step[0].duration=40"];
-        sets.extend(solution);
-        c.push(check(
-            id,
-            "§6.3",
-            observation,
-            "does not turn over (an asymmetric convex shape)",
-            "not turned right at the end",
-            false,
-            vec![with("beam-turnover", &sets)],
-            move |r| {
-                let (now, words) = beam(r[0])?;
-                judged(now, now != 1.0, words)
-            },
-        ));
-    }
+            "beam, up operator 40 s then shifted right, at the default solution",
+        ],
+        |id, observation, mut sets| {
+            sets.push("program.step[0].duration=40".into());
+            check(
+                id,
+                "§6.3",
+                observation,
+                "does not turn over (an asymmetric convex shape)",
+                "not turned right at the end",
+                false,
+                vec![Scene::Shipped {
+                    design: "beam-turnover",
+                    sets,
+                }],
+                move |r| {
+                    let (now, words) = beam(r[0])?;
+                    judged(now, now != 1.0, words)
+                },
+            )
+        },
+    );
     let turned = |r: &SimResult| -> Result<(bool, Option<f64>), String> {
         Ok((
             last(r, "turned_over")? > 0.5,
@@ -1217,30 +1227,32 @@ fn turning_over_and_curling(c: &mut Vec<Check>) {
             )
         },
     ));
-    for (id, observation, solution) in [
-        (
+    at_both_solutions(
+        c,
+        [
             "starfish-centre-at-switch",
-            "starfish centre height at the switch (40 s): the observation the chapter's solution is calibrated on",
-            None,
-        ),
-        (
             "starfish-centre-at-switch-default-solution",
-            "starfish centre height at the switch (40 s), at the default solution (0.6 S/m)",
-            Some(default_solution.as_str()),
-        ),
-    ] {
-        let sets: Vec<&str> = solution.into_iter().collect();
-        c.push(measured(
-            id,
-            "§6.3",
-            observation,
-            "about 6 mm",
-            (6.0, Tol::Rel(0.2), "mm"),
-            true,
-            vec![with("starfish-turnover", &sets)],
-            |r| at(r[0], "center_height", 40.0),
-        ));
-    }
+        ],
+        [
+            "starfish centre height at the switch (40 s): the observation the chapter's solution is calibrated on",
+            "starfish centre height at the switch (40 s), at the default solution",
+        ],
+        |id, observation, sets| {
+            measured(
+                id,
+                "§6.3",
+                observation,
+                "about 6 mm",
+                (6.0, Tol::Rel(0.2), "mm"),
+                true,
+                vec![Scene::Shipped {
+                    design: "starfish-turnover",
+                    sets,
+                }],
+                |r| at(r[0], "center_height", 40.0),
+            )
+        },
+    );
     c.push(check(
         "starfish-checkerboard",
         "§6.3",
