@@ -18,16 +18,8 @@ trap 'rm -rf "$out"' EXIT
 echo "| design | modified Newton s | default s | speed-up | factorisations | Newton iterations | products | largest final difference |"
 echo "|---|---|---|---|---|---|---|---|"
 for name in "$@"; do
-    for k in 0 default; do
-        extra=""
-        [ "$k" = default ] || extra="--set simulate.krylov_iterations=$k"
-        # shellcheck disable=SC2086
-        "$GELCAD" simulate "designs/$name.toml" --out "$out/$name-$k" --quiet $extra $sets \
-            >/dev/null 2>"$out/$name-$k.err" || {
-            echo "| $name | failed ($k): $(head -c 200 "$out/$name-$k.err") |"
-            continue 2
-        }
-    done
+    simulate_variant "$name" 0 8 simulate.krylov_iterations=0 || continue
+    simulate_variant "$name" default 8 || continue
     diff=$(python3 benches/final_difference.py "$out/$name-0/result.json" \
         "$out/$name-default/result.json")
     python3 - "$out/$name-0/result.json" "$out/$name-default/result.json" "$name" "$diff" <<'PY'

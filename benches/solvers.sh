@@ -17,14 +17,9 @@ trap 'rm -rf "$out"' EXIT
 echo "| design | settings | envelope s | sparse s | speed-up | auto picks | largest final difference |"
 echo "|---|---|---|---|---|---|---|"
 for name in "$@"; do
-    for solver in envelope sparse auto; do
-        # shellcheck disable=SC2086
-        "$GELCAD" simulate "designs/$name.toml" --out "$out/$name-$solver" \
-            --quiet --set simulate.linear_solver=$solver $sets >/dev/null 2>"$out/$name-$solver.err" || {
-            echo "| $name | $sets | failed with $solver: $(head -c 200 "$out/$name-$solver.err") |"
-            continue 2
-        }
-    done
+    simulate_variant "$name" envelope 7 simulate.linear_solver=envelope || continue
+    simulate_variant "$name" sparse 7 simulate.linear_solver=sparse || continue
+    simulate_variant "$name" auto 7 simulate.linear_solver=auto || continue
     diff=$(python3 benches/final_difference.py "$out/$name-envelope/result.json" \
         "$out/$name-sparse/result.json")
     python3 - "$out/$name-envelope/result.json" "$out/$name-sparse/result.json" \

@@ -20,16 +20,9 @@ trap 'rm -rf "$out"' EXIT
 echo "| design | model | before s | default s | largest final difference | tip_y aside | series part at |"
 echo "|---|---|---|---|---|---|---|"
 for name in "$@"; do
-    for k in before default; do
-        extra=""
-        [ "$k" = default ] || extra="--set simulate.linear_solver=envelope --set simulate.krylov_iterations=0"
-        # shellcheck disable=SC2086
-        "$GELCAD" simulate "designs/$name.toml" --out "$out/$name-$k" --quiet $extra $sets \
-            >/dev/null 2>"$out/$name-$k.err" || {
-            echo "| $name | failed ($k): $(head -c 200 "$out/$name-$k.err" | tr '\n|' '  ') | | | | | |"
-            continue 2
-        }
-    done
+    simulate_variant "$name" before 7 simulate.linear_solver=envelope \
+        simulate.krylov_iterations=0 || continue
+    simulate_variant "$name" default 7 || continue
     diff=$(python3 benches/final_difference.py "$out/$name-before/result.json" \
         "$out/$name-default/result.json")
     rest=$(python3 benches/final_difference.py "$out/$name-before/result.json" \

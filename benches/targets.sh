@@ -17,21 +17,18 @@ echo "| design | setting | wall s | Newton iterations | factorisations | centre 
 echo "|---|---|---|---|---|---|"
 for name in "$@"; do
     for variant in defaults simulate.dt=0.5 simulate.dt=1.0 environment.friction=0; do
-        extra=""
-        [ "$variant" = defaults ] || extra="--set $variant"
-        # shellcheck disable=SC2086
-        "$GELCAD" simulate "designs/$name.toml" --out "$out/run" --quiet $extra $sets \
-            >/dev/null 2>"$out/err" || {
-            echo "| $name | $variant | failed: $(head -c 200 "$out/err" | tr '\n|' '  ') | | | |"
-            continue
-        }
-        python3 - "$out/run/result.json" "$name" "$variant" <<'PY'
+        if [ "$variant" = defaults ]; then
+            simulate_variant "$name" run 6 || continue
+        else
+            simulate_variant "$name" run 6 "$variant" || continue
+        fi
+        python3 - "$out/$name-run/result.json" "$name" "$variant" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))
 f = r["final"]
 print(f"| {sys.argv[2]} | {sys.argv[3]} | {r['wall_seconds']:.2f} | {f['newton_iterations']:,}"
       f" | {f['factorizations']:,} | {f['center_height']:.3f} |")
 PY
-        rm -rf "$out/run"
+        rm -rf "$out/$name-run"
     done
 done

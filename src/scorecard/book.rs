@@ -140,21 +140,23 @@ fn seeded(design: &'static str, extra: &[&str]) -> Vec<Scene> {
 /// A chapter-8 row (docs/physics.md §6.3) at the designs' own solution, 0.3505 S/m calibrated on
 /// starfish-centre-at-switch, and its twin at the default solution that calibration replaces
 /// for this chapter only, so that the card shows what it buys (docs/VALIDATION.md "Solution
-/// conductivity and net weight"). `row` builds a check from its id, observation and the
-/// settings its scenes add.
+/// conductivity and net weight"). Each runs `design` with `sets`; `row` builds a check from
+/// its id, observation and scene.
 fn at_both_solutions(
     c: &mut Vec<Check>,
+    (design, sets): (&'static str, &[&str]),
     [id, twin]: [&'static str; 2],
     [observation, twin_observation]: [&'static str; 2],
-    row: impl Fn(&'static str, &'static str, Vec<String>) -> Check,
+    row: impl Fn(&'static str, &'static str, Vec<Scene>) -> Check,
 ) {
-    let default = crate::design::Solution::default().conductivity;
-    c.push(row(id, observation, Vec::new()));
-    c.push(row(
-        twin,
-        twin_observation,
-        vec![format!("solution.conductivity={default}")],
-    ));
+    let default = format!(
+        "solution.conductivity={}",
+        crate::design::Solution::default().conductivity
+    );
+    let mut twin_sets = sets.to_vec();
+    twin_sets.push(&default);
+    c.push(row(id, observation, vec![with(design, sets)]));
+    c.push(row(twin, twin_observation, vec![with(design, &twin_sets)]));
 }
 
 /// How long the square's and the cross's casts run before their shape is judged. The shipped
@@ -1143,12 +1145,13 @@ fn turning_over_and_curling(c: &mut Vec<Check>) {
     };
     at_both_solutions(
         c,
+        ("beam-turnover", &[]),
         ["beam-turnover-70", "beam-turnover-70-default-solution"],
         [
             "beam, up operator 70 s then shifted right",
             "beam, up operator 70 s then shifted right, at the default solution",
         ],
-        |id, observation, sets| {
+        |id, observation, scenes| {
             check(
                 id,
                 "§6.3",
@@ -1156,10 +1159,7 @@ fn turning_over_and_curling(c: &mut Vec<Check>) {
                 "turned over to the right (in 5 s)",
                 "turned right at the end, first so after the switch at 70 s: its +x end on the floor facing it, the −x end off it",
                 false,
-                vec![Scene::Shipped {
-                    design: "beam-turnover",
-                    sets,
-                }],
+                scenes,
                 move |r| {
                     let (now, words) = beam(r[0])?;
                     // A beam that falls right before the operator moves has not been turned by it.
@@ -1171,13 +1171,13 @@ fn turning_over_and_curling(c: &mut Vec<Check>) {
     );
     at_both_solutions(
         c,
+        ("beam-turnover", &["program.step[0].duration=40"]),
         ["beam-turnover-40", "beam-turnover-40-default-solution"],
         [
             "beam, up operator 40 s then shifted right",
             "beam, up operator 40 s then shifted right, at the default solution",
         ],
-        |id, observation, mut sets| {
-            sets.push("program.step[0].duration=40".into());
+        |id, observation, scenes| {
             check(
                 id,
                 "§6.3",
@@ -1185,10 +1185,7 @@ fn turning_over_and_curling(c: &mut Vec<Check>) {
                 "does not turn over (an asymmetric convex shape)",
                 "not turned right at the end",
                 false,
-                vec![Scene::Shipped {
-                    design: "beam-turnover",
-                    sets,
-                }],
+                scenes,
                 move |r| {
                     let (now, words) = beam(r[0])?;
                     judged(now, now != 1.0, words)
@@ -1229,6 +1226,7 @@ fn turning_over_and_curling(c: &mut Vec<Check>) {
     ));
     at_both_solutions(
         c,
+        ("starfish-turnover", &[]),
         [
             "starfish-centre-at-switch",
             "starfish-centre-at-switch-default-solution",
@@ -1237,7 +1235,7 @@ fn turning_over_and_curling(c: &mut Vec<Check>) {
             "starfish centre height at the switch (40 s): the observation the chapter's solution is calibrated on",
             "starfish centre height at the switch (40 s), at the default solution",
         ],
-        |id, observation, sets| {
+        |id, observation, scenes| {
             measured(
                 id,
                 "§6.3",
@@ -1245,10 +1243,7 @@ fn turning_over_and_curling(c: &mut Vec<Check>) {
                 "about 6 mm",
                 (6.0, Tol::Rel(0.2), "mm"),
                 true,
-                vec![Scene::Shipped {
-                    design: "starfish-turnover",
-                    sets,
-                }],
+                scenes,
                 |r| at(r[0], "center_height", 40.0),
             )
         },
