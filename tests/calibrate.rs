@@ -16,13 +16,48 @@ fn repo() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// The solution every scene starts from: the default 0.6 S/m, not tip-swing's own 0.881 (its
+/// chapter's, docs/VALIDATION.md "Solution conductivity and net weight"). From 0.6 the
+/// synthetic observations below, made at 0.45 S/m, stay before the swing's first reversal; from
+/// 0.881 the swing reverses at 15 s and tip_y@20 lies across that event, where no fit can
+/// follow a forward difference.
+const START: &str = "solution.conductivity=0.6";
+
+/// `extra` after the start, so that a fit's own value of σ wins.
+fn with_start(extra: &[Override]) -> Vec<Override> {
+    let mut all = vec![Override::parse(START).unwrap()];
+    all.extend_from_slice(extra);
+    all
+}
+
+/// A design's text without its `[solution]` table, for pasting a calibrated one in its place.
+fn without_solution(design: &str) -> String {
+    match design.find("[solution]\n") {
+        Some(i) => {
+            let end = design[i..].find("\n\n").map_or(design.len(), |j| i + j + 2);
+            format!("{}{}", &design[..i], &design[end..])
+        }
+        None => design.to_string(),
+    }
+}
+
 fn tip_swing(extra: &[Override]) -> Result<LoadedDesign, DesignError> {
-    gelcad::pipeline::load_file(&repo().join("designs/tip-swing.toml"), extra)
+    gelcad::pipeline::load_file(&repo().join("designs/tip-swing.toml"), &with_start(extra))
+}
+
+/// `--set START` unless the test sets the conductivity itself.
+fn start_unless_set(args: &[&str]) -> &'static [&'static str] {
+    if args.iter().any(|a| a.starts_with("solution.conductivity=")) {
+        &[]
+    } else {
+        &["--set", START]
+    }
 }
 
 fn gelcad(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_gelcad"))
         .args(args)
+        .args(start_unless_set(args))
         .current_dir(repo())
         .output()
         .expect("gelcad runs")
@@ -105,8 +140,9 @@ fn one_point_calibration_writes_a_material_toml_that_loads() {
         toml.contains("# command: gelcad calibrate designs/tip-swing.toml"),
         "{toml}"
     );
-    // tip-swing has no [solution] table: the snippet goes in as it is.
-    let design = std::fs::read_to_string(repo().join("designs/tip-swing.toml")).unwrap();
+    // In place of tip-swing's own [solution] table, the snippet goes in as it is.
+    let design =
+        without_solution(&std::fs::read_to_string(repo().join("designs/tip-swing.toml")).unwrap());
     let pasted = format!("{design}\n{toml}");
     let loaded = gelcad::pipeline::load_bytes("pasted.toml", pasted.as_bytes(), &[]).unwrap();
     assert!((loaded.design.solution.conductivity / value - 1.0).abs() < 1e-6);
@@ -235,7 +271,9 @@ fn scene(design: &str) -> Arc<Scene> {
     let path = repo().join(design);
     Arc::new(Scene {
         label: design.to_string(),
-        load: Box::new(move |extra: &[Override]| gelcad::pipeline::load_file(&path, extra)),
+        load: Box::new(move |extra: &[Override]| {
+            gelcad::pipeline::load_file(&path, &with_start(extra))
+        }),
     })
 }
 
@@ -441,7 +479,7 @@ fn a_tie_moves_density_with_the_modulus_in_every_run() {
     let swing = Arc::new(Scene {
         label: "designs/tip-swing.toml".into(),
         load: Box::new(move |extra: &[Override]| {
-            let l = gelcad::pipeline::load_file(&path, extra)?;
+            let l = gelcad::pipeline::load_file(&path, &with_start(extra))?;
             let m = l.material;
             record.lock().unwrap().push((m.youngs_modulus, m.density));
             Ok(l)
@@ -510,9 +548,9 @@ fn a_failed_trial_run_is_a_rejected_step_and_the_fit_goes_on() {
             if trial && !*refuse {
                 *refuse = true;
                 let bad = Override::parse("simulate.dt=-1").unwrap();
-                return gelcad::pipeline::load_file(&path, &[bad]);
+                return gelcad::pipeline::load_file(&path, &with_start(&[bad]));
             }
-            gelcad::pipeline::load_file(&path, extra)
+            gelcad::pipeline::load_file(&path, &with_start(extra))
         }),
     });
     let sigma = Parameter::from_args(&["solution.conductivity".into()], &[]).unwrap();
@@ -562,6 +600,7 @@ fn joint_cli(args: &[&str], out: &Path, threads: &str) -> (Option<i32>, String) 
     let o = Command::new(env!("CARGO_BIN_EXE_gelcad"))
         .arg("calibrate")
         .args(args)
+        .args(start_unless_set(args))
         .args(["--out", out.to_str().unwrap()])
         .env("RAYON_NUM_THREADS", threads)
         .current_dir(repo())
@@ -642,7 +681,8 @@ fn joint_calibration_writes_its_files_the_same_whatever_the_threads() {
         "{toml}"
     );
     // Pasted in place of tip-swing's [material] table, the snippet loads with the fitted values.
-    let design = std::fs::read_to_string(repo().join("designs/tip-swing.toml")).unwrap();
+    let design =
+        without_solution(&std::fs::read_to_string(repo().join("designs/tip-swing.toml")).unwrap());
     let bare = design.replace("[material]\npreset = \"pamps\"\n", "");
     assert_ne!(
         bare, design,

@@ -364,11 +364,11 @@ fn wave_formation_swings_and_multiplies_waves_from_the_tip() {
 }
 
 /// docs/physics.md §6.1 (tip-swing, book section 7.2): reversing at tip y = ±6 mm gives a stable symmetric
-/// swing. The book reports +6 mm at 15 s, −6 mm at 30 s, +6 mm at 45 s; the linear law with
-/// the table 3.1 average a needs 23 s to the first +6 mm and then 45 s per half swing (undoing
-/// a bend takes as long as making it), see docs/VALIDATION.md. Asserted here: the events
-/// alternate, half periods are equal to within one step, and the excursions stay within one
-/// step's travel (0.32 mm) of ±6 mm.
+/// swing. The book reports +6 mm at 15 s, −6 mm at 30 s, +6 mm at 45 s; the design's solution
+/// (0.881 S/m) is calibrated on the first of these, and the linear law then needs 30 s per half
+/// swing (undoing a bend takes as long as making it), see docs/VALIDATION.md. Asserted here:
+/// the first reversal at the calibrated 15 s, the events alternate, half periods are equal to
+/// within one step, and the excursions stay within one step's travel (0.32 mm) of ±6 mm.
 #[test]
 fn tip_swing_is_stable_and_symmetric() {
     let r = run("tip-swing", &["simulate.duration=400.0"]);
@@ -386,7 +386,7 @@ fn tip_swing_is_stable_and_symmetric() {
         );
     }
     let t: Vec<f64> = switches.iter().map(|&k| r.times[k]).collect();
-    assert!((t[0] - 23.0).abs() <= 1.0, "first reversal at {} s", t[0]);
+    assert!((t[0] - 15.0).abs() <= 1.0, "first reversal at {} s", t[0]);
     let halves: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
     for h in &halves {
         assert!((h - halves[0]).abs() <= 1.0, "half periods {halves:?}");

@@ -47,6 +47,8 @@ fn the_quick_card_runs_every_quick_check_and_holds_the_kinematic_results() {
         "beam-uniform",
         "beam-alternating",
         "tip-swing-stable",
+        // Tested, not fitted: the chapter-7 solution is calibrated on the swing's first 15 s.
+        "macro-change",
         "tip-goal",
         "wave-formation",
         "letters",

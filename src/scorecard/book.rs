@@ -137,11 +137,12 @@ fn seeded(design: &'static str, extra: &[&str]) -> Vec<Scene> {
         .collect()
 }
 
-/// A chapter-8 row (docs/physics.md §6.3) at the designs' own solution, 0.3505 S/m calibrated on
-/// starfish-centre-at-switch, and its twin at the default solution that calibration replaces
-/// for this chapter only, so that the card shows what it buys (docs/VALIDATION.md "Solution
-/// conductivity and net weight"). Each runs `design` with `sets`; `row` builds a check from
-/// its id, observation and scene.
+/// A row of a chapter whose designs carry their own calibrated solution — chapter 7's
+/// simulations (docs/physics.md §6.1, 0.881 S/m from the swing's first 15 s) and chapter 8
+/// (§6.3, 0.3505 S/m from starfish-centre-at-switch) — and its twin at the default solution the
+/// calibration replaces for that chapter only, so that the card shows what it buys
+/// (docs/VALIDATION.md "Solution conductivity and net weight"). Each runs `design` with
+/// `sets`; `row` builds a check from its id, observation and scene.
 fn at_both_solutions(
     c: &mut Vec<Check>,
     (design, sets): (&'static str, &[&str]),
@@ -521,8 +522,11 @@ fn adsorption_and_mechanics(c: &mut Vec<Check>) {
     ));
 }
 
+/// How long the swing rows run tip-swing.
+const SWING_RUN: &str = "simulate.duration=400.0";
+
 fn control_of_fixed_strips(c: &mut Vec<Check>) {
-    let swing = with("tip-swing", &["simulate.duration=400.0"]);
+    let swing = with("tip-swing", &[SWING_RUN]);
     c.push(check(
         "tip-swing-stable",
         "§6.1",
@@ -557,33 +561,39 @@ fn control_of_fixed_strips(c: &mut Vec<Check>) {
             )
         },
     ));
-    c.push(check(
-        "tip-swing-timing",
-        "§6.1",
-        "half period of the ±6 mm swing",
-        "15 s (+6 mm at 15 s, −6 at 30 s, +6 at 45 s)",
-        "15 s ± 20 %",
-        true,
-        vec![swing],
-        |r| {
-            let sw = switch_times(r[0], "current_density")?;
-            if sw.len() < 3 {
-                return Err(format!("{} reversals only", sw.len()));
-            }
-            let half = (sw[sw.len() - 1].0 - sw[0].0) / (sw.len() - 1) as f64;
-            let mut v = quantitative(half, 15.0, Tol::Rel(0.2), "s");
-            v.shown += &format!(", first reversal at {:.0} s", sw[0].0);
-            Ok(v)
+    at_both_solutions(
+        c,
+        ("tip-swing", &[SWING_RUN]),
+        ["tip-swing-timing", "tip-swing-timing-default-solution"],
+        [
+            "half period of the ±6 mm swing (its first 15 s are what the chapter's solution is calibrated on)",
+            "half period of the ±6 mm swing, at the default solution",
+        ],
+        |id, observation, scenes| {
+            check(
+                id,
+                "§6.1",
+                observation,
+                "15 s (+6 mm at 15 s, −6 at 30 s, +6 at 45 s)",
+                "15 s ± 20 %",
+                true,
+                scenes,
+                |r| {
+                    let sw = switch_times(r[0], "current_density")?;
+                    if sw.len() < 3 {
+                        return Err(format!("{} reversals only", sw.len()));
+                    }
+                    let half = (sw[sw.len() - 1].0 - sw[0].0) / (sw.len() - 1) as f64;
+                    let mut v = quantitative(half, 15.0, Tol::Rel(0.2), "s");
+                    v.shown += &format!(", first reversal at {:.0} s", sw[0].0);
+                    Ok(v)
+                },
+            )
         },
-    ));
-    c.push(measured(
-        "macro-change",
-        "§6.1",
-        "+5 V until tip y = 11 mm, then −5 V until y = 0: tip x at the end",
-        "x = 11.3 mm",
-        (11.3, Tol::Abs(0.3), "mm"),
-        true,
-        vec![with(
+    );
+    at_both_solutions(
+        c,
+        (
             "tip-swing",
             &[
                 "program.repeat=1",
@@ -591,9 +601,25 @@ fn control_of_fixed_strips(c: &mut Vec<Check>) {
                 "program.step[1].until={ observable = \"tip_y\", below = 0.0 }",
                 "program.step[1].duration=300.0",
             ],
-        )],
-        |r| last(r[0], "tip_x"),
-    ));
+        ),
+        ["macro-change", "macro-change-default-solution"],
+        [
+            "+5 V until tip y = 11 mm, then −5 V until y = 0: tip x at the end",
+            "+5 V until tip y = 11 mm, then −5 V until y = 0: tip x at the end, at the default solution",
+        ],
+        |id, observation, scenes| {
+            measured(
+                id,
+                "§6.1",
+                observation,
+                "x = 11.3 mm",
+                (11.3, Tol::Abs(0.3), "mm"),
+                true,
+                scenes,
+                |r| last(r[0], "tip_x"),
+            )
+        },
+    );
     c.push(check(
         "tip-goal",
         "§6.1",
