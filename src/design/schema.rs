@@ -852,8 +852,8 @@ pub struct Simulate {
 
 /// `simulate.krylov_iterations` when absent. Against 0 (the kept factor's direction alone,
 /// refactored when it contracts slowly): starfish-turnover 632 → 211 factorisations,
-/// width-10 4,942 → 937 (docs/PERFORMANCE.md "Linear solver"). 2, 6 or 8 gain nothing
-/// measurable (CHANGELOG.md).
+/// width-10 4,942 → 937 (docs/PERFORMANCE.md "Linear solver"). 2 and 6 run within the spread
+/// of 4, and 8 is slower: its products cost more than the factorisations it saves (CHANGELOG.md).
 pub const KRYLOV_ITERATIONS: u32 = 4;
 
 /// Seeded imperfections (`simulate.scatter`): relative standard deviations of the thickness
