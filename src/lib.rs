@@ -16,6 +16,7 @@
 //! report    every picture and file format: result.json, CSV, plots, field figures, VTK
 //! pipeline  loading with every stage's pre-flight; `gelcad run`'s stages
 //! scorecard every observation of the book on the shipped designs, judged on one table
+//! study     parameter studies: a design over a grid of its numbers, resumable, scored, mapped
 //! ```
 //!
 //! `num` (numbers in messages) and `output` (atomic files) serve them all.
@@ -33,3 +34,4 @@ pub mod pipeline;
 pub mod report;
 pub mod scorecard;
 pub mod sim;
+pub mod study;

@@ -132,20 +132,49 @@ enum Command {
         #[command(flatten)]
         set: SetArgs,
     },
-    /// Simulate DESIGN for each value of one parameter and tabulate the final observables
-    /// (the runs go over the cores and share the field; same files whatever the thread count,
-    /// RAYON_NUM_THREADS).
+    /// Simulate DESIGN over a grid of one or two of its numbers (--grid), or for each value of
+    /// one (--param with --values), and tabulate the observables (the runs go over the cores
+    /// and share the field; same files whatever the thread count).
+    #[command(
+        after_help = "With --grid (a phase diagram): each cell is written to DIR/cells/ as it \
+        finishes, so a rerun into the same DIR runs only the cells that are missing or failed \
+        (and a new --score re-scores finished cells without running them). Writes sweep.csv \
+        (one row per cell: the values, score, pass, model, final values, error) and, with \
+        --score, heatmap.png with the criterion's boundary and the score table on stdout. \
+        A score is an expression over the observables: X (final value), X_max, X_min, \
+        X_tmax, X_tmin (extremes and when they are first reached), t_end and at(\"X\", t), \
+        e.g. --score 'turned_over > 0.5' or --score center_height_max --boundary 4.\n\n\
+        Example: gelcad sweep designs/beam-turnover.toml \
+        --grid 'program.step[0].duration=10:100:10' \
+        --grid 'program.step[1].duration=10:50:10' --score 'turned_over > 0.5' --out DIR"
+    )]
     Sweep {
         /// Design file (TOML).
         design: PathBuf,
-        /// Dotted path of the parameter, e.g. material.adsorption
-        #[arg(long)]
-        param: String,
-        /// Values in TOML syntax, comma-separated, e.g. 0.015,0.02,0.025 (commas inside
-        /// [..], {..} or quotes belong to the value: --values '[1,1,1],[1.2,1.2,1]')
-        #[arg(long, required = true)]
+        /// An axis of the grid: PATH=LO:HI:STEP or PATH=V1,V2,… (TOML values), e.g.
+        /// 'program.step[0].duration=10:100:10' (once or twice)
+        #[arg(long = "grid", value_name = "PATH=VALUES", conflicts_with_all = ["param", "values"])]
+        grid: Vec<String>,
+        /// What to map: an expression over the observables (see below); a comparison makes
+        /// each cell pass or fail
+        #[arg(long, requires = "grid", allow_hyphen_values = true)]
+        score: Option<String>,
+        /// A numeric score's criterion: cells scoring at least this pass, and the map draws
+        /// the boundary between them and the rest
+        #[arg(long, requires = "score", allow_hyphen_values = true)]
+        boundary: Option<f64>,
+        /// Run on this many threads [default: every core]
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+        jobs: Option<u16>,
+        /// Dotted path of the one parameter of a list sweep, e.g. material.adsorption
+        #[arg(long, required_unless_present = "grid", requires = "values")]
+        param: Option<String>,
+        /// The list sweep's values in TOML syntax, comma-separated, e.g. 0.015,0.02,0.025
+        /// (commas inside [..], {..} or quotes belong to the value: --values
+        /// '[1,1,1],[1.2,1.2,1]')
+        #[arg(long, requires = "param")]
         values: Vec<String>,
-        /// Output folder for sweep.csv and each value's results.
+        /// Output folder for sweep.csv and the cells (a list sweep: each value's results).
         #[arg(long)]
         out: PathBuf,
         #[command(flatten)]
@@ -302,11 +331,29 @@ fn main() -> ExitCode {
         } => cmd_compare(&designs, &out, seeds, &set, quiet),
         Command::Sweep {
             design,
+            grid,
+            score,
+            boundary,
+            jobs,
             param,
             values,
             out,
             set,
-        } => cmd_sweep(&design, &param, &values, &out, &set, quiet),
+        } => match param {
+            Some(param) => cmd_sweep(&design, &param, &values, &out, &set, quiet),
+            None => cmd_grid(
+                &design,
+                &GridArgs {
+                    grid: &grid,
+                    score: score.as_deref(),
+                    boundary,
+                    jobs: jobs.map(usize::from),
+                },
+                &out,
+                &set,
+                quiet,
+            ),
+        },
         Command::Calibrate {
             design,
             params,
@@ -822,7 +869,10 @@ fn cmd_sweep(
     set: &SetArgs,
     quiet: bool,
 ) -> CmdResult {
-    let values: Vec<String> = values.iter().flat_map(|v| split_values(v)).collect();
+    let values: Vec<String> = values
+        .iter()
+        .flat_map(|v| gelcad::study::grid::split_values(v))
+        .collect();
     // Every variant loads before the first runs: a bad value, then an unwritable folder, is
     // reported before any simulation.
     let variants = values
@@ -855,6 +905,142 @@ fn cmd_sweep(
     }
     files.add("sweep.csv", table.into_bytes());
     write(&files, out, quiet)
+}
+
+/// `gelcad sweep --grid`'s own arguments.
+struct GridArgs<'a> {
+    grid: &'a [String],
+    score: Option<&'a str>,
+    boundary: Option<f64>,
+    jobs: Option<usize>,
+}
+
+/// `gelcad sweep --grid`: every cell of one or two axes, resumable in `out/cells/`, scored,
+/// tabulated and mapped.
+fn cmd_grid(path: &Path, args: &GridArgs<'_>, out: &Path, set: &SetArgs, quiet: bool) -> CmdResult {
+    use gelcad::study::{Study, cells, grid, score::Score};
+    let input = |e: String| Failure::Input(format!("error: {e}"));
+    let axes = args
+        .grid
+        .iter()
+        .map(|g| grid::Axis::parse(g))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(input)?;
+    let grid = grid::Grid::new(axes).map_err(input)?;
+    let score = args.score.map(Score::parse).transpose().map_err(input)?;
+    if let Some(b) = args.boundary.filter(|b| !b.is_finite()) {
+        return Err(input(format!("--boundary {b}: expected a finite number")));
+    }
+    let bytes = std::fs::read(path)
+        .map_err(|e| Failure::Input(format!("error: cannot read {}: {e}", path.display())))?;
+    let version = env!("CARGO_PKG_VERSION").as_bytes();
+    let base: Vec<&[u8]> = [version, &bytes[..]]
+        .into_iter()
+        .chain(set.set.iter().map(|s| s.as_bytes()))
+        .collect();
+    // Every cell loads before the first runs: a bad value is reported before any simulation.
+    let mut designs = Vec::with_capacity(grid.len());
+    let mut fingerprints = Vec::with_capacity(grid.len());
+    for cell in grid.cells() {
+        let own = grid.overrides(&cell);
+        let mut with = set.clone();
+        with.set.extend(own.iter().cloned());
+        designs.push(load(Some(path), &with)?);
+        let parts: Vec<&[u8]> = base
+            .iter()
+            .copied()
+            .chain([&b"--"[..]])
+            .chain(own.iter().map(|s| s.as_bytes()))
+            .collect();
+        fingerprints.push(cells::fingerprint(&parts));
+    }
+    let study = Study {
+        base_fingerprint: cells::fingerprint(&base),
+        grid,
+        designs,
+        fingerprints,
+        score,
+        boundary: args.boundary,
+    };
+    study.check_score().map_err(input)?;
+    study.check_dir(out).map_err(input)?;
+    writable(out)?;
+    let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+        let bar = indicatif::ProgressBar::new(0);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "sweep [{bar:40}] {pos}/{len} cells ({eta} left) {msg}",
+        ) {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar
+    });
+    let finished = |n: usize, total: usize, c: &cells::CellRecord| {
+        let label = c.set.join(" ");
+        let status = match &c.error {
+            Some(e) => format!("failed: {e}"),
+            None => format!("{:.1} s", c.wall_seconds),
+        };
+        match &bar {
+            Some(b) => {
+                b.set_length(total as u64);
+                b.set_position(n as u64);
+                if c.error.is_some() {
+                    b.println(format!("  cell {} ({label}) {status}", c.index));
+                }
+            }
+            None if !quiet => eprintln!("  cell {n}/{total} ({label}): {status}"),
+            None => {}
+        }
+    };
+    let total = study.grid.len();
+    let outcome = study
+        .run(out, args.jobs, &finished)
+        .map_err(|e| Failure::Run(format!("error: {e}")))?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    if !quiet {
+        eprintln!(
+            "  {} of {total} cells run, {} kept from {}",
+            outcome.ran,
+            total - outcome.ran,
+            out.join("cells").display()
+        );
+        if let Some(summary) = study.summary(&outcome.cells) {
+            print!("{summary}");
+        }
+    }
+    let files = study
+        .files(&outcome.cells)
+        .map_err(|e| Failure::Run(format!("error: {e}")))?;
+    write(&files, out, quiet)?;
+    let failed: Vec<String> = outcome
+        .cells
+        .iter()
+        .zip(study.scores(&outcome.cells))
+        .filter_map(|(c, s)| {
+            let why = c.error.clone().or(s.and_then(Result::err))?;
+            Some(format!("  cell {} ({}): {why}", c.index, c.set.join(" ")))
+        })
+        .collect();
+    if failed.is_empty() {
+        return Ok(());
+    }
+    let shown = failed.len().min(5);
+    let more = if failed.len() > shown {
+        format!(
+            "\n  … and {} more (sweep.csv's error column)",
+            failed.len() - shown
+        )
+    } else {
+        String::new()
+    };
+    Err(Failure::Run(format!(
+        "error: {} of {total} cells failed (a rerun into {} retries them):\n{}{more}",
+        failed.len(),
+        out.display(),
+        failed[..shown].join("\n")
+    )))
 }
 
 /// `gelcad calibrate`'s own arguments.
@@ -1103,29 +1289,6 @@ fn command_line() -> String {
         .chain(std::env::args().skip(1).map(quote))
         .collect::<Vec<_>>()
         .join(" ")
-}
-
-/// Splits `--values` at the commas outside brackets, braces and quotes, so that arrays and
-/// inline tables can be swept.
-fn split_values(text: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let (mut depth, mut quote, mut start) = (0i32, None, 0);
-    for (k, c) in text.char_indices() {
-        match (quote, c) {
-            (Some(q), _) if c == q => quote = None,
-            (Some(_), _) => {}
-            (None, '"' | '\'') => quote = Some(c),
-            (None, '[' | '{') => depth += 1,
-            (None, ']' | '}') => depth -= 1,
-            (None, ',') if depth == 0 => {
-                out.push(text[start..k].trim().to_string());
-                start = k + 1;
-            }
-            _ => {}
-        }
-    }
-    out.push(text[start..].trim().to_string());
-    out
 }
 
 /// A folder name for a parameter value.

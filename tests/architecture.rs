@@ -17,7 +17,7 @@ const LAYERS: &[&[&str]] = &[
     &["fit", "mold"],
     &["report"],
     &["pipeline"],
-    &["scorecard"],
+    &["scorecard", "study"],
 ];
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {

@@ -3,9 +3,11 @@
 //! Everything here returns bytes; `output::Artifacts` decides when they reach the disk.
 
 pub mod field;
+mod heatmap;
 mod plot;
 mod vtk;
 
+pub use heatmap::{Heatmap, plot_heatmap};
 pub use plot::{
     ElectrodeMark, ObstacleMark, encode_png, plot_body_snapshots, plot_series, plot_snapshots,
     register_font,

@@ -165,6 +165,21 @@ pub enum SeriesError {
     Ended { last: f64, time: f64 },
 }
 
+/// A series sampled at `times`, at time `t`: linear between samples, the first sample before
+/// the start; `None` after the last sample (beyond rounding).
+pub fn series_at(times: &[f64], series: &[f64], t: f64) -> Option<f64> {
+    let k = times.partition_point(|x| *x < t);
+    if k == 0 || k >= times.len() {
+        let last = times.last().copied().unwrap_or(0.0);
+        if k >= times.len() && (t - last).abs() > 1e-9 * t.max(1.0) {
+            return None;
+        }
+        return series.get(k.min(series.len().saturating_sub(1))).copied();
+    }
+    let f = (t - times[k - 1]) / (times[k] - times[k - 1]);
+    Some(series[k - 1] * (1.0 - f) + series[k] * f)
+}
+
 impl SimResult {
     /// The series `name` at time `t`, linear between samples (the first sample before the
     /// run's start); an error when there is no such series or the run ended before `t`
@@ -175,17 +190,10 @@ impl SimResult {
             model: self.model.name(),
             have: self.series.keys().cloned().collect::<Vec<_>>().join(", "),
         })?;
-        let times = &self.times;
-        let k = times.partition_point(|x| *x < t);
-        if k == 0 || k >= times.len() {
-            let last = times.last().copied().unwrap_or(0.0);
-            if k >= times.len() && (t - last).abs() > 1e-9 * t.max(1.0) {
-                return Err(SeriesError::Ended { last, time: t });
-            }
-            return Ok(series[k.min(series.len() - 1)]);
-        }
-        let f = (t - times[k - 1]) / (times[k] - times[k - 1]);
-        Ok(series[k - 1] * (1.0 - f) + series[k] * f)
+        series_at(&self.times, series, t).ok_or_else(|| SeriesError::Ended {
+            last: self.times.last().copied().unwrap_or(0.0),
+            time: t,
+        })
     }
 
     /// An empty result for `loaded` run by `model`; steppers push into it.
