@@ -225,6 +225,53 @@ enum Command {
         #[command(flatten)]
         set: SetArgs,
     },
+    /// Search polarity strings for a shape (docs/physics.md §6.2): every string of --length
+    /// symbols at every --intervals value, run in parallel (resumable in DIR/cells), ranked by
+    /// a performance function or an expression; writes ranking.csv, best.toml (the design with
+    /// the best string, runnable) and best.png (its filmstrip).
+    #[command(
+        after_help = "--score f1, f2, f3, f01 or f10 ranks by the book's performance functions \
+        of the final tangent angles (C, S, E, J, L; kinematic scenes): a string and its \
+        complement then run once, the complement scored on the mirrored shape. Any other \
+        --score is an expression over the observables as for sweep --grid, and every string \
+        runs. The strings are driven at the base design's first step's current density (or \
+        voltage), one step per symbol.\n\n\
+        Example (the book's E): gelcad search designs/wave-formation.toml --set \
+        'program.step[0].current_density=0.1' --length 8 --intervals 10:120:10 --score f3 --out DIR"
+    )]
+    Search {
+        /// Base design file (TOML): a uniform field; its program is replaced by each string.
+        design: PathBuf,
+        /// Symbols per string.
+        #[arg(long, default_value_t = 8)]
+        length: u32,
+        /// Seconds per symbol: LO:HI:STEP or a list, e.g. 10:120:10 or 30,60,90.
+        #[arg(long, allow_hyphen_values = true)]
+        intervals: String,
+        /// f1, f2, f3, f01, f10, or an expression over the observables (higher is better).
+        #[arg(long, allow_hyphen_values = true)]
+        score: String,
+        /// Run on this many threads [default: every core]
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+        jobs: Option<u16>,
+        /// Output folder for ranking.csv, best.toml, best.png and the cells.
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        set: SetArgs,
+    },
+    /// Simulate DESIGN and write the open-loop schedule it followed (times and voltages per
+    /// held interval, CSV) for hardware: `until` events and operators placed at the gel become
+    /// the times and electrodes of this run.
+    ExportProgram {
+        /// Design file (TOML).
+        design: PathBuf,
+        /// The CSV file to write (columns: docs/result-format.md, `program.csv`).
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        set: SetArgs,
+    },
     /// Run every observation of the book gelcad can simulate and judge it: one table of
     /// observation, section, book value, gelcad value, tolerance, pass/fail and wall time.
     Scorecard(ScorecardArgs),
@@ -323,6 +370,29 @@ fn main() -> ExitCode {
             set,
         } => cmd_field(&design, step, out, probe.as_deref(), &set, quiet),
         Command::Mesh { design, out, set } => cmd_mesh(&design, &out, &set, quiet),
+        Command::Search {
+            design,
+            length,
+            intervals,
+            score,
+            jobs,
+            out,
+            set,
+        } => cmd_search(
+            &design,
+            &SearchArgs {
+                length,
+                intervals: &intervals,
+                score: &score,
+                jobs: jobs.map(usize::from),
+            },
+            &out,
+            &set,
+            quiet,
+        ),
+        Command::ExportProgram { design, out, set } => {
+            cmd_export_program(&design, &out, &set, quiet)
+        }
         Command::Compare {
             designs,
             out,
@@ -905,6 +975,251 @@ fn cmd_sweep(
     }
     files.add("sweep.csv", table.into_bytes());
     write(&files, out, quiet)
+}
+
+/// `gelcad search`'s own arguments.
+struct SearchArgs<'a> {
+    length: u32,
+    intervals: &'a str,
+    score: &'a str,
+    jobs: Option<usize>,
+}
+
+/// `gelcad search`: every string at every interval, ranked; the best as a design and a
+/// filmstrip.
+fn cmd_search(
+    path: &Path,
+    args: &SearchArgs<'_>,
+    out: &Path,
+    set: &SetArgs,
+    quiet: bool,
+) -> CmdResult {
+    use gelcad::study::{Study, cells, grid, search};
+    let input = |e: String| Failure::Input(format!("error: {e}"));
+    let base = load(Some(path), set)?;
+    let magnitude = search::magnitude(&base.design).map_err(input)?;
+    let objective = search::Objective::parse(args.score).map_err(input)?;
+    let strings = search::strings(args.length, objective.mirrors()).map_err(input)?;
+    let intervals = grid::Axis::parse(&format!("program.interval={}", args.intervals))
+        .map_err(|e| input(e.replacen("--grid program.interval=", "--intervals ", 1)))?;
+    match &intervals.numbers {
+        Some(n) if n.iter().all(|x| x.is_finite() && *x > 0.0) => {}
+        _ => {
+            return Err(input(format!(
+                "--intervals {}: expected seconds > 0, e.g. 10:120:10 or 30,60",
+                args.intervals
+            )));
+        }
+    }
+    let symbols = grid::Axis::new(
+        "program.symbols".into(),
+        strings.iter().map(|s| format!("\"{s}\"")).collect(),
+    );
+    let grid = grid::Grid::new(vec![symbols, intervals]).map_err(input)?;
+    let bytes = std::fs::read(path)
+        .map_err(|e| Failure::Input(format!("error: cannot read {}: {e}", path.display())))?;
+    let version = env!("CARGO_PKG_VERSION").as_bytes();
+    let magnitude_text = format!("search {}={}", magnitude.0, magnitude.1);
+    let base_parts: Vec<&[u8]> = [version, &bytes[..], magnitude_text.as_bytes()]
+        .into_iter()
+        .chain(set.set.iter().map(|s| s.as_bytes()))
+        .collect();
+    let mut designs = Vec::with_capacity(grid.len());
+    let mut fingerprints = Vec::with_capacity(grid.len());
+    for cell in grid.cells() {
+        let own = grid.overrides(&cell);
+        let mut l = base.clone();
+        let p = &mut l.design.program;
+        p.symbols = Some(strings[cell.at[0]].clone());
+        p.interval = grid.axes[1].numbers.as_ref().map(|n| n[cell.at[1]]);
+        (p.current_density, p.voltage) = match magnitude.0 {
+            "current_density" => (Some(magnitude.1), None),
+            _ => (None, Some(magnitude.1)),
+        };
+        p.step.clear();
+        p.repeat = 1;
+        p.expand_symbols();
+        l.design.simulate.duration = None;
+        l.overrides.extend(own.iter().cloned());
+        if matches!(objective, search::Objective::Shape(_))
+            && gelcad::sim::choose_model(&l.design).0 != gelcad::sim::ModelKind::Kinematic
+        {
+            return Err(input(format!(
+                "--score {}: a performance function reads the kinematic strip's tangent \
+                 angles, and {} runs on the lattice model; rank by an expression instead",
+                args.score, base.source
+            )));
+        }
+        let parts: Vec<&[u8]> = base_parts
+            .iter()
+            .copied()
+            .chain([&b"--"[..]])
+            .chain(own.iter().map(|s| s.as_bytes()))
+            .collect();
+        fingerprints.push(cells::fingerprint(&parts));
+        designs.push(l);
+    }
+    let study = Study {
+        base_fingerprint: cells::fingerprint(&base_parts),
+        grid,
+        designs,
+        fingerprints,
+        score: None,
+        boundary: None,
+    };
+    study.check_dir(out).map_err(input)?;
+    writable(out)?;
+    let total = study.grid.len();
+    let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+        let bar = indicatif::ProgressBar::new(0);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "search [{bar:40}] {pos}/{len} runs ({eta} left)",
+        ) {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar
+    });
+    let finished = |n: usize, of: usize, _: &cells::CellRecord| {
+        if let Some(b) = &bar {
+            b.set_length(of as u64);
+            b.set_position(n as u64);
+        }
+    };
+    let outcome = study
+        .run(out, args.jobs, &finished)
+        .map_err(|e| Failure::Run(format!("error: {e}")))?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let (ranked, errors) = search::rank(&study.grid, &outcome.cells, &objective);
+    let mut files = study
+        .files(&outcome.cells)
+        .map_err(|e| Failure::Run(format!("error: {e}")))?;
+    files.add("ranking.csv", search::ranking_csv(&ranked).into_bytes());
+    if let Some(best) = ranked.first() {
+        let provenance = format!(
+            "Found by `{}`:\nstring {} at {} s per symbol, {} = {:.4}, best of {} programs \
+             ({total} runs{}).",
+            command_line(),
+            best.symbols,
+            best.interval,
+            objective.name(),
+            best.score,
+            ranked.len(),
+            if objective.mirrors() {
+                "; a string and its complement run once"
+            } else {
+                ""
+            }
+        );
+        let text = std::str::from_utf8(&bytes).map_err(|e| input(e.to_string()))?;
+        let design = search::design_text(
+            text,
+            &overrides(set)?,
+            &search::Best {
+                symbols: &best.symbols,
+                interval: &best.interval,
+                magnitude,
+                name: &format!("{}-{}-{}s", base.design.name, best.symbols, best.interval),
+                about: &format!(
+                    "{}: polarity string {} at {} s per symbol, {} = {:.4} (gelcad search)",
+                    base.design.name,
+                    best.symbols,
+                    best.interval,
+                    objective.name(),
+                    best.score
+                ),
+                provenance: &provenance,
+            },
+        )
+        .map_err(|e| Failure::Run(format!("error: {e}")))?;
+        // The best design as written, loaded and run again: it must stand on its own.
+        let loaded = pipeline::load_bytes("best.toml", design.as_bytes(), &[])
+            .map_err(|e| Failure::Run(format!("error: best.toml does not load: {e}")))?;
+        let run = gelcad::sim::simulate(&loaded, None, &gelcad::sim::Silent)
+            .map_err(|e| Failure::Run(format!("error: best.toml: {e}")))?;
+        let title = format!(
+            "{} at {} s per symbol: {} = {:.4}",
+            best.symbols,
+            best.interval,
+            objective.name(),
+            best.score
+        );
+        let png = gelcad::report::plot_snapshots(&run, &title)
+            .map_err(|e| Failure::Run(format!("error: best.png: {e}")))?;
+        files.add("best.toml", design.into_bytes());
+        files.add("best.png", png);
+    }
+    if !quiet {
+        eprintln!(
+            "  {} of {total} runs made, {} kept from {}",
+            outcome.ran,
+            total - outcome.ran,
+            out.join("cells").display()
+        );
+        println!("rank  symbols  interval s  {}", objective.name());
+        for (k, r) in ranked.iter().take(10).enumerate() {
+            println!(
+                "{:4}  {:>w$}  {:>10}  {:.4}",
+                k + 1,
+                r.symbols,
+                r.interval,
+                r.score,
+                w = args.length.max(7) as usize
+            );
+        }
+    }
+    write(&files, out, quiet)?;
+    if errors.is_empty() {
+        return Ok(());
+    }
+    let shown = errors.len().min(5);
+    Err(Failure::Run(format!(
+        "error: {} of {total} runs failed or could not be scored:\n  {}{}",
+        errors.len(),
+        errors[..shown].join("\n  "),
+        if errors.len() > shown {
+            format!("\n  … and {} more", errors.len() - shown)
+        } else {
+            String::new()
+        }
+    )))
+}
+
+/// `gelcad export-program`: the schedule of one run as CSV.
+fn cmd_export_program(path: &Path, out: &Path, set: &SetArgs, quiet: bool) -> CmdResult {
+    let loaded = load(Some(path), set)?;
+    if out.is_dir() {
+        return Err(Failure::Input(format!(
+            "error: --out {} is a folder; give the CSV file to write, e.g. {}",
+            out.display(),
+            out.join("program.csv").display()
+        )));
+    }
+    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        writable(parent)?;
+    }
+    let bar = progress(quiet);
+    let result = gelcad::sim::simulate(&loaded, None, bar.as_ref())
+        .map_err(|e| Failure::Run(format!("error: {}: {e}", loaded.source)))?;
+    let end = result.times.last().copied().unwrap_or(0.0);
+    let rows = gelcad::control::schedule(&loaded.design, &result.switches, end)
+        .map_err(|e| Failure::Run(format!("error: {}: {e}", loaded.source)))?;
+    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .map_err(|e| Failure::Run(format!("error: cannot create {}: {e}", parent.display())))?;
+    }
+    gelcad::output::write_atomic(out, &gelcad::report::schedule_csv(&loaded.design, &rows))
+        .map_err(|e| Failure::Run(format!("error: {e}")))?;
+    if !quiet {
+        eprintln!(
+            "  {} intervals over {} s; wrote {}",
+            rows.len(),
+            gelcad::num::num(end),
+            out.display()
+        );
+    }
+    Ok(())
 }
 
 /// `gelcad sweep --grid`'s own arguments.

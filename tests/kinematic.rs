@@ -483,7 +483,7 @@ fn runs_are_deterministic() {
 }
 
 /// docs/physics.md §6.2: each letter design (the best of 256 strings × 12 intervals found by
-/// examples/letters.rs) scores higher on its own letter's performance function than every
+/// `gelcad search`, tests/search.rs) scores higher on its own letter's performance function than every
 /// other letter design does, and reproduces the score written in its comment to 1e-4.
 #[test]
 fn letter_designs_score_best_on_their_own_letter() {
@@ -510,7 +510,7 @@ fn letter_designs_score_best_on_their_own_letter() {
         )
         .unwrap();
         let written: f64 = text
-            .split("score ")
+            .split(", score ")
             .nth(1)
             .and_then(|s| s.split(';').next())
             .and_then(|s| s.trim().parse().ok())

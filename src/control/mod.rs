@@ -5,4 +5,4 @@
 pub mod program;
 pub mod shape;
 
-pub use program::{Drive, ProgramError, ProgramRunner};
+pub use program::{Drive, ProgramError, ProgramRunner, ScheduledStep, Switch, schedule};

@@ -18,7 +18,8 @@
 //! observable has reached the `until` threshold. Observation therefore happens at the model's
 //! time step: an event is late by at most one dt, as in the book's 1 s simulations.
 
-use crate::design::{Design, Electrodes, Level, Step, WaveShape, Waveform};
+use crate::design::{Design, Electrodes, Step, WaveShape, Waveform};
+use crate::num::num;
 
 /// The drive applied over an interval.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,10 +62,30 @@ pub enum ProgramError {
 /// One step resolved to numbers: its pattern at full amplitude and its timing.
 #[derive(Debug, Clone)]
 struct ResolvedStep {
+    /// The pattern; for an operator that follows the gel, the one at the gel's placed centre
+    /// (re-placed each time the step starts).
     pattern: Drive,
+    /// The step's operator when it is placed at the gel (`at = "gel"`).
+    follows_gel: Option<crate::design::Step>,
     duration: f64,
     waveform: Option<Waveform>,
     until: Option<(String, Threshold)>,
+}
+
+/// A step ending, as `result.json` lists it: when, which step came next, and why.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Switch {
+    /// s.
+    pub time: f64,
+    /// The step that ended and the one that starts (0-based indices into `program.step`;
+    /// `to` is `None` when the program ends).
+    pub from: usize,
+    pub to: Option<usize>,
+    /// `"duration"`, or the `until` event: e.g. `tip_y ≥ 6 (6.031)`.
+    pub cause: String,
+    /// The electrode an operator following the gel was placed at for the next step.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub placed_at: Option<String>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -85,6 +106,11 @@ pub struct ProgramRunner {
     end_time: f64,
     /// Whether the run ends with the program (no `simulate.duration`).
     ends_with_program: bool,
+    /// The active step's pattern as placed when it started.
+    current: Drive,
+    electrodes: crate::design::Electrodes,
+    /// Every step end so far.
+    pub switches: Vec<Switch>,
 }
 
 /// Times closer than this (relative to the time) are equal: guards step ends against rounding.
@@ -119,8 +145,14 @@ impl ProgramRunner {
                     ),
                 });
             }
+            let follows_gel = step
+                .operator
+                .as_ref()
+                .filter(|o| o.at.is_gel())
+                .map(|_| step.clone());
             steps.push(ResolvedStep {
                 pattern,
+                follows_gel,
                 duration: step.duration,
                 waveform: step.waveform.clone(),
                 until,
@@ -139,12 +171,15 @@ impl ProgramRunner {
             None => (program_time, true),
         };
         Ok(ProgramRunner {
+            current: steps[0].pattern.clone(),
             steps,
             repeat,
             active: Some(0),
             step_start: 0.0,
             end_time,
             ends_with_program,
+            electrodes: design.electrodes.clone(),
+            switches: Vec::new(),
         })
     }
 
@@ -205,7 +240,7 @@ impl ProgramRunner {
             None => 1.0,
             Some(w) => waveform_mean(w, t0 - self.step_start, t1 - self.step_start),
         };
-        scale(&step.pattern, factor)
+        scale(&self.current, factor)
     }
 
     /// Moves the program on after a model step ending at `t`: ends the active step when its
@@ -221,23 +256,62 @@ impl ProgramRunner {
         };
         let index = k % self.steps.len();
         let step = &self.steps[index];
-        let mut ended = t >= self.step_end() || close(t, self.step_end());
+        let timed_out = t >= self.step_end() || close(t, self.step_end());
+        let mut cause = timed_out.then(|| "duration".to_string());
         if let Some((name, th)) = &step.until {
             let v = observe(name).ok_or_else(|| ProgramError::UnknownObservable {
                 step: index,
                 observable: name.clone(),
                 model: model.to_string(),
             })?;
-            ended |= match th {
-                Threshold::Above(x) => v >= *x,
-                Threshold::Below(x) => v <= *x,
+            let (hit, text) = match th {
+                Threshold::Above(x) => (v >= *x, format!("{name} ≥ {} ({v:.4})", num(*x))),
+                Threshold::Below(x) => (v <= *x, format!("{name} ≤ {} ({v:.4})", num(*x))),
+            };
+            if hit {
+                cause = Some(text);
+            }
+        }
+        let Some(cause) = cause else {
+            return Ok(());
+        };
+        let next = k + 1;
+        self.active = (next < self.steps.len() * self.repeat as usize).then_some(next);
+        self.step_start = t;
+        let mut placed_at = None;
+        if let Some(n) = self.active {
+            let n = n % self.steps.len();
+            self.current = match &self.steps[n].follows_gel {
+                None => self.steps[n].pattern.clone(),
+                Some(s) => {
+                    let xy = ["center_x", "center_y"].map(observe);
+                    let [Some(x), Some(y)] = xy else {
+                        return Err(ProgramError::UnknownObservable {
+                            step: n,
+                            observable: "center_x".into(),
+                            model: model.to_string(),
+                        });
+                    };
+                    let v = s
+                        .potentials(&self.electrodes, [x, y])
+                        .map_err(|message| ProgramError::Step { step: n, message })?;
+                    let offset = s.operator.as_ref().map_or([0, 0], |o| o.offset);
+                    placed_at = self
+                        .electrodes
+                        .nearest_plate(x, y)
+                        .and_then(|k| self.electrodes.offset_plate(k, offset).ok())
+                        .and_then(|k| self.electrodes.plates().get(k).map(|p| p.label.clone()));
+                    Drive::Potentials(v)
+                }
             };
         }
-        if ended {
-            let next = k + 1;
-            self.active = (next < self.steps.len() * self.repeat as usize).then_some(next);
-            self.step_start = t;
-        }
+        self.switches.push(Switch {
+            time: t,
+            from: index,
+            to: self.active.map(|n| n % self.steps.len()),
+            cause,
+            placed_at,
+        });
         Ok(())
     }
 }
@@ -250,6 +324,74 @@ fn scale(pattern: &Drive, factor: f64) -> Drive {
             Drive::Potentials(v.iter().map(|x| x.map(|x| x * factor)).collect())
         }
     }
+}
+
+/// One held interval of a run's program, as hardware would play it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScheduledStep {
+    pub start: f64,
+    pub end: f64,
+    /// 0-based index into `program.step`.
+    pub step: usize,
+    pub label: String,
+    /// What ended it (`"duration"`, an `until` event, or `"end of run"`).
+    pub cause: String,
+    /// The pattern at full amplitude (potentials by plate, or a uniform current density).
+    pub drive: Drive,
+    pub waveform: Option<Waveform>,
+}
+
+/// The open-loop schedule a run followed: its step ends (`switches`, from the run) turned back
+/// into held intervals with the pattern each applied — an operator that followed the gel as it
+/// was placed (`Switch::placed_at`) — up to `end`, the run's last time.
+pub fn schedule(
+    design: &Design,
+    switches: &[Switch],
+    end: f64,
+) -> Result<Vec<ScheduledStep>, ProgramError> {
+    let mut out = Vec::new();
+    let (mut start, mut step, mut placed) = (0.0, Some(0usize), None::<String>);
+    let mut ends: Vec<(f64, String, Option<usize>, Option<String>)> = switches
+        .iter()
+        .map(|s| (s.time, s.cause.clone(), s.to, s.placed_at.clone()))
+        .collect();
+    if switches
+        .last()
+        .is_none_or(|s| s.to.is_some() && s.time < end)
+    {
+        ends.push((end, "end of run".into(), None, None));
+    }
+    for (time, cause, to, placed_at) in ends {
+        let Some(k) = step else { break };
+        let s = &design.program.step[k];
+        let fail = |message| ProgramError::Step { step: k, message };
+        let drive = match (&placed, &s.operator) {
+            (Some(label), Some(op)) => {
+                let anchor = design.electrodes.index_of(label).map_err(fail)?;
+                let v = design
+                    .electrodes
+                    .operator_potentials(op, anchor, true)
+                    .map_err(fail)?;
+                Drive::Potentials(v.into_iter().map(Some).collect())
+            }
+            _ => resolve_pattern(design, s).map_err(fail)?,
+        };
+        if time > start {
+            out.push(ScheduledStep {
+                start,
+                end: time,
+                step: k,
+                label: s.label.clone().unwrap_or_default(),
+                cause,
+                drive,
+                waveform: s.waveform.clone(),
+            });
+        }
+        start = time;
+        step = to;
+        placed = placed_at;
+    }
+    Ok(out)
 }
 
 /// A step's pattern at full amplitude.
@@ -271,19 +413,9 @@ fn resolve_pattern(design: &Design, step: &Step) -> Result<Drive, String> {
                 "a step in a uniform field needs current_density (mA/mm²) or voltage (V)".into(),
             ),
         },
-        electrodes => {
-            let n = electrodes.plates().len();
-            let base = match step.default {
-                Level::Volts(v) => Some(v),
-                Level::Float => None,
-            };
-            let mut v = vec![base; n];
-            for (key, volts) in &step.voltages {
-                let i = electrodes.index_of(key)?;
-                v[i] = Some(*volts);
-            }
-            Ok(Drive::Potentials(v))
-        }
+        electrodes => Ok(Drive::Potentials(
+            step.potentials(electrodes, design.gel_plan_center())?,
+        )),
     }
 }
 

@@ -1,9 +1,12 @@
 //! Electrode numbering and extents as the design states them, before any field is solved.
 //!
 //! The field solver builds its own layout from these plates; validation uses the same plates to
-//! find overlaps, so both see one geometry.
+//! find overlaps, so both see one geometry. The book's operators (docs/physics.md §6.3) are
+//! voltage patterns over this numbering: [`Electrodes::operator_potentials`].
 
-use super::schema::{Electrodes, Vec3, WorldAxis};
+use super::schema::{
+    Along, ElectrodeRef, Electrodes, Level, Operator, OperatorKind, Step, Vec3, WorldAxis,
+};
 
 /// One electrode plate as an axis-aligned box in the world, with its book-style label.
 #[derive(Debug, Clone, PartialEq)]
@@ -204,5 +207,282 @@ impl Electrodes {
                 }
             }
         }
+    }
+}
+
+impl Electrodes {
+    /// Plate `k` moved by `offset` = [east, north] electrodes; an error when that leaves the
+    /// layout.
+    pub fn offset_plate(&self, k: usize, offset: [i32; 2]) -> Result<usize, String> {
+        let [east, north] = offset.map(i64::from);
+        if east == 0 && north == 0 {
+            return Ok(k);
+        }
+        let outside = |what: &str| {
+            format!(
+                "offset [{east}, {north}] from electrode {} leaves the {what}",
+                self.plates()
+                    .get(k)
+                    .map_or(String::new(), |p| p.label.clone())
+            )
+        };
+        match self {
+            Electrodes::Array(a) => {
+                if north != 0 {
+                    return Err("an array's strips lie along x: its offset is [east, 0]".into());
+                }
+                let i = k as i64 + east;
+                if (0..i64::from(a.count)).contains(&i) {
+                    Ok(i as usize)
+                } else {
+                    Err(outside("array"))
+                }
+            }
+            Electrodes::Matrix(m) => {
+                let cols = i64::from(m.cols);
+                // Rows count from the north: north is −1 row.
+                let (r, c) = (k as i64 / cols - north, k as i64 % cols + east);
+                if (0..i64::from(m.rows)).contains(&r) && (0..cols).contains(&c) {
+                    Ok((r * cols + c) as usize)
+                } else {
+                    Err(outside("matrix"))
+                }
+            }
+            _ => Err("an offset needs electrodes of kind \"array\" or \"matrix\"".into()),
+        }
+    }
+
+    /// The plate an operator's `at` names (0-based); `None` for `"gel"`.
+    pub fn anchor(&self, at: &ElectrodeRef) -> Result<Option<usize>, String> {
+        match at {
+            ElectrodeRef::Key(k) if k == "gel" => Ok(None),
+            ElectrodeRef::Key(k) => self.index_of(k).map(Some),
+            ElectrodeRef::Number(n) => self.index_of(&n.to_string()).map(Some),
+        }
+    }
+
+    /// The plate whose centre is nearest (x, y) in plan (the first of equals).
+    pub fn nearest_plate(&self, x: f64, y: f64) -> Option<usize> {
+        let d = |p: &PlateBox| (p.center[0] - x).hypot(p.center[1] - y);
+        self.plates()
+            .iter()
+            .enumerate()
+            .min_by(|(_, a), (_, b)| d(a).total_cmp(&d(b)))
+            .map(|(k, _)| k)
+    }
+
+    /// The potentials, V, in plate order, of `op` placed at plate `anchor` (0-based). A central
+    /// region that reaches past the layout's edge is an error, or with `clip` (an operator that
+    /// follows the gel) is cut at the edge; a pattern with no cathode or no anode is an error.
+    pub fn operator_potentials(
+        &self,
+        op: &Operator,
+        anchor: usize,
+        clip: bool,
+    ) -> Result<Vec<f64>, String> {
+        use OperatorKind as K;
+        let name = op.kind.name();
+        // The region that goes to −E (before `down` swaps the signs).
+        let cathodic: Vec<bool> = match self {
+            Electrodes::Array(a) => {
+                let n = a.count as i64;
+                let k = anchor as i64;
+                if op.along.is_some() {
+                    return Err(
+                        "`along` is for matrix operators; an array's up/down region \
+                                is `width` strips across"
+                            .into(),
+                    );
+                }
+                let (lo, hi) = match op.kind {
+                    K::Left => (0, k),
+                    K::Right => (k, n - 1),
+                    K::Up | K::Down => {
+                        let w = i64::from(op.width.unwrap_or(3));
+                        let lo = k - (w - 1) / 2;
+                        span(lo, lo + w - 1, n, clip, name, "strips 1..", a.count)?
+                    }
+                    _ => {
+                        return Err(format!(
+                            "`{name}` is a matrix operator; an array takes left, right, up or down"
+                        ));
+                    }
+                };
+                if op.width.is_some() && !matches!(op.kind, K::Up | K::Down) {
+                    return Err(format!("`width` applies to up and down, not to `{name}`"));
+                }
+                (0..n).map(|i| (lo..=hi).contains(&i)).collect()
+            }
+            Electrodes::Matrix(m) => {
+                let (rows, cols) = (i64::from(m.rows), i64::from(m.cols));
+                let (r0, c0) = (anchor as i64 / cols, anchor as i64 % cols);
+                if op.width.is_some() && !matches!(op.kind, K::Up | K::Down) {
+                    return Err(format!("`width` applies to up and down, not to `{name}`"));
+                }
+                if op.along.is_some() && !matches!(op.kind, K::Up | K::Down) {
+                    return Err(format!("`along` applies to up and down, not to `{name}`"));
+                }
+                if op.along.is_some() && op.width.is_some() {
+                    return Err("a band (`along`) is one electrode wide: give `along` or \
+                                `width`, not both"
+                        .into());
+                }
+                // Rows count from the north, columns from the west (docs/design-format.md).
+                let square = match (op.kind, op.along) {
+                    (K::Up | K::Down, None) => {
+                        let w = i64::from(op.width.unwrap_or(1));
+                        let (rl, _) = span(
+                            r0 - (w - 1) / 2,
+                            r0 - (w - 1) / 2 + w - 1,
+                            rows,
+                            clip,
+                            name,
+                            "rows 1..",
+                            m.rows,
+                        )?;
+                        let (cl, _) = span(
+                            c0 - (w - 1) / 2,
+                            c0 - (w - 1) / 2 + w - 1,
+                            cols,
+                            clip,
+                            name,
+                            "columns 1..",
+                            m.cols,
+                        )?;
+                        Some((rl, rl + w - 1, cl, cl + w - 1))
+                    }
+                    _ => None,
+                };
+                let mut out = Vec::with_capacity((rows * cols) as usize);
+                for r in 0..rows {
+                    for c in 0..cols {
+                        let (dr, dc) = (r - r0, c - c0);
+                        out.push(match (op.kind, op.along) {
+                            (K::North, _) => r <= r0,
+                            (K::South, _) => r >= r0,
+                            (K::West, _) => c <= c0,
+                            (K::East, _) => c >= c0,
+                            (K::Northeast, _) => dc - dr >= 0,
+                            (K::Northwest, _) => -dc - dr >= 0,
+                            (K::Southeast, _) => dc + dr >= 0,
+                            (K::Southwest, _) => dr - dc >= 0,
+                            (K::Up | K::Down, Some(Along::EastWest)) => dr == 0,
+                            (K::Up | K::Down, Some(Along::NorthSouth)) => dc == 0,
+                            (K::Up | K::Down, Some(Along::NorthwestSoutheast)) => dr == dc,
+                            (K::Up | K::Down, Some(Along::NortheastSouthwest)) => dr == -dc,
+                            (K::Up | K::Down, None) => {
+                                let (r1, r2, c1, c2) = square.unwrap_or((0, -1, 0, -1));
+                                (r1..=r2).contains(&r) && (c1..=c2).contains(&c)
+                            }
+                            (K::Left | K::Right, _) => {
+                                return Err(format!(
+                                    "`{name}` is an array operator; a matrix takes north, south, \
+                                     east, west, northeast, northwest, southeast, southwest, up \
+                                     or down"
+                                ));
+                            }
+                        });
+                    }
+                }
+                out
+            }
+            _ => {
+                return Err(
+                    "operators need electrodes of kind \"array\" or \"matrix\"; list this \
+                     layout's voltages instead"
+                        .into(),
+                );
+            }
+        };
+        let e = op.magnitude;
+        let sign = if op.kind == K::Down { -1.0 } else { 1.0 };
+        let n_cathodes = cathodic.iter().filter(|c| **c).count();
+        if n_cathodes == 0 || n_cathodes == cathodic.len() {
+            return Err(format!(
+                "`{name}` at electrode {} puts every electrode at the same potential (no \
+                 current): place it further inside the layout",
+                self.plates()
+                    .get(anchor)
+                    .map_or(String::new(), |p| p.label.clone())
+            ));
+        }
+        Ok(cathodic
+            .into_iter()
+            .map(|c| if c { -sign * e } else { sign * e })
+            .collect())
+    }
+}
+
+/// The index range lo..=hi inside 0..n: cut at the edges with `clip`, else an error naming the
+/// layout's `what` (e.g. "strips 1..") and `count`.
+fn span(
+    lo: i64,
+    hi: i64,
+    n: i64,
+    clip: bool,
+    name: &str,
+    what: &str,
+    count: u32,
+) -> Result<(i64, i64), String> {
+    if lo >= 0 && hi < n {
+        return Ok((lo, hi));
+    }
+    if clip {
+        return Ok((lo.max(0), hi.min(n - 1)));
+    }
+    Err(format!(
+        "the `{name}` region spans {} to {}, past the layout's {what}{count}: place it further \
+         inside or make `width` smaller",
+        lo + 1,
+        hi + 1
+    ))
+}
+
+impl super::schema::Design {
+    /// The gel's centre in plan as placed: the floor placement's `center`, or a held gel's
+    /// frame origin.
+    pub fn gel_plan_center(&self) -> [f64; 2] {
+        match &self.gel.placement {
+            super::schema::Placement::Floor(f) => f.center,
+            super::schema::Placement::Held(h) => [h.origin[0], h.origin[1]],
+        }
+    }
+}
+
+impl Step {
+    /// The step's electrode potentials, V, in plate order (`None`: floating), from its
+    /// `voltages` and `default` or its operator; an operator at `"gel"` is placed at the
+    /// electrode nearest `gel_xy` (the gel's centre in plan) and cut at the layout's edges.
+    pub fn potentials(
+        &self,
+        electrodes: &Electrodes,
+        gel_xy: [f64; 2],
+    ) -> Result<Vec<Option<f64>>, String> {
+        if let Some(op) = &self.operator {
+            let (anchor, clip) = match electrodes.anchor(&op.at)? {
+                Some(k) => (k, false),
+                None => (
+                    electrodes
+                        .nearest_plate(gel_xy[0], gel_xy[1])
+                        .ok_or("an operator needs electrodes")?,
+                    true,
+                ),
+            };
+            let anchor = electrodes.offset_plate(anchor, op.offset)?;
+            return Ok(electrodes
+                .operator_potentials(op, anchor, clip)?
+                .into_iter()
+                .map(Some)
+                .collect());
+        }
+        let base = match self.default {
+            Level::Volts(v) => Some(v),
+            Level::Float => None,
+        };
+        let mut v = vec![base; electrodes.plates().len()];
+        for (key, volts) in &self.voltages {
+            v[electrodes.index_of(key)?] = Some(*volts);
+        }
+        Ok(v)
     }
 }

@@ -140,7 +140,7 @@ pub fn load_bytes_with(
             }])
         })?;
     }
-    let design: Design =
+    let mut design: Design =
         serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
             let message = e.inner().message().to_string();
             DesignError::Invalid(vec![error::from_serde(
@@ -150,8 +150,13 @@ pub fn load_bytes_with(
             )])
         })?;
     let mut checker = Checker::default();
-    validate::check_values(&design, &mut checker);
-    preflight(&design, &mut checker);
+    // A polarity string becomes its steps before the steps are checked (docs/design-format.md).
+    validate::check_symbols(&design, &mut checker);
+    if checker.is_clean() {
+        design.program.expand_symbols();
+        validate::check_values(&design, &mut checker);
+        preflight(&design, &mut checker);
+    }
     let problems = checker.into_problems();
     if !problems.is_empty() {
         return Err(DesignError::Invalid(

@@ -562,9 +562,52 @@ fn default_plate_normal() -> WorldAxis {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Program {
+    #[serde(default)]
     pub step: Vec<Step>,
     #[serde(default = "one")]
     pub repeat: u32,
+    /// A polarity string instead of steps (uniform fields; docs/physics.md §6.2): `0` puts the
+    /// anode on the +axis plate (the upper one of the book's letters), `1` on the −axis plate,
+    /// each for `interval` s at `current_density` or `voltage` (its magnitude).
+    #[serde(default)]
+    pub symbols: Option<String>,
+    /// Seconds per symbol.
+    #[serde(default)]
+    pub interval: Option<f64>,
+    /// The symbols' current density, mA/mm² (its magnitude; the symbol gives the sign).
+    #[serde(default)]
+    pub current_density: Option<f64>,
+    /// The symbols' voltage of the +axis plate against the −axis plate, V (its magnitude).
+    #[serde(default)]
+    pub voltage: Option<f64>,
+}
+
+impl Program {
+    /// The steps of `symbols` (one per symbol, `interval` s each; `0` positive, `1` negative),
+    /// replacing `step`. Call on a program whose symbols passed `validate::check_symbols`.
+    pub fn expand_symbols(&mut self) {
+        let (Some(symbols), Some(interval)) = (&self.symbols, self.interval) else {
+            return;
+        };
+        self.step = symbols
+            .chars()
+            .enumerate()
+            .map(|(k, c)| {
+                let sign = if c == '1' { -1.0 } else { 1.0 };
+                Step {
+                    duration: interval,
+                    voltages: BTreeMap::new(),
+                    default: Level::default(),
+                    current_density: self.current_density.map(|i| sign * i.abs()),
+                    voltage: self.voltage.map(|v| sign * v.abs()),
+                    until: None,
+                    waveform: None,
+                    label: Some(format!("symbol {} = {c}", k + 1)),
+                    operator: None,
+                }
+            })
+            .collect();
+    }
 }
 
 fn one() -> u32 {
@@ -598,6 +641,102 @@ pub struct Step {
     /// A name for the step, shown in reports.
     #[serde(default)]
     pub label: Option<String>,
+    /// One of the book's operators instead of `voltages` and `default` (array or matrix
+    /// electrodes; docs/physics.md §6.3).
+    #[serde(default)]
+    pub operator: Option<Operator>,
+}
+
+/// A named voltage pattern of ±`magnitude` (docs/physics.md §6.3). The direction names where the
+/// current points, which is where the cathodes are: `left` puts −E on the electrodes from `at`
+/// leftward and +E on the rest; `north` −E on the rows from `at`'s northward. `up` is a central
+/// region of cathodes (`width` electrodes of an array centred on `at`; on a matrix a `width` ×
+/// `width` square, or with `along` a band one electrode wide through `at`), `down` the same
+/// region anodic.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Operator {
+    pub kind: OperatorKind,
+    /// The electrode the operator is placed at (`8`, `"E32"`), or `"gel"`: the electrode
+    /// nearest above the gel's centre when the step starts.
+    pub at: ElectrodeRef,
+    /// `up`/`down` only: electrodes across the central region (array: default 3, the book's;
+    /// matrix square: default 1).
+    #[serde(default)]
+    pub width: Option<u32>,
+    /// Matrix `up`/`down` only: a band one electrode wide through `at` instead of a square.
+    #[serde(default)]
+    pub along: Option<Along>,
+    /// Moves the operator from `at` by [east, north] electrodes (an array has east only): the
+    /// book's "the same operator shifted one electrode toward the turning direction",
+    /// e.g. `at = "gel", offset = [1, 0]`.
+    #[serde(default)]
+    pub offset: [i32; 2],
+    /// E, V: the cathodes are at −E, the anodes at +E.
+    pub magnitude: f64,
+}
+
+/// The operators of docs/physics.md §6.3: `left`, `right`, `up`, `down` on an array; `north` …
+/// `southwest`, `up`, `down` on a matrix.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OperatorKind {
+    Left,
+    Right,
+    Up,
+    Down,
+    North,
+    South,
+    East,
+    West,
+    Northeast,
+    Northwest,
+    Southeast,
+    Southwest,
+}
+
+impl OperatorKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            OperatorKind::Left => "left",
+            OperatorKind::Right => "right",
+            OperatorKind::Up => "up",
+            OperatorKind::Down => "down",
+            OperatorKind::North => "north",
+            OperatorKind::South => "south",
+            OperatorKind::East => "east",
+            OperatorKind::West => "west",
+            OperatorKind::Northeast => "northeast",
+            OperatorKind::Northwest => "northwest",
+            OperatorKind::Southeast => "southeast",
+            OperatorKind::Southwest => "southwest",
+        }
+    }
+}
+
+/// Where an operator is placed: an electrode (number or matrix position) or `"gel"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ElectrodeRef {
+    Number(u32),
+    Key(String),
+}
+
+impl ElectrodeRef {
+    /// Whether the operator follows the gel.
+    pub fn is_gel(&self) -> bool {
+        matches!(self, ElectrodeRef::Key(k) if k == "gel")
+    }
+}
+
+/// The direction of a matrix `up`/`down` band through its electrode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Along {
+    EastWest,
+    NorthSouth,
+    NorthwestSoutheast,
+    NortheastSouthwest,
 }
 
 /// The potential of an electrode not listed in a step.

@@ -30,6 +30,8 @@ pub const UNTIL_OBSERVABLES: &[&str] = &[
     "tips_facing_down",
     "ray_tip_angle",
     "turned_over",
+    "center_x",
+    "center_y",
 ];
 
 /// Largest length accepted anywhere in a design, mm (a 10 m tank).
@@ -684,6 +686,178 @@ fn check_electrodes(c: &mut Checker, e: &Electrodes) {
     }
 }
 
+/// `program.symbols` and the keys that go with it (docs/physics.md §6.2): a string of 0 and 1,
+/// an interval, one magnitude, a uniform field, and no `[[program.step]]` beside it.
+pub fn check_symbols(design: &Design, c: &mut Checker) {
+    let prog = &design.program;
+    let Some(symbols) = &prog.symbols else {
+        for (key, set) in [
+            ("interval", prog.interval.is_some()),
+            ("current_density", prog.current_density.is_some()),
+            ("voltage", prog.voltage.is_some()),
+        ] {
+            if set {
+                c.fail(
+                    p(&["program", key]),
+                    format!("program.{key} goes with program.symbols, which is not set"),
+                );
+            }
+        }
+        return;
+    };
+    let at = |k: &str| p(&["program", k]);
+    if symbols.is_empty() {
+        c.fail(
+            at("symbols"),
+            "expected at least one symbol, e.g. \"00001111\"",
+        );
+    }
+    if let Some((k, ch)) = symbols
+        .chars()
+        .enumerate()
+        .find(|(_, ch)| !matches!(ch, '0' | '1'))
+    {
+        c.fail(
+            at("symbols"),
+            format!("symbol {} is `{ch}`: expected only 0 and 1", k + 1),
+        );
+    }
+    if symbols.chars().count() > 100_000 {
+        c.fail(at("symbols"), "more than 100000 symbols");
+    }
+    if !prog.step.is_empty() {
+        c.fail(
+            at("symbols"),
+            "give program.symbols or [[program.step]], not both",
+        );
+    }
+    match prog.interval {
+        Some(i) => c.duration(&["program", "interval"], i),
+        None => c.fail(
+            at("symbols"),
+            "program.symbols needs program.interval, the seconds per symbol",
+        ),
+    }
+    if !matches!(design.electrodes, Electrodes::Uniform(_)) {
+        c.fail(
+            at("symbols"),
+            "program.symbols drives a uniform field (electrodes.kind = \"uniform\"); on an \
+             array or a matrix, write steps with operators",
+        );
+    }
+    match (prog.current_density, prog.voltage) {
+        (Some(_), Some(_)) => c.fail(
+            at("voltage"),
+            "give program.current_density or program.voltage, not both",
+        ),
+        (None, None) => c.fail(
+            at("symbols"),
+            "program.symbols needs its magnitude: program.current_density (mA/mm²) or \
+             program.voltage (V)",
+        ),
+        (Some(i), None) => {
+            if c.finite(&["program", "current_density"], i) {
+                c.magnitude_at_most(
+                    &["program", "current_density"],
+                    i,
+                    MAX_CURRENT_DENSITY,
+                    "mA/mm²",
+                    "100 times the book's 0.1 mA/mm²",
+                );
+            }
+        }
+        (None, Some(v)) => {
+            if c.finite(&["program", "voltage"], v) {
+                c.magnitude_at_most(&["program", "voltage"], v, MAX_VOLTAGE, "V", VOLTAGE_WHY);
+            }
+            if let Electrodes::Uniform(UniformElectrodes { gap: None, .. }) = design.electrodes {
+                c.fail(
+                    at("voltage"),
+                    "a voltage needs the plate distance: set electrodes.gap (mm), or give \
+                     program.current_density instead",
+                );
+            }
+        }
+    }
+}
+
+/// A step's operator (docs/physics.md §6.3): alone in the step, on an array or a matrix, at an
+/// electrode that exists (or at a gel on the floor), its region inside the layout.
+fn check_operator(c: &mut Checker, design: &Design, step: &Step, op: &Operator, path: &str) {
+    let key = |k: &str| p(&[path, k]);
+    if matches!(design.electrodes, Electrodes::Uniform(_)) {
+        c.fail(
+            p(&[path]),
+            "operators need electrodes of kind \"array\" or \"matrix\"; a uniform field takes \
+             current_density or voltage",
+        );
+        return;
+    }
+    if !step.voltages.is_empty() || step.default != Level::Volts(0.0) {
+        c.fail(
+            p(&[path]),
+            "give an operator or voltages and default, not both: the operator sets every electrode",
+        );
+    }
+    if c.finite(&[path, "magnitude"], op.magnitude) {
+        if op.magnitude <= 0.0 {
+            c.fail(
+                key("magnitude"),
+                format!(
+                    "expected E > 0 V (the cathodes go to −E, the anodes to +E), got {}",
+                    num(op.magnitude)
+                ),
+            );
+        }
+        c.magnitude_at_most(
+            &[path, "magnitude"],
+            op.magnitude,
+            MAX_VOLTAGE,
+            "V",
+            VOLTAGE_WHY,
+        );
+    }
+    if op.width == Some(0) {
+        c.fail(key("width"), "expected a width of at least 1 electrode");
+        return;
+    }
+    let anchor = match design.electrodes.anchor(&op.at) {
+        Ok(Some(k)) => k,
+        Ok(None) => {
+            if !matches!(design.gel.placement, Placement::Floor(_)) {
+                c.fail(
+                    key("at"),
+                    "at = \"gel\" follows a free gel's centre: it needs gel.placement on = \
+                     \"floor\"; name an electrode instead",
+                );
+                return;
+            }
+            let [x, y] = design.gel_plan_center();
+            match design.electrodes.nearest_plate(x, y) {
+                Some(k) => k,
+                None => return,
+            }
+        }
+        Err(e) => {
+            c.fail(key("at"), e);
+            return;
+        }
+    };
+    let anchor = match design.electrodes.offset_plate(anchor, op.offset) {
+        Ok(k) => k,
+        Err(e) => {
+            c.fail(key("offset"), e);
+            return;
+        }
+    };
+    if let Err(e) = design
+        .electrodes
+        .operator_potentials(op, anchor, op.at.is_gel())
+    {
+        c.fail(p(&[path]), e);
+    }
+}
+
 fn check_program(c: &mut Checker, design: &Design) {
     let prog = &design.program;
     if prog.step.is_empty() {
@@ -722,6 +896,9 @@ fn check_program(c: &mut Checker, design: &Design) {
             if c.finite(&at("default"), v) {
                 c.magnitude_at_most(&at("default"), v, MAX_VOLTAGE, "V", VOLTAGE_WHY);
             }
+        }
+        if let Some(op) = &step.operator {
+            check_operator(c, design, step, op, &at("operator").join("."));
         }
         if uniform {
             match (step.current_density, step.voltage) {

@@ -15,7 +15,7 @@ use super::layout::{Cylinder, Discretisation, Electrode, Layout, Plate, PlateBas
 use super::macro_basis::Macro3d;
 use super::uniform::UniformField;
 use super::{FieldError, FieldSolver};
-use crate::design::{Design, Electrodes, FieldBasis, FieldSolverChoice, Level, WorldAxis};
+use crate::design::{Design, Electrodes, FieldBasis, FieldSolverChoice, WorldAxis};
 
 fn unit(a: WorldAxis) -> Vector3<f64> {
     Vector3::from(a.unit())
@@ -77,27 +77,21 @@ pub fn layout_from_design(design: &Design) -> Result<Option<Layout>, FieldError>
 /// The voltage pattern of program step `index` (0-based), one entry per layout electrode.
 pub fn pattern_from_step(design: &Design, index: usize) -> Result<Vec<Potential>, FieldError> {
     let step = step(design, index)?;
-    let n = design.electrodes.plates().len();
-    let default = match step.default {
-        Level::Volts(v) => Potential::Fixed(v),
-        Level::Float => Potential::Floating,
-    };
-    let mut pattern = vec![default; n];
-    for (key, v) in &step.voltages {
-        let i = design
-            .electrodes
-            .index_of(key)
-            .map_err(|m| design_err(format!("program.step[{}].voltages.{key}: {m}", index + 1)))?;
-        if !v.is_finite() {
-            return Err(design_err(format!(
-                "program.step[{}].voltages.{key}: voltage must be finite, got {}",
-                index + 1,
-                crate::num::num(*v)
-            )));
-        }
-        pattern[i] = Potential::Fixed(*v);
-    }
-    Ok(pattern)
+    let at = format!("program.step[{}]", index + 1);
+    let volts = step
+        .potentials(&design.electrodes, design.gel_plan_center())
+        .map_err(|m| design_err(format!("{at}: {m}")))?;
+    volts
+        .into_iter()
+        .map(|v| match v {
+            None => Ok(Potential::Floating),
+            Some(v) if v.is_finite() => Ok(Potential::Fixed(v)),
+            Some(v) => Err(design_err(format!(
+                "{at}: voltage must be finite, got {}",
+                crate::num::num(v)
+            ))),
+        })
+        .collect()
 }
 
 fn step(design: &Design, index: usize) -> Result<&crate::design::Step, FieldError> {

@@ -88,6 +88,69 @@ pub fn result_json(result: &SimResult) -> Vec<u8> {
     bytes
 }
 
+/// `program.csv` (`gelcad export-program`): the open-loop schedule a run followed, one row per
+/// held interval — `start_s,end_s,step,label,cause,waveform`, then the potential of each
+/// electrode by its label (V, `float` for an insulated one) or, for a uniform field,
+/// `current_density` (mA/mm²). A waveform multiplies the row's values (its shape, frequency
+/// in Hz and duty).
+pub fn schedule_csv(
+    design: &crate::design::Design,
+    rows: &[crate::control::ScheduledStep],
+) -> Vec<u8> {
+    use crate::control::Drive;
+    let quote = |s: &str| {
+        if s.contains([',', '"', '\n']) {
+            format!("\"{}\"", s.replace('"', "\"\""))
+        } else {
+            s.to_string()
+        }
+    };
+    let plates = design.electrodes.plates();
+    let mut out = String::from("start_s,end_s,step,label,cause,waveform");
+    if plates.is_empty() {
+        out.push_str(",current_density");
+    }
+    for p in &plates {
+        out.push_str(&format!(",V_{}", p.label));
+    }
+    out.push('\n');
+    for r in rows {
+        let waveform = r.waveform.as_ref().map_or(String::new(), |w| {
+            let shape = format!("{:?}", w.shape).to_lowercase();
+            format!("{shape} {} Hz duty {}", w.frequency, w.duty)
+        });
+        // The run's clock sums its steps; hardware wants the times to the nanosecond.
+        let t = |x: f64| (x * 1e9).round() / 1e9;
+        out.push_str(&format!(
+            "{},{},{},{},{},{}",
+            t(r.start),
+            t(r.end),
+            r.step,
+            quote(&r.label),
+            quote(&r.cause),
+            quote(&waveform)
+        ));
+        match &r.drive {
+            Drive::CurrentDensity(i) => out.push_str(&format!(",{i}")),
+            Drive::Potentials(v) => {
+                for x in v {
+                    match x {
+                        Some(x) => out.push_str(&format!(",{x}")),
+                        None => out.push_str(",float"),
+                    }
+                }
+            }
+            Drive::Off => {
+                for _ in 0..plates.len().max(1) {
+                    out.push_str(",0");
+                }
+            }
+        }
+        out.push('\n');
+    }
+    out.into_bytes()
+}
+
 /// `series.csv`: one row per time, one column per observable (header `t,<names...>`).
 pub fn series_csv(result: &SimResult) -> Vec<u8> {
     let names: Vec<&String> = result.series.keys().collect();

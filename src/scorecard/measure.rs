@@ -247,6 +247,7 @@ mod tests {
             series: [("current_density".to_string(), i)].into(),
             final_values: Default::default(),
             snapshots: Vec::new(),
+            switches: Vec::new(),
             surface: None,
             warnings: Vec::new(),
             wall_seconds: 0.0,

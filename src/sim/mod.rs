@@ -138,6 +138,8 @@ pub struct SimResult {
     #[serde(rename = "final")]
     pub final_values: BTreeMap<String, serde_json::Value>,
     pub snapshots: Vec<Snapshot>,
+    /// Every step end: its time, the next step and what ended it (`control::Switch`).
+    pub switches: Vec<crate::control::Switch>,
     /// The body's surface quads over each snapshot's points (lattice runs), for the VTK series;
     /// not part of `result.json`.
     #[serde(skip)]
@@ -208,6 +210,7 @@ impl SimResult {
             series: BTreeMap::new(),
             final_values: BTreeMap::new(),
             snapshots: Vec::new(),
+            switches: Vec::new(),
             surface: None,
             warnings: Vec::new(),
             wall_seconds: 0.0,
@@ -380,6 +383,7 @@ fn run(
         result.snapshots.push(model.snapshot(t));
     }
     result.surface = model.surface().map(<[_]>::to_vec);
+    result.switches = std::mem::take(&mut runner.switches);
     let closing = model.finish();
     result.warnings = closing.warnings;
     result.finish();

@@ -26,6 +26,10 @@ pub struct CellRecord {
     pub series: BTreeMap<String, Vec<f64>>,
     #[serde(rename = "final")]
     pub final_values: BTreeMap<String, serde_json::Value>,
+    /// The final tangent angles of the kinematic strip, root to tip (the last snapshot's
+    /// `tangent_angle`: what the book's performance functions read); empty for the lattice.
+    #[serde(default)]
+    pub shape: Vec<f64>,
     pub warnings: Vec<String>,
     /// Why the run failed; `None` for a run that finished.
     pub error: Option<String>,
@@ -45,6 +49,12 @@ impl CellRecord {
             times: r.times.clone(),
             series: r.series.clone(),
             final_values: r.final_values.clone(),
+            shape: r
+                .snapshots
+                .last()
+                .and_then(|s| s.values.get("tangent_angle"))
+                .cloned()
+                .unwrap_or_default(),
             warnings: r.warnings.clone(),
             error: None,
             wall_seconds: r.wall_seconds,
@@ -61,6 +71,7 @@ impl CellRecord {
             times: Vec::new(),
             series: BTreeMap::new(),
             final_values: BTreeMap::new(),
+            shape: Vec::new(),
             warnings: Vec::new(),
             error: Some(error),
             wall_seconds: 0.0,

@@ -9,6 +9,7 @@
 pub mod cells;
 pub mod grid;
 pub mod score;
+pub mod search;
 
 use std::path::Path;
 

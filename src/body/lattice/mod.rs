@@ -244,6 +244,9 @@ pub struct Observables {
     pub tip: Vector3<f64>,
     pub tip_angle: f64,
     pub center_height: f64,
+    /// The centre particle's position in plan, mm: where an operator that follows the gel is
+    /// placed (docs/physics.md §6.3, the lumped point of the book's turning over).
+    pub center_xy: [f64; 2],
     pub end_to_end: f64,
     pub floor_contacts: f64,
     /// Surface nodes within the self-contact margin of another part of the body.
@@ -280,7 +283,7 @@ pub struct Observables {
 pub const TOUCH_DISTANCE: f64 = 0.1;
 
 impl Observables {
-    pub fn named(&self) -> [(&'static str, f64); 19] {
+    pub fn named(&self) -> [(&'static str, f64); 21] {
         [
             ("tip_x", self.tip.x),
             ("tip_y", self.tip.y),
@@ -301,6 +304,8 @@ impl Observables {
             ("tips_facing_down", self.tips_facing_down),
             ("ray_tip_angle", self.ray_tip_angle),
             ("turned_over", self.turned_over),
+            ("center_x", self.center_xy[0]),
+            ("center_y", self.center_xy[1]),
         ]
     }
 }
@@ -592,6 +597,7 @@ impl Probe {
             tip,
             tip_angle: angle,
             center_height: x[self.centre].z,
+            center_xy: [x[self.centre].x, x[self.centre].y],
             end_to_end: (tip - mean(&self.other_end)).norm(),
             floor_contacts,
             self_contacts: 0.0,
