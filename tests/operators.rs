@@ -522,3 +522,28 @@ fn export_program_writes_the_schedule_as_csv() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("is a folder"));
 }
+
+#[test]
+fn starfish_raise_raises_the_ray_each_operator_names() {
+    // docs/physics.md §6.3: +10 V on V23 with the rest at −10 V (a `down` operator at E23)
+    // raises the ray under it (north), +10 V on V43 the opposite (south) one. Criterion: the
+    // north tip ends the first 30 s more than 3 mm above the south one, and over the next 30 s
+    // the south tip rises by more than 2 mm while the north one sinks (measured 7.6 / 0.5 mm at
+    // 30 s, 6.3 / 4.4 mm at 60 s).
+    use gelcad::scorecard::measure::extreme_height_at;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/starfish-raise.toml");
+    let ov = [Override::parse("simulate.duration=60").unwrap()];
+    let l = pipeline::load_file(&path, &ov).unwrap();
+    let r = gelcad::sim::simulate(&l, None, &gelcad::sim::Silent).unwrap();
+    let tip = |dir: [f64; 2], t: f64| extreme_height_at(&r, dir, t).unwrap();
+    let (north, south) = ([0.0, 1.0], [0.0, -1.0]);
+    let (n30, s30, n60, s60) = (
+        tip(north, 30.0),
+        tip(south, 30.0),
+        tip(north, 60.0),
+        tip(south, 60.0),
+    );
+    assert!(n30 - s30 > 3.0, "30 s: north {n30:.2}, south {s30:.2} mm");
+    assert!(s60 - s30 > 2.0, "south tip {s30:.2} → {s60:.2} mm");
+    assert!(n60 < n30, "north tip {n30:.2} → {n60:.2} mm");
+}

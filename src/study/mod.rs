@@ -115,8 +115,16 @@ impl Study {
         let Ok(bytes) = std::fs::read(dir.join("sweep.json")) else {
             return Ok(());
         };
+        // The design is named by its fingerprint (its bytes), not by the path it was given as:
+        // a rerun from another folder is the same study.
+        let now = self.manifest();
         match serde_json::from_slice::<Manifest>(&bytes) {
-            Ok(old) if old == self.manifest() => Ok(()),
+            Ok(old)
+                if (&old.fingerprint, &old.axes, old.cells)
+                    == (&now.fingerprint, &now.axes, now.cells) =>
+            {
+                Ok(())
+            }
             _ => Err(format!(
                 "{} holds the cells of another sweep (its design, --set or grid differ): give \
                  another --out, or remove {} and {} to start again",
