@@ -1050,13 +1050,7 @@ fn cmd_search(
                 args.score, base.source
             )));
         }
-        let parts: Vec<&[u8]> = base_parts
-            .iter()
-            .copied()
-            .chain([&b"--"[..]])
-            .chain(own.iter().map(|s| s.as_bytes()))
-            .collect();
-        fingerprints.push(cells::fingerprint(&parts));
+        fingerprints.push(cell_fingerprint(&base_parts, &own));
         designs.push(l);
     }
     let study = Study {
@@ -1070,15 +1064,7 @@ fn cmd_search(
     study.check_dir(out).map_err(input)?;
     writable(out)?;
     let total = study.grid.len();
-    let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
-        let bar = indicatif::ProgressBar::new(0);
-        if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "search [{bar:40}] {pos}/{len} runs ({eta} left)",
-        ) {
-            bar.set_style(style.progress_chars("=> "));
-        }
-        bar
-    });
+    let bar = study_bar(quiet, "search [{bar:40}] {pos}/{len} runs ({eta} left)");
     let finished = |n: usize, of: usize, _: &cells::CellRecord| {
         if let Some(b) = &bar {
             b.set_length(of as u64);
@@ -1222,6 +1208,30 @@ fn cmd_export_program(path: &Path, out: &Path, set: &SetArgs, quiet: bool) -> Cm
     Ok(())
 }
 
+/// A study's progress bar on a terminal (its length set as the cells to run are known);
+/// `None` when quiet or not a terminal.
+fn study_bar(quiet: bool, template: &str) -> Option<indicatif::ProgressBar> {
+    (!quiet && std::io::stderr().is_terminal()).then(|| {
+        let bar = indicatif::ProgressBar::new(0);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar
+    })
+}
+
+/// The fingerprint of one cell: the study's base parts (version, design bytes, fixed
+/// `--set`), a separator, and the cell's own `--set` arguments.
+fn cell_fingerprint(base: &[&[u8]], own: &[String]) -> String {
+    let parts: Vec<&[u8]> = base
+        .iter()
+        .copied()
+        .chain([&b"--"[..]])
+        .chain(own.iter().map(|s| s.as_bytes()))
+        .collect();
+    gelcad::study::cells::fingerprint(&parts)
+}
+
 /// `gelcad sweep --grid`'s own arguments.
 struct GridArgs<'a> {
     grid: &'a [String],
@@ -1261,13 +1271,7 @@ fn cmd_grid(path: &Path, args: &GridArgs<'_>, out: &Path, set: &SetArgs, quiet: 
         let mut with = set.clone();
         with.set.extend(own.iter().cloned());
         designs.push(load(Some(path), &with)?);
-        let parts: Vec<&[u8]> = base
-            .iter()
-            .copied()
-            .chain([&b"--"[..]])
-            .chain(own.iter().map(|s| s.as_bytes()))
-            .collect();
-        fingerprints.push(cells::fingerprint(&parts));
+        fingerprints.push(cell_fingerprint(&base, &own));
     }
     let study = Study {
         base_fingerprint: cells::fingerprint(&base),
@@ -1280,15 +1284,7 @@ fn cmd_grid(path: &Path, args: &GridArgs<'_>, out: &Path, set: &SetArgs, quiet: 
     study.check_score().map_err(input)?;
     study.check_dir(out).map_err(input)?;
     writable(out)?;
-    let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
-        let bar = indicatif::ProgressBar::new(0);
-        if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "sweep [{bar:40}] {pos}/{len} cells ({eta} left) {msg}",
-        ) {
-            bar.set_style(style.progress_chars("=> "));
-        }
-        bar
-    });
+    let bar = study_bar(quiet, "sweep [{bar:40}] {pos}/{len} cells ({eta} left)");
     let finished = |n: usize, total: usize, c: &cells::CellRecord| {
         let label = c.set.join(" ");
         let status = match &c.error {

@@ -2,28 +2,9 @@
 //! finds the strings and intervals the shipped letter designs carry, writes a best design that
 //! runs on its own, resumes from its cells, and refuses what it cannot search.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod support;
 
-fn gelcad(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gelcad"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("gelcad runs")
-}
-
-fn design(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("designs")
-        .join(name)
-        .display()
-        .to_string()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use support::{design, gelcad, stderr};
 
 /// `program.symbols` and `program.interval` of a design file.
 fn program_of(text: &str) -> (String, f64) {

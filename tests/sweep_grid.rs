@@ -3,28 +3,9 @@
 //! scores are bad input. Scenes: the kinematic beam-uniform (milliseconds a cell) and a short
 //! lattice beam-turnover.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod support;
 
-fn gelcad(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gelcad"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("gelcad runs")
-}
-
-fn design(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("designs")
-        .join(name)
-        .display()
-        .to_string()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use support::{design, gelcad, stderr};
 
 /// The beam-uniform grid: adsorption × step duration, scored by the highest tip y.
 fn grid_args<'a>(d: &'a str, out: &'a str) -> Vec<&'a str> {
