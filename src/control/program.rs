@@ -66,7 +66,7 @@ struct ResolvedStep {
     /// (re-placed each time the step starts).
     pattern: Drive,
     /// The step's operator when it is placed at the gel (`at = "gel"`).
-    follows_gel: Option<crate::design::Step>,
+    follows_gel: Option<crate::design::Operator>,
     duration: f64,
     waveform: Option<Waveform>,
     until: Option<(String, Threshold)>,
@@ -145,11 +145,7 @@ impl ProgramRunner {
                     ),
                 });
             }
-            let follows_gel = step
-                .operator
-                .as_ref()
-                .filter(|o| o.at.is_gel())
-                .map(|_| step.clone());
+            let follows_gel = step.operator.clone().filter(|o| o.at.is_gel());
             steps.push(ResolvedStep {
                 pattern,
                 follows_gel,
@@ -283,7 +279,7 @@ impl ProgramRunner {
             let n = n % self.steps.len();
             self.current = match &self.steps[n].follows_gel {
                 None => self.steps[n].pattern.clone(),
-                Some(s) => {
+                Some(op) => {
                     let xy = ["center_x", "center_y"].map(observe);
                     let [Some(x), Some(y)] = xy else {
                         return Err(ProgramError::UnknownObservable {
@@ -292,16 +288,21 @@ impl ProgramRunner {
                             model: model.to_string(),
                         });
                     };
-                    let v = s
-                        .potentials(&self.electrodes, [x, y])
-                        .map_err(|message| ProgramError::Step { step: n, message })?;
-                    let offset = s.operator.as_ref().map_or([0, 0], |o| o.offset);
+                    let fail = |message| ProgramError::Step { step: n, message };
+                    let (anchor, clip) = self
+                        .electrodes
+                        .place(op, [x, y])
+                        .map_err(|(_, e)| fail(e))?;
+                    let v = self
+                        .electrodes
+                        .operator_potentials(op, anchor, clip)
+                        .map_err(fail)?;
                     placed_at = self
                         .electrodes
-                        .nearest_plate(x, y)
-                        .and_then(|k| self.electrodes.offset_plate(k, offset).ok())
-                        .and_then(|k| self.electrodes.plates().get(k).map(|p| p.label.clone()));
-                    Drive::Potentials(v)
+                        .plates()
+                        .get(anchor)
+                        .map(|p| p.label.clone());
+                    Drive::Potentials(v.into_iter().map(Some).collect())
                 }
             };
         }

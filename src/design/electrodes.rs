@@ -252,6 +252,27 @@ impl Electrodes {
         }
     }
 
+    /// The plate `op` is placed at (0-based) — the one its `at` names, or for `"gel"` the one
+    /// nearest `gel_xy` (the gel's centre in plan), moved by its `offset` — and whether its
+    /// region is cut at the layout's edge (an operator following the gel) rather than refused.
+    /// An error names the key at fault (`at` or `offset`) with its message.
+    pub fn place(
+        &self,
+        op: &Operator,
+        gel_xy: [f64; 2],
+    ) -> Result<(usize, bool), (&'static str, String)> {
+        let (k, clip) = match self.anchor(&op.at).map_err(|e| ("at", e))? {
+            Some(k) => (k, false),
+            None => (
+                self.nearest_plate(gel_xy[0], gel_xy[1])
+                    .ok_or(("at", "an operator needs electrodes".to_string()))?,
+                true,
+            ),
+        };
+        let k = self.offset_plate(k, op.offset).map_err(|e| ("offset", e))?;
+        Ok((k, clip))
+    }
+
     /// The plate an operator's `at` names (0-based); `None` for `"gel"`.
     pub fn anchor(&self, at: &ElectrodeRef) -> Result<Option<usize>, String> {
         match at {
@@ -459,16 +480,7 @@ impl Step {
         gel_xy: [f64; 2],
     ) -> Result<Vec<Option<f64>>, String> {
         if let Some(op) = &self.operator {
-            let (anchor, clip) = match electrodes.anchor(&op.at)? {
-                Some(k) => (k, false),
-                None => (
-                    electrodes
-                        .nearest_plate(gel_xy[0], gel_xy[1])
-                        .ok_or("an operator needs electrodes")?,
-                    true,
-                ),
-            };
-            let anchor = electrodes.offset_plate(anchor, op.offset)?;
+            let (anchor, clip) = electrodes.place(op, gel_xy).map_err(|(_, e)| e)?;
             return Ok(electrodes
                 .operator_potentials(op, anchor, clip)?
                 .into_iter()

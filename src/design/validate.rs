@@ -821,39 +821,22 @@ fn check_operator(c: &mut Checker, design: &Design, step: &Step, op: &Operator, 
         c.fail(key("width"), "expected a width of at least 1 electrode");
         return;
     }
-    let anchor = match design.electrodes.anchor(&op.at) {
-        Ok(Some(k)) => k,
-        Ok(None) => {
-            if !matches!(design.gel.placement, Placement::Floor(_)) {
-                c.fail(
-                    key("at"),
-                    "at = \"gel\" follows a free gel's centre: it needs gel.placement on = \
-                     \"floor\"; name an electrode instead",
-                );
-                return;
-            }
-            let [x, y] = design.gel_plan_center();
-            match design.electrodes.nearest_plate(x, y) {
-                Some(k) => k,
-                None => return,
-            }
-        }
-        Err(e) => {
-            c.fail(key("at"), e);
+    if op.at.is_gel() && !matches!(design.gel.placement, Placement::Floor(_)) {
+        c.fail(
+            key("at"),
+            "at = \"gel\" follows a free gel's centre: it needs gel.placement on = \
+             \"floor\"; name an electrode instead",
+        );
+        return;
+    }
+    let (anchor, clip) = match design.electrodes.place(op, design.gel_plan_center()) {
+        Ok(placed) => placed,
+        Err((at, e)) => {
+            c.fail(key(at), e);
             return;
         }
     };
-    let anchor = match design.electrodes.offset_plate(anchor, op.offset) {
-        Ok(k) => k,
-        Err(e) => {
-            c.fail(key("offset"), e);
-            return;
-        }
-    };
-    if let Err(e) = design
-        .electrodes
-        .operator_potentials(op, anchor, op.at.is_gel())
-    {
+    if let Err(e) = design.electrodes.operator_potentials(op, anchor, clip) {
         c.fail(p(&[path]), e);
     }
 }
