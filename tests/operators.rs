@@ -163,6 +163,40 @@ fn matrix_operators_are_the_books_patterns() {
 }
 
 #[test]
+fn an_operator_following_the_gel_is_cut_at_the_layouts_edge() {
+    // A 3 × 3 `up` square placed at the gel: under E11 (the north-west corner, at
+    // (−22.5, 22.5) mm) it keeps the part inside the matrix, E11, E12, E21 and E22, rather
+    // than sliding inward; in the middle of the array's edge strip the same holds for strips.
+    let d = load(
+        MATRIX,
+        r#"{ kind = "up", at = "gel", width = 3, magnitude = 10.0 }"#,
+    )
+    .unwrap();
+    let v = d.program.step[0]
+        .potentials(&d.electrodes, [-22.5, 22.5])
+        .unwrap();
+    let signs: String = v
+        .iter()
+        .map(|v| if v.unwrap() < 0.0 { '-' } else { '+' })
+        .collect();
+    assert_eq!(signs, "--++--++++++++++");
+    let d = load(
+        ARRAY,
+        r#"{ kind = "up", at = "gel", width = 3, magnitude = 10.0 }"#,
+    )
+    .unwrap();
+    let first = d.electrodes.plates()[0].center;
+    let v = d.program.step[0]
+        .potentials(&d.electrodes, [first[0], first[1]])
+        .unwrap();
+    let signs: String = v
+        .iter()
+        .map(|v| if v.unwrap() < 0.0 { '-' } else { '+' })
+        .collect();
+    assert_eq!(signs, "--++++++++++++++");
+}
+
+#[test]
 fn bad_operators_are_reported_at_their_key() {
     let bad = |base: &str, op: &str, needle: &str| {
         let e = load(base, op).expect_err(op);

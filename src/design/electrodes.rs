@@ -319,9 +319,7 @@ impl Electrodes {
                     K::Left => (0, k),
                     K::Right => (k, n - 1),
                     K::Up | K::Down => {
-                        let w = i64::from(op.width.unwrap_or(3));
-                        let lo = k - (w - 1) / 2;
-                        span(lo, lo + w - 1, n, clip, name, "strips 1..", a.count)?
+                        centred(k, op.width.unwrap_or(3), (n, clip), name, "strips 1..")?
                     }
                     _ => {
                         return Err(format!(
@@ -351,26 +349,10 @@ impl Electrodes {
                 // Rows count from the north, columns from the west (docs/design-format.md).
                 let square = match (op.kind, op.along) {
                     (K::Up | K::Down, None) => {
-                        let w = i64::from(op.width.unwrap_or(1));
-                        let (rl, _) = span(
-                            r0 - (w - 1) / 2,
-                            r0 - (w - 1) / 2 + w - 1,
-                            rows,
-                            clip,
-                            name,
-                            "rows 1..",
-                            m.rows,
-                        )?;
-                        let (cl, _) = span(
-                            c0 - (w - 1) / 2,
-                            c0 - (w - 1) / 2 + w - 1,
-                            cols,
-                            clip,
-                            name,
-                            "columns 1..",
-                            m.cols,
-                        )?;
-                        Some((rl, rl + w - 1, cl, cl + w - 1))
+                        let w = op.width.unwrap_or(1);
+                        let (r1, r2) = centred(r0, w, (rows, clip), name, "rows 1..")?;
+                        let (c1, c2) = centred(c0, w, (cols, clip), name, "columns 1..")?;
+                        Some((r1, r2, c1, c2))
                     }
                     _ => None,
                 };
@@ -434,17 +416,18 @@ impl Electrodes {
     }
 }
 
-/// The index range lo..=hi inside 0..n: cut at the edges with `clip`, else an error naming the
-/// layout's `what` (e.g. "strips 1..") and `count`.
-fn span(
-    lo: i64,
-    hi: i64,
-    n: i64,
-    clip: bool,
+/// The `width` indices centred on `centre` (one more after it than before for an even width)
+/// inside 0..n, `(n, clip)`: cut at the edges with `clip`, else an error naming the layout's
+/// `what` (e.g. "strips 1..") and its count.
+fn centred(
+    centre: i64,
+    width: u32,
+    (n, clip): (i64, bool),
     name: &str,
     what: &str,
-    count: u32,
 ) -> Result<(i64, i64), String> {
+    let lo = centre - (i64::from(width) - 1) / 2;
+    let hi = lo + i64::from(width) - 1;
     if lo >= 0 && hi < n {
         return Ok((lo, hi));
     }
@@ -452,7 +435,7 @@ fn span(
         return Ok((lo.max(0), hi.min(n - 1)));
     }
     Err(format!(
-        "the `{name}` region spans {} to {}, past the layout's {what}{count}: place it further \
+        "the `{name}` region spans {} to {}, past the layout's {what}{n}: place it further \
          inside or make `width` smaller",
         lo + 1,
         hi + 1
