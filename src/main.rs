@@ -1079,7 +1079,7 @@ fn cmd_search(
     }
     let (ranked, errors) = search::rank(&study.grid, &outcome.cells, &objective);
     let mut files = study
-        .files(&outcome.cells)
+        .files(&outcome.cells, &study.scores(&outcome.cells))
         .map_err(|e| Failure::Run(format!("error: {e}")))?;
     files.add("ranking.csv", search::ranking_csv(&ranked).into_bytes());
     if let Some(best) = ranked.first() {
@@ -1310,6 +1310,7 @@ fn cmd_grid(path: &Path, args: &GridArgs<'_>, out: &Path, set: &SetArgs, quiet: 
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    let scores = study.scores(&outcome.cells);
     if !quiet {
         eprintln!(
             "  {} of {total} cells run, {} kept from {}",
@@ -1317,20 +1318,23 @@ fn cmd_grid(path: &Path, args: &GridArgs<'_>, out: &Path, set: &SetArgs, quiet: 
             total - outcome.ran,
             out.join("cells").display()
         );
-        if let Some(summary) = study.summary(&outcome.cells) {
+        if let Some(summary) = study.summary(&scores) {
             print!("{summary}");
         }
     }
     let files = study
-        .files(&outcome.cells)
+        .files(&outcome.cells, &scores)
         .map_err(|e| Failure::Run(format!("error: {e}")))?;
     write(&files, out, quiet)?;
     let failed: Vec<String> = outcome
         .cells
         .iter()
-        .zip(study.scores(&outcome.cells))
+        .zip(&scores)
         .filter_map(|(c, s)| {
-            let why = c.error.clone().or(s.and_then(Result::err))?;
+            let why = c
+                .error
+                .clone()
+                .or(s.as_ref().and_then(|r| r.as_ref().err().cloned()))?;
             Some(format!("  cell {} ({}): {why}", c.index, c.set.join(" ")))
         })
         .collect();

@@ -58,6 +58,10 @@ pub struct Outcome {
     pub ran: usize,
 }
 
+/// Each cell's score, in cell order: `None` without a `--score`, an error for a failed run or
+/// score.
+pub type Scores = Vec<Option<Result<ScoreValue, String>>>;
+
 /// Called as each cell finishes: (cells finished so far this run, cells to run, the cell).
 pub type Finished<'a> = dyn Fn(usize, usize, &CellRecord) + Sync + 'a;
 
@@ -193,8 +197,10 @@ impl Study {
         })
     }
 
-    /// Each cell's score (`None` without a score; an error for a failed run or score).
-    pub fn scores(&self, cells: &[CellRecord]) -> Vec<Option<Result<ScoreValue, String>>> {
+    /// Each cell's score (`None` without a score; an error for a failed run or score): computed
+    /// once, and read by [`table`](Self::table), [`summary`](Self::summary) and
+    /// [`files`](Self::files).
+    pub fn scores(&self, cells: &[CellRecord]) -> Scores {
         cells
             .iter()
             .map(|c| {
@@ -222,8 +228,7 @@ impl Study {
 
     /// `sweep.csv`: one row per cell — its values, score, verdict, model, every final value
     /// and the error of a failed run or score.
-    pub fn table(&self, cells: &[CellRecord]) -> String {
-        let scores = self.scores(cells);
+    pub fn table(&self, cells: &[CellRecord], scores: &Scores) -> String {
         let mut keys: Vec<&String> = cells.iter().flat_map(|c| c.final_values.keys()).collect();
         keys.sort();
         keys.dedup();
@@ -242,7 +247,7 @@ impl Study {
         }
         out.push_str(",error\n");
         let grid_cells = self.grid.cells();
-        for (c, s) in cells.iter().zip(&scores) {
+        for (c, s) in cells.iter().zip(scores) {
             out.push_str(&c.index.to_string());
             for (a, &k) in self.grid.axes.iter().zip(&grid_cells[c.index].at) {
                 out.push(',');
@@ -277,9 +282,8 @@ impl Study {
     }
 
     /// The score on the terminal: a matrix (first axis down, second across) or a column.
-    pub fn summary(&self, cells: &[CellRecord]) -> Option<String> {
+    pub fn summary(&self, scores: &Scores) -> Option<String> {
         let score = self.score.as_ref()?;
-        let scores = self.scores(cells);
         let text = |k: usize| match &scores[k] {
             Some(Ok(v)) => match v {
                 ScoreValue::Pass(b) => if *b { "pass" } else { "-" }.to_string(),
@@ -326,11 +330,10 @@ impl Study {
     }
 
     /// `sweep.csv`, and with a score `heatmap.png`.
-    pub fn files(&self, cells: &[CellRecord]) -> Result<Artifacts, String> {
+    pub fn files(&self, cells: &[CellRecord], scores: &Scores) -> Result<Artifacts, String> {
         let mut files = Artifacts::new();
-        files.add("sweep.csv", self.table(cells).into_bytes());
+        files.add("sweep.csv", self.table(cells, scores).into_bytes());
         if let Some(score) = &self.score {
-            let scores = self.scores(cells);
             let values: Vec<Option<f64>> = scores
                 .iter()
                 .map(|s| s.as_ref().and_then(|s| s.as_ref().ok()).map(|v| v.number()))
