@@ -1016,14 +1016,12 @@ fn cmd_search(
         strings.iter().map(|s| format!("\"{s}\"")).collect(),
     );
     let grid = grid::Grid::new(vec![symbols, intervals]).map_err(input)?;
-    let bytes = std::fs::read(path)
-        .map_err(|e| Failure::Input(format!("error: cannot read {}: {e}", path.display())))?;
-    let version = env!("CARGO_PKG_VERSION").as_bytes();
-    let magnitude_text = format!("search {}={}", magnitude.0, magnitude.1);
-    let base_parts: Vec<&[u8]> = [version, &bytes[..], magnitude_text.as_bytes()]
-        .into_iter()
-        .chain(set.set.iter().map(|s| s.as_bytes()))
-        .collect();
+    let bytes = read_design(path)?;
+    let base_fingerprint = study_fingerprint(
+        &bytes,
+        &format!("search {}={}", magnitude.0, magnitude.1),
+        set,
+    );
     let mut designs = Vec::with_capacity(grid.len());
     let mut fingerprints = Vec::with_capacity(grid.len());
     for cell in grid.cells() {
@@ -1050,11 +1048,11 @@ fn cmd_search(
                 args.score, base.source
             )));
         }
-        fingerprints.push(cell_fingerprint(&base_parts, &own));
+        fingerprints.push(cell_fingerprint(&base_fingerprint, &own));
         designs.push(l);
     }
     let study = Study {
-        base_fingerprint: cells::fingerprint(&base_parts),
+        base_fingerprint,
         grid,
         designs,
         fingerprints,
@@ -1159,16 +1157,10 @@ fn cmd_search(
     if errors.is_empty() {
         return Ok(());
     }
-    let shown = errors.len().min(5);
     Err(Failure::Run(format!(
-        "error: {} of {total} runs failed or could not be scored:\n  {}{}",
+        "error: {} of {total} runs failed or could not be scored:\n{}",
         errors.len(),
-        errors[..shown].join("\n  "),
-        if errors.len() > shown {
-            format!("\n  … and {} more", errors.len() - shown)
-        } else {
-            String::new()
-        }
+        first_five(&errors, "")
     )))
 }
 
@@ -1220,16 +1212,44 @@ fn study_bar(quiet: bool, template: &str) -> Option<indicatif::ProgressBar> {
     })
 }
 
-/// The fingerprint of one cell: the study's base parts (version, design bytes, fixed
-/// `--set`), a separator, and the cell's own `--set` arguments.
-fn cell_fingerprint(base: &[&[u8]], own: &[String]) -> String {
-    let parts: Vec<&[u8]> = base
-        .iter()
-        .copied()
-        .chain([&b"--"[..]])
+/// A study's design file, as bytes (what its fingerprint reads).
+fn read_design(path: &Path) -> Result<Vec<u8>, Failure> {
+    std::fs::read(path)
+        .map_err(|e| Failure::Input(format!("error: cannot read {}: {e}", path.display())))
+}
+
+/// What makes a study's cells what they are, before their own values: the gelcad version,
+/// the design's bytes, the study's kind (`what`) and its fixed `--set` arguments.
+fn study_fingerprint(design: &[u8], what: &str, set: &SetArgs) -> String {
+    let parts: Vec<&[u8]> = [
+        env!("CARGO_PKG_VERSION").as_bytes(),
+        design,
+        what.as_bytes(),
+    ]
+    .into_iter()
+    .chain(set.set.iter().map(|s| s.as_bytes()))
+    .collect();
+    gelcad::study::cells::fingerprint(&parts)
+}
+
+/// One cell's fingerprint: the study's, then the cell's own `--set` arguments.
+fn cell_fingerprint(study: &str, own: &[String]) -> String {
+    let parts: Vec<&[u8]> = [study.as_bytes()]
+        .into_iter()
         .chain(own.iter().map(|s| s.as_bytes()))
         .collect();
     gelcad::study::cells::fingerprint(&parts)
+}
+
+/// The first five of `items`, one a line, with "… and N more" (and `hint`) for the rest.
+fn first_five(items: &[String], hint: &str) -> String {
+    let shown = items.len().min(5);
+    let more = if items.len() > shown {
+        format!("\n  … and {} more{hint}", items.len() - shown)
+    } else {
+        String::new()
+    };
+    format!("  {}{more}", items[..shown].join("\n  "))
 }
 
 /// `gelcad sweep --grid`'s own arguments.
@@ -1256,13 +1276,7 @@ fn cmd_grid(path: &Path, args: &GridArgs<'_>, out: &Path, set: &SetArgs, quiet: 
     if let Some(b) = args.boundary.filter(|b| !b.is_finite()) {
         return Err(input(format!("--boundary {b}: expected a finite number")));
     }
-    let bytes = std::fs::read(path)
-        .map_err(|e| Failure::Input(format!("error: cannot read {}: {e}", path.display())))?;
-    let version = env!("CARGO_PKG_VERSION").as_bytes();
-    let base: Vec<&[u8]> = [version, &bytes[..]]
-        .into_iter()
-        .chain(set.set.iter().map(|s| s.as_bytes()))
-        .collect();
+    let base_fingerprint = study_fingerprint(&read_design(path)?, "sweep", set);
     // Every cell loads before the first runs: a bad value is reported before any simulation.
     let mut designs = Vec::with_capacity(grid.len());
     let mut fingerprints = Vec::with_capacity(grid.len());
@@ -1271,10 +1285,10 @@ fn cmd_grid(path: &Path, args: &GridArgs<'_>, out: &Path, set: &SetArgs, quiet: 
         let mut with = set.clone();
         with.set.extend(own.iter().cloned());
         designs.push(load(Some(path), &with)?);
-        fingerprints.push(cell_fingerprint(&base, &own));
+        fingerprints.push(cell_fingerprint(&base_fingerprint, &own));
     }
     let study = Study {
-        base_fingerprint: cells::fingerprint(&base),
+        base_fingerprint,
         grid,
         designs,
         fingerprints,
@@ -1335,26 +1349,17 @@ fn cmd_grid(path: &Path, args: &GridArgs<'_>, out: &Path, set: &SetArgs, quiet: 
                 .error
                 .clone()
                 .or(s.as_ref().and_then(|r| r.as_ref().err().cloned()))?;
-            Some(format!("  cell {} ({}): {why}", c.index, c.set.join(" ")))
+            Some(format!("cell {} ({}): {why}", c.index, c.set.join(" ")))
         })
         .collect();
     if failed.is_empty() {
         return Ok(());
     }
-    let shown = failed.len().min(5);
-    let more = if failed.len() > shown {
-        format!(
-            "\n  … and {} more (sweep.csv's error column)",
-            failed.len() - shown
-        )
-    } else {
-        String::new()
-    };
     Err(Failure::Run(format!(
-        "error: {} of {total} cells failed (a rerun into {} retries them):\n{}{more}",
+        "error: {} of {total} cells failed (a rerun into {} retries them):\n{}",
         failed.len(),
         out.display(),
-        failed[..shown].join("\n")
+        first_five(&failed, " (sweep.csv's error column)")
     )))
 }
 
