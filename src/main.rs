@@ -806,11 +806,7 @@ fn final_table(rows: &[(String, gelcad::sim::SimResult)], first_column: &str) ->
     out.push('\n');
     for (label, r) in rows {
         // A swept array or table value holds commas: quote it (RFC 4180).
-        let label = if label.contains([',', '"']) {
-            format!("\"{}\"", label.replace('"', "\"\""))
-        } else {
-            label.clone()
-        };
+        let label = gelcad::report::csv_field(label);
         out.push_str(&format!("{label},{}", r.model.name()));
         for k in &keys {
             match r.final_values.get(*k) {

@@ -88,6 +88,15 @@ pub fn result_json(result: &SimResult) -> Vec<u8> {
     bytes
 }
 
+/// A CSV field, quoted when it holds a comma, quote or line break (RFC 4180).
+pub fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
 /// `program.csv` (`gelcad export-program`): the open-loop schedule a run followed, one row per
 /// held interval — `start_s,end_s,step,label,cause,waveform`, then the potential of each
 /// electrode by its label (V, `float` for an insulated one) or, for a uniform field,
@@ -98,13 +107,6 @@ pub fn schedule_csv(
     rows: &[crate::control::ScheduledStep],
 ) -> Vec<u8> {
     use crate::control::Drive;
-    let quote = |s: &str| {
-        if s.contains([',', '"', '\n']) {
-            format!("\"{}\"", s.replace('"', "\"\""))
-        } else {
-            s.to_string()
-        }
-    };
     let plates = design.electrodes.plates();
     let mut out = String::from("start_s,end_s,step,label,cause,waveform");
     if plates.is_empty() {
@@ -126,9 +128,9 @@ pub fn schedule_csv(
             t(r.start),
             t(r.end),
             r.step,
-            quote(&r.label),
-            quote(&r.cause),
-            quote(&waveform)
+            csv_field(&r.label),
+            csv_field(&r.cause),
+            csv_field(&waveform)
         ));
         match &r.drive {
             Drive::CurrentDensity(i) => out.push_str(&format!(",{i}")),

@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::design::LoadedDesign;
 use crate::output::Artifacts;
+use crate::report::csv_field;
 use cells::CellRecord;
 use grid::Grid;
 use score::{Observed, Score, ScoreValue};
@@ -368,14 +369,5 @@ impl Study {
             files.add("heatmap.png", png);
         }
         Ok(files)
-    }
-}
-
-/// A CSV field, quoted when it holds a comma, quote or line break (RFC 4180).
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
     }
 }
