@@ -260,12 +260,13 @@ impl ProgramRunner {
                 observable: name.clone(),
                 model: model.to_string(),
             })?;
-            let (hit, text) = match th {
-                Threshold::Above(x) => (v >= *x, format!("{name} ≥ {} ({v:.4})", num(*x))),
-                Threshold::Below(x) => (v <= *x, format!("{name} ≤ {} ({v:.4})", num(*x))),
+            // Formatted only when it fires: this runs after every model step.
+            let (hit, sign, x) = match th {
+                Threshold::Above(x) => (v >= *x, '≥', *x),
+                Threshold::Below(x) => (v <= *x, '≤', *x),
             };
             if hit {
-                cause = Some(text);
+                cause = Some(format!("{name} {sign} {} ({v:.4})", num(x)));
             }
         }
         let Some(cause) = cause else {
