@@ -155,27 +155,12 @@ impl Score {
                     .map_err(fail)?;
             }
         }
-        let times: Arc<Vec<f64>> = Arc::new(run.times.to_vec());
-        let series: Arc<BTreeMap<String, Vec<f64>>> = Arc::new(run.series.clone());
-        ctx.set_function(
-            "at".into(),
-            Function::new(move |arg: &Value<DefaultNumericTypes>| {
-                let args = arg.as_fixed_len_tuple(2)?;
-                let name = args[0].as_string()?;
-                let t = args[1].as_number()?;
-                let s = series.get(&name).ok_or_else(|| {
-                    EvalexprError::CustomMessage(format!("at(\"{name}\", …): no such observable"))
-                })?;
-                crate::sim::series_at(&times, s, t)
-                    .map(Value::Float)
-                    .ok_or_else(|| {
-                        EvalexprError::CustomMessage(format!(
-                            "at(\"{name}\", {t}): the run ended before {t} s"
-                        ))
-                    })
-            }),
-        )
-        .map_err(fail)?;
+        // `at` needs its own copy of the series (evalexpr's functions are 'static): made only
+        // for an expression that calls it.
+        if self.tree.iter_function_identifiers().any(|f| f == "at") {
+            self.set_at(&mut ctx, run)?;
+        }
+
         let missing: Vec<&str> = self
             .tree
             .iter_variable_identifiers()
@@ -197,6 +182,37 @@ impl Score {
                 self.text
             )),
         }
+    }
+
+    /// Adds `at("X", t)`, X at time t of `run`, to `ctx`.
+    fn set_at(
+        &self,
+        ctx: &mut HashMapContext<DefaultNumericTypes>,
+        run: &Observed<'_>,
+    ) -> Result<(), String> {
+        let fail = |e: EvalexprError<DefaultNumericTypes>| format!("--score {}: {e}", self.text);
+        let times: Arc<Vec<f64>> = Arc::new(run.times.to_vec());
+        let series: Arc<BTreeMap<String, Vec<f64>>> = Arc::new(run.series.clone());
+        ctx.set_function(
+            "at".into(),
+            Function::new(move |arg: &Value<DefaultNumericTypes>| {
+                let args = arg.as_fixed_len_tuple(2)?;
+                let name = args[0].as_string()?;
+                let t = args[1].as_number()?;
+                let s = series.get(&name).ok_or_else(|| {
+                    EvalexprError::CustomMessage(format!("at(\"{name}\", …): no such observable"))
+                })?;
+                crate::sim::series_at(&times, s, t)
+                    .map(Value::Float)
+                    .ok_or_else(|| {
+                        EvalexprError::CustomMessage(format!(
+                            "at(\"{name}\", {t}): the run ended before {t} s"
+                        ))
+                    })
+            }),
+        )
+        .map_err(fail)?;
+        Ok(())
     }
 }
 
