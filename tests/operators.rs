@@ -253,6 +253,32 @@ fn bad_operators_are_reported_at_their_key() {
         r#"{ kind = "north", at = "E22", width = 2, magnitude = 10.0 }"#,
         "`width` applies to up and down",
     );
+    bad(
+        ARRAY,
+        r#"{ kind = "up", at = 8, along = "north-south", magnitude = 10.0 }"#,
+        "`along` is for matrix operators",
+    );
+    bad(
+        ARRAY,
+        r#"{ kind = "up", at = 8, offset = [0, 1], magnitude = 10.0 }"#,
+        "its offset is [east, 0]",
+    );
+    bad(
+        MATRIX,
+        r#"{ kind = "north", at = "E22", along = "north-south", magnitude = 10.0 }"#,
+        "`along` applies to up and down",
+    );
+    let uniform = ARRAY
+        .replace(
+            "kind = \"array\"\ncount = 16\nstrip = [4.0, 20.0]\ngap = 2.0\nheight = 15.0\ncenter = [3.0, 0.0]",
+            "kind = \"uniform\"\naxis = \"z\"\ngap = 30.0",
+        )
+        .replace("OP", r#"{ kind = "up", at = 8, magnitude = 10.0 }"#);
+    let e = pipeline::load_bytes("op.toml", uniform.as_bytes(), &[])
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("a uniform field takes"), "{e}");
     let both = ARRAY.replace(
         "operator = OP",
         "operator = { kind = \"up\", at = 8, magnitude = 10.0 }\nvoltages = { 8 = -10.0 }",
@@ -402,6 +428,16 @@ fn symbols_are_one_uniform_step_each() {
         "[program]\ninterval = 20.0\n[[program.step]]\ncurrent_density = 0.1\nduration = 1.0\n",
         "goes with program.symbols",
     );
+    // A polarity string drives a uniform field only.
+    let array = ARRAY.replace(
+        "[[program.step]]\noperator = OP\nduration = 10.0\n",
+        "[program]\nsymbols = \"01\"\ninterval = 10.0\ncurrent_density = 0.1\n",
+    );
+    let e = pipeline::load_bytes("s.toml", array.as_bytes(), &[])
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("drives a uniform field"), "{e}");
 }
 
 #[test]

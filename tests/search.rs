@@ -133,6 +133,17 @@ fn what_a_search_cannot_do_is_bad_input() {
         &s(&["--intervals", "10", "--score", "f4"]),
         "unknown name `f4`",
     );
+    bad(
+        &s(&[
+            "--intervals",
+            "10",
+            "--score",
+            "f1",
+            "--set",
+            "simulate.model=\"lattice\"",
+        ]),
+        "runs on the lattice model",
+    );
     let free = design("free-a-minus.toml");
     bad(
         &[

@@ -168,6 +168,17 @@ fn bad_grids_and_scores_are_bad_input_before_anything_runs() {
         &s(&["--grid", "simulate.dt=1", "--param", "simulate.dt"]),
         "cannot be used with",
     );
+    bad(
+        &s(&[
+            "--grid",
+            "simulate.dt=0.5,1",
+            "--score",
+            "tip_y",
+            "--boundary",
+            "inf",
+        ]),
+        "expected a finite number",
+    );
     // A folder of another sweep's cells is refused, not mixed in.
     let o = gelcad(&grid_args(&d, "g"), dir.path());
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
