@@ -523,9 +523,9 @@ fn letter_designs_score_best_on_their_own_letter() {
     }
 }
 
-/// docs/physics.md §6.1 (book section 7.2.5): the tip-goal program (rise to y = 6 mm, ten oscillations in
-/// the band 5.5–6.0 mm) ends with the tip within 0.3 mm of the goal (9.5, 6.0) mm — the
-/// crossing the book chose; the book needed 416 s with its controller, see docs/VALIDATION.md.
+/// docs/physics.md §6.1 (book section 7.2.5): the tip-goal controller plans, of the crossings of
+/// y = 6 mm, the first (the book's J_min = J1) and ends with the tip within its 0.3 mm tolerance
+/// of the goal (9.5, 6.0) mm, listing the plan and the step end as switches.
 #[test]
 fn tip_goal_ends_near_the_goal() {
     let r = run("tip-goal", &[]);
@@ -538,10 +538,22 @@ fn tip_goal_ends_near_the_goal() {
         miss < 0.3,
         "tip ends at ({x:.3}, {y:.3}), {miss:.3} mm from the goal"
     );
-    // Ten oscillations: 21 polarity phases, so 20 reversals.
-    let i = &r.series["current_density"];
-    let reversals = i.windows(2).filter(|w| w[0] != w[1]).count();
-    assert_eq!(reversals, 20);
+    let plan = &r.switches[0];
+    assert_eq!((plan.time, plan.to, plan.polarity), (0.0, Some(0), Some(1)));
+    assert!(
+        plan.cause.starts_with("plan: + crossing 1 "),
+        "{}",
+        plan.cause
+    );
+    let end = r.switches.last().unwrap();
+    assert_eq!(end.to, None);
+    assert!(
+        end.cause.starts_with("tip within 0.3 mm of the goal"),
+        "{}",
+        end.cause
+    );
+    assert_eq!(*r.times.last().unwrap(), end.time);
+    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
 }
 
 /// docs/physics.md §4.1 / 4.3 (book section 5.5.1): under the 4-channel array with [10, 0, 0, −10] V the

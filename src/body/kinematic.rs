@@ -704,6 +704,10 @@ impl Model for Kinematic {
         self.non_finite_advice()
     }
 
+    fn fork(&self) -> Option<Box<dyn Model>> {
+        Some(Box::new(self.clone()))
+    }
+
     fn finish(&mut self) -> Closing {
         let mut warnings = std::mem::take(&mut self.warnings);
         let turn = self.chain.max_turn_per_step();

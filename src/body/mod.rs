@@ -104,6 +104,12 @@ pub trait Model {
         true
     }
 
+    /// A copy of the model in its present state, for a controller's predictions; `None` for a
+    /// model that cannot be copied (the lattice's rapier world and factorisations).
+    fn fork(&self) -> Option<Box<dyn Model>> {
+        None
+    }
+
     /// Ends the run: warnings and totals for the result.
     fn finish(&mut self) -> Closing;
 }

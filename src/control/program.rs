@@ -18,7 +18,8 @@
 //! observable has reached the `until` threshold. Observation therefore happens at the model's
 //! time step: an event is late by at most one dt, as in the book's 1 s simulations.
 
-use crate::design::{Design, Electrodes, Step, WaveShape, Waveform};
+use super::tip::{Plant, TipControl};
+use crate::design::{Controller, Design, Electrodes, Step, WaveShape, Waveform};
 use crate::num::num;
 
 /// The drive applied over an interval.
@@ -35,6 +36,17 @@ pub enum Drive {
 }
 
 impl Drive {
+    /// The drive times `factor` (a waveform's value, or −1 for the reversed polarity).
+    pub fn scaled(&self, factor: f64) -> Drive {
+        match self {
+            Drive::Off => Drive::Off,
+            Drive::CurrentDensity(i) => Drive::CurrentDensity(i * factor),
+            Drive::Potentials(v) => {
+                Drive::Potentials(v.iter().map(|x| x.map(|x| x * factor)).collect())
+            }
+        }
+    }
+
     /// The current density vector of a uniform drive along `axis_unit`, mA/mm².
     pub fn uniform_current(&self, axis_unit: [f64; 3]) -> [f64; 3] {
         match self {
@@ -70,6 +82,7 @@ struct ResolvedStep {
     duration: f64,
     waveform: Option<Waveform>,
     until: Option<(String, Threshold)>,
+    controller: Option<Controller>,
 }
 
 /// A step ending, as `result.json` lists it: when, which step came next, and why.
@@ -86,6 +99,10 @@ pub struct Switch {
     /// The electrode an operator following the gel was placed at for the next step.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub placed_at: Option<String>,
+    /// A controller step's polarity from here on (+1: the step's pattern, −1: reversed); the
+    /// controller's own switches have `to` = `from`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub polarity: Option<i8>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -111,6 +128,12 @@ pub struct ProgramRunner {
     electrodes: crate::design::Electrodes,
     /// Every step end so far.
     pub switches: Vec<Switch>,
+    /// The active step's controller, when it has one.
+    control: Option<TipControl>,
+    /// Where the active step's operator was placed, when it follows the gel.
+    placed: Option<String>,
+    /// What the run should say about its program (a controller that missed its goal).
+    pub warnings: Vec<String>,
 }
 
 /// Times closer than this (relative to the time) are equal: guards step ends against rounding.
@@ -152,6 +175,7 @@ impl ProgramRunner {
                 duration: step.duration,
                 waveform: step.waveform.clone(),
                 until,
+                controller: step.controller.clone(),
             });
         }
         if steps.is_empty() {
@@ -166,8 +190,15 @@ impl ProgramRunner {
             Some(d) => (d, false),
             None => (program_time, true),
         };
+        let control = steps[0]
+            .controller
+            .clone()
+            .map(|c| TipControl::new(c, steps[0].pattern.clone()));
         Ok(ProgramRunner {
             current: steps[0].pattern.clone(),
+            control,
+            placed: None,
+            warnings: Vec::new(),
             steps,
             repeat,
             active: Some(0),
@@ -236,7 +267,7 @@ impl ProgramRunner {
             None => 1.0,
             Some(w) => waveform_mean(w, t0 - self.step_start, t1 - self.step_start),
         };
-        scale(&self.current, factor)
+        self.current.scaled(factor)
     }
 
     /// Moves the program on after a model step ending at `t`: ends the active step when its
@@ -254,6 +285,24 @@ impl ProgramRunner {
         let step = &self.steps[index];
         let timed_out = t >= self.step_end() || close(t, self.step_end());
         let mut cause = timed_out.then(|| "duration".to_string());
+        if let Some(control) = &mut self.control {
+            let tip = tip(observe, index, model)?;
+            if let Some(d) = control.reached(tip) {
+                cause = Some(format!(
+                    "tip within {} mm of the goal ({d:.3} mm)",
+                    num(control.tolerance())
+                ));
+            } else if timed_out {
+                self.warnings.push(format!(
+                    "program.step[{index}]'s controller did not reach its goal within {} mm in \
+                     {} s: the tip came no closer than {:.3} mm (lengthen the step, or choose a \
+                     goal nearer the strip's reach)",
+                    num(control.tolerance()),
+                    num(step.duration),
+                    control.closest
+                ));
+            }
+        }
         if let Some((name, th)) = &step.until {
             let v = observe(name).ok_or_else(|| ProgramError::UnknownObservable {
                 step: index,
@@ -307,25 +356,86 @@ impl ProgramRunner {
                 }
             };
         }
+        self.control = self.active.and_then(|n| {
+            let step = &self.steps[n % self.steps.len()];
+            step.controller
+                .clone()
+                .map(|c| TipControl::new(c, self.current.clone()))
+        });
+        self.placed.clone_from(&placed_at);
         self.switches.push(Switch {
             time: t,
             from: index,
             to: self.active.map(|n| n % self.steps.len()),
             cause,
             placed_at,
+            polarity: None,
         });
+        Ok(())
+    }
+
+    /// Whether the active step has a controller (which [`Self::decide`] must consult before
+    /// each model step).
+    pub fn controls(&self) -> bool {
+        self.control.is_some()
+    }
+
+    /// Lets the active step's controller choose the polarity of the model step from `t` of
+    /// nominal length `dt`, from the observables now (`observe`) and copies of the running
+    /// model (`live`); a change is logged as a switch within the step.
+    pub fn decide<'a>(
+        &mut self,
+        t: f64,
+        dt: f64,
+        observe: &dyn Fn(&str) -> Option<f64>,
+        model: &str,
+        live: &dyn Fn() -> Result<Box<dyn Plant<'a> + 'a>, String>,
+    ) -> Result<(), ProgramError> {
+        let Some(k) = self.active else {
+            return Ok(());
+        };
+        let index = k % self.steps.len();
+        let budget = self.step_end().min(self.end_time) - t;
+        let Some(control) = &mut self.control else {
+            return Ok(());
+        };
+        let tip = tip(observe, index, model)?;
+        let decision =
+            control
+                .decide(tip, dt, budget, live)
+                .map_err(|message| ProgramError::Step {
+                    step: index,
+                    message: format!("the controller's prediction failed: {message}"),
+                })?;
+        if let Some(d) = decision {
+            self.current = control.drive();
+            self.switches.push(Switch {
+                time: t,
+                from: index,
+                to: Some(index),
+                cause: d.cause,
+                placed_at: self.placed.clone(),
+                polarity: Some(d.polarity),
+            });
+        }
         Ok(())
     }
 }
 
-fn scale(pattern: &Drive, factor: f64) -> Drive {
-    match pattern {
-        Drive::Off => Drive::Off,
-        Drive::CurrentDensity(i) => Drive::CurrentDensity(i * factor),
-        Drive::Potentials(v) => {
-            Drive::Potentials(v.iter().map(|x| x.map(|x| x * factor)).collect())
-        }
-    }
+/// The observed tip [tip_x, tip_y] a controller of step `step` needs.
+fn tip(
+    observe: &dyn Fn(&str) -> Option<f64>,
+    step: usize,
+    model: &str,
+) -> Result<[f64; 2], ProgramError> {
+    let get = |name: &str| {
+        observe(name).ok_or_else(|| ProgramError::UnknownObservable {
+            step,
+            observable: name.to_string(),
+            model: model.to_string(),
+        })
+    };
+    Ok([get("tip_x")?, get("tip_y")?])
 }
 
 /// One held interval of a run's program, as hardware would play it.
@@ -352,18 +462,30 @@ pub fn schedule(
     end: f64,
 ) -> Result<Vec<ScheduledStep>, ProgramError> {
     let mut out = Vec::new();
-    let (mut start, mut step, mut placed) = (0.0, Some(0usize), None::<String>);
-    let mut ends: Vec<(f64, String, Option<usize>, Option<String>)> = switches
-        .iter()
-        .map(|s| (s.time, s.cause.clone(), s.to, s.placed_at.clone()))
-        .collect();
+    let (mut start, mut step, mut placed, mut polarity) = (0.0, Some(0usize), None::<String>, 1);
+    let mut ends = switches.to_vec();
     if switches
         .last()
         .is_none_or(|s| s.to.is_some() && s.time < end)
     {
-        ends.push((end, "end of run".into(), None, None));
+        ends.push(Switch {
+            time: end,
+            from: 0,
+            to: None,
+            cause: "end of run".into(),
+            placed_at: None,
+            polarity: None,
+        });
     }
-    for (time, cause, to, placed_at) in ends {
+    for Switch {
+        time,
+        cause,
+        to,
+        placed_at,
+        polarity: next_polarity,
+        ..
+    } in ends
+    {
         let Some(k) = step else { break };
         let s = &design.program.step[k];
         let fail = |message| ProgramError::Step { step: k, message };
@@ -377,7 +499,8 @@ pub fn schedule(
                 Drive::Potentials(v.into_iter().map(Some).collect())
             }
             _ => resolve_pattern(design, s).map_err(fail)?,
-        };
+        }
+        .scaled(f64::from(polarity));
         if time > start {
             out.push(ScheduledStep {
                 start,
@@ -392,6 +515,7 @@ pub fn schedule(
         start = time;
         step = to;
         placed = placed_at;
+        polarity = next_polarity.unwrap_or(1);
     }
     Ok(out)
 }

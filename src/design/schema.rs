@@ -604,6 +604,7 @@ impl Program {
                     waveform: None,
                     label: Some(format!("symbol {} = {c}", k + 1)),
                     operator: None,
+                    controller: None,
                 }
             })
             .collect();
@@ -645,6 +646,48 @@ pub struct Step {
     /// electrodes; docs/physics.md §6.3).
     #[serde(default)]
     pub operator: Option<Operator>,
+    /// A controller that chooses the step's polarity from observations: the step's pattern
+    /// (its voltages, operator, voltage or current density) or its reverse, switched by the
+    /// controller, until its goal is reached or `duration` is over (docs/physics.md §6.1).
+    #[serde(default)]
+    pub controller: Option<Controller>,
+}
+
+/// The book's tip position control (docs/physics.md §6.1): of the first `crossings` crossings
+/// of the goal height along the path either polarity drives, the one from which the goal is
+/// reached in the least total time J, then polarity reversals chosen on the observed tip
+/// position. Both phases are predicted on copies of the running model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Controller {
+    pub kind: ControllerKind,
+    /// The goal tip position [tip_x, tip_y], mm (world coordinates).
+    pub goal: [f64; 2],
+    /// The step ends once the tip is this close to the goal, mm.
+    pub tolerance: f64,
+    /// How many crossings of the goal height each polarity's path offers, at most (the book's 3).
+    #[serde(default = "three")]
+    pub crossings: u32,
+    /// How far ahead each reversal looks, s: the polarity chosen is the one whose path comes
+    /// closest to the goal within it.
+    #[serde(default = "ten")]
+    pub lookahead: f64,
+}
+
+fn three() -> u32 {
+    3
+}
+
+fn ten() -> f64 {
+    10.0
+}
+
+/// The controllers a step can name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// Tip position control of a fixed-ended strip (docs/physics.md §6.1).
+    TipPosition,
 }
 
 /// A named voltage pattern of ±`magnitude` (docs/physics.md §6.3). The direction names where the

@@ -955,6 +955,25 @@ fn check_program(c: &mut Checker, design: &Design) {
                 _ => c.fail(p(&at("until")), "give exactly one of `above` or `below`"),
             }
         }
+        if let Some(ctl) = &step.controller {
+            let key = at("controller").join(".");
+            c.vec(&[&key, "goal"], &ctl.goal);
+            c.positive(&[&key, "tolerance"], ctl.tolerance, "mm");
+            c.count(&[&key, "crossings"], ctl.crossings, 1, 10, "crossings");
+            c.positive(&[&key, "lookahead"], ctl.lookahead, "s");
+            if step.until.is_some() {
+                c.fail(
+                    p(&at("until")),
+                    "a controller step ends when its goal is reached; remove `until` (or the controller)",
+                );
+            }
+            if step.waveform.is_some() {
+                c.fail(
+                    p(&at("waveform")),
+                    "a controller switches the step's polarity itself; remove the waveform",
+                );
+            }
+        }
         if let Some(w) = &step.waveform {
             c.positive(&[&at("waveform").join("."), "frequency"], w.frequency, "Hz");
             if !(w.duty > 0.0 && w.duty < 1.0) {

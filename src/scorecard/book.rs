@@ -625,17 +625,35 @@ fn control_of_fixed_strips(c: &mut Vec<Check>) {
         "§6.1",
         "tip position control to the goal (9.5, 6.0) mm",
         "reached on the first crossing, 10 oscillations",
-        "ends within 0.3 mm of the goal after 20 reversals",
+        "the controller plans the first crossing and ends within 0.3 mm of the goal",
         true,
         vec![s("tip-goal")],
         |r| {
             let (x, y) = (last(r[0], "tip_x")?, last(r[0], "tip_y")?);
             let miss = (x - 9.5).hypot(y - 6.0);
-            let rev = switch_times(r[0], "current_density")?.len();
+            let plan = r[0]
+                .switches
+                .first()
+                .map(|s| s.cause.as_str())
+                .unwrap_or_default();
+            let first = plan.starts_with("plan: + crossing 1 ");
+            let rev = r[0]
+                .switches
+                .iter()
+                .filter(|s| s.to == Some(s.from))
+                .count()
+                .saturating_sub(1);
             judged(
                 miss,
-                miss < 0.3 && rev == 20,
-                format!("ends at ({x:.2}, {y:.2}), {miss:.3} mm off, {rev} reversals"),
+                miss < 0.3 && first,
+                format!(
+                    "ends at ({x:.2}, {y:.2}), {miss:.3} mm off; {}, {rev} reversals",
+                    if first {
+                        "first crossing planned"
+                    } else {
+                        "another plan"
+                    }
+                ),
             )
         },
     ));
@@ -643,7 +661,7 @@ fn control_of_fixed_strips(c: &mut Vec<Check>) {
         "tip-goal-time",
         "§6.1",
         "time to the goal (9.5, 6.0) mm",
-        "J_min = 416 s (the book's controller, choosing among three crossings)",
+        "J_min = 416 s (the book's controller, choosing among three crossings; its tolerance is not given)",
         (416.0, Tol::Rel(0.25), "s"),
         true,
         vec![s("tip-goal")],

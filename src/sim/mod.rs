@@ -10,6 +10,7 @@ use serde::Serialize;
 
 pub use crate::body::Snapshot;
 use crate::body::{self, BodyError, Excitation, Model};
+use crate::control::tip::Plant;
 use crate::control::{Drive, ProgramError, ProgramRunner};
 use crate::design::{Design, Electrodes, Fixture, LoadedDesign, ModelChoice, Placement};
 use crate::field::{DesignField, FieldCache, FieldError, FieldSolver};
@@ -352,19 +353,29 @@ fn run(
     progress.start(steps, model.name());
     let mut t = 0.0;
     let first = runner.drive(0.0, dt.min(runner.step_end()));
-    record(result, model, t, &first)?;
+    let mut observed = record(result, model, t, &first)?;
     result.snapshots.push(model.snapshot(t));
     let every = interval.max(dt);
     let mut next_snapshot = every;
     let mut held = Held::default();
     while let Some(t1) = runner.next_time(t, dt) {
+        if runner.controls() {
+            let live = || Lookahead::of(&*model, fields, t);
+            runner.decide(
+                t,
+                dt,
+                &|name| observed.iter().find(|(n, _)| *n == name).map(|(_, v)| *v),
+                model.name(),
+                &live,
+            )?;
+        }
         let drive = runner.drive(t, t1);
         let excitation = held.excitation(fields, &drive)?;
         model
             .step(t1, t1 - t, &excitation)
             .map_err(|e| SimError::at(t1, e))?;
         t = t1;
-        let observed = record(result, model, t, &drive)?;
+        observed = record(result, model, t, &drive)?;
         if t >= next_snapshot - 1e-9 * next_snapshot.max(1.0) {
             result.snapshots.push(model.snapshot(t));
             while next_snapshot <= t + 1e-9 * t.max(1.0) {
@@ -386,6 +397,7 @@ fn run(
     result.switches = std::mem::take(&mut runner.switches);
     let closing = model.finish();
     result.warnings = closing.warnings;
+    result.warnings.append(&mut runner.warnings);
     result.finish();
     for (name, value) in closing.totals {
         result.final_values.insert(name.into(), value);
@@ -479,6 +491,64 @@ impl<'a> Held<'a> {
                 Ok(Excitation::Field { solver, changed })
             }
         }
+    }
+}
+
+/// A copy of the running model that a controller predicts on (`control::tip::Plant`), driven
+/// through the same fields as the run.
+struct Lookahead<'f> {
+    model: Box<dyn Model>,
+    fields: &'f Fields<'f>,
+    held: Held<'f>,
+    t: f64,
+}
+
+impl<'f> Lookahead<'f> {
+    fn of(
+        model: &dyn Model,
+        fields: &'f Fields<'f>,
+        t: f64,
+    ) -> Result<Box<dyn Plant<'f> + 'f>, String> {
+        let model = model.fork().ok_or_else(|| {
+            format!(
+                "the {} model cannot be copied for the controller's predictions",
+                model.name()
+            )
+        })?;
+        Ok(Box::new(Lookahead {
+            model,
+            fields,
+            held: Held::default(),
+            t,
+        }))
+    }
+}
+
+impl<'f> Plant<'f> for Lookahead<'f> {
+    fn fork(&self) -> Result<Box<dyn Plant<'f> + 'f>, String> {
+        Lookahead::of(self.model.as_ref(), self.fields, self.t)
+    }
+
+    fn advance(&mut self, drive: &Drive, h: f64) -> Result<(), String> {
+        let excitation = self
+            .held
+            .excitation(self.fields, drive)
+            .map_err(|e| e.to_string())?;
+        self.t += h;
+        self.model
+            .step(self.t, h, &excitation)
+            .map_err(|e| e.to_string())
+    }
+
+    fn tip(&self) -> Result<[f64; 2], String> {
+        let o = self.model.observables(&Drive::Off);
+        let get = |name: &str| {
+            o.iter()
+                .find(|(n, _)| *n == name)
+                .map(|(_, v)| *v)
+                .ok_or_else(|| format!("the {} model has no {name}", self.model.name()))
+        };
+        Ok([get("tip_x")?, get("tip_y")?])
     }
 }
 

@@ -83,6 +83,18 @@ pub fn preflight(design: &Design, shape: &GelShape, c: &mut Checker) {
             }
         }
         ModelKind::Lattice => {
+            for (k, step) in design.program.step.iter().enumerate() {
+                if step.controller.is_some() {
+                    c.fail(
+                        p(&["program", "step", &k.to_string(), "controller"]),
+                        format!(
+                            "a controller predicts on copies of the running model, which only the \
+                             kinematic model can make, and this scene runs the lattice ({reason}); \
+                             run it on a scene the kinematic model takes (a strip clamped in free space, simulate.model = \"auto\" or \"kinematic\"), or write the program with `until` events"
+                        ),
+                    );
+                }
+            }
             let s = &design.simulate;
             if let Some(layers) = s.layers.filter(|&l| l >= 2) {
                 let h = shape.min_thickness(s.resolution.max(1e-3));
