@@ -533,3 +533,28 @@ fn scatter_is_seeded_reproducible_and_off_at_zero() {
     let (h, hp) = (last(&a, "center_height"), last(&perfect, "center_height"));
     assert!((h - hp).abs() < 0.05, "{h} vs perfect {hp}");
 }
+
+#[test]
+fn starfish_checkerboard_moves_toward_v32_with_no_switching() {
+    // docs/physics.md §6.3: a constant ±10 V checkerboard (E11 = +10 V) moved the 25 mm starfish
+    // from under V23 to under V32 with no switching — its own deformation carried it across the
+    // fixed field. The shipped design (400 s, the chapter's 0.3505 S/m): the centre rises to
+    // 7.1 mm by 280 s, then the body tips over toward the south-west and its centre ends at
+    // (−3.77, −2.52) mm (docs/VALIDATION.md "Checkerboard"). Criterion: one step, no switch;
+    // the centre ends nearer V32 (−7.5, −7.5) than V23 (7.5, 7.5), having moved more than
+    // 10 mm. Its surface strain passes 0.3 from 227 s, which the result warns of.
+    let r = simulate(&shipped("starfish-checkerboard"), None, &Silent).unwrap();
+    assert_eq!(r.switches.len(), 1, "{:?}", r.switches);
+    let (x0, y0) = (r.series["center_x"][0], r.series["center_y"][0]);
+    let (x, y) = (last(&r, "center_x"), last(&r, "center_y"));
+    let (to32, to23) = ((x + 7.5).hypot(y + 7.5), (x - 7.5).hypot(y - 7.5));
+    assert!(
+        to32 < to23 && (x - x0).hypot(y - y0) > 10.0,
+        "centre ({x0:.2}, {y0:.2}) → ({x:.2}, {y:.2}): {to32:.1} mm from V32, {to23:.1} from V23"
+    );
+    assert!(
+        r.warnings.iter().any(|w| w.contains("surface strain")),
+        "{:?}",
+        r.warnings
+    );
+}

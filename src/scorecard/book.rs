@@ -1295,7 +1295,7 @@ fn turning_over_and_curling(c: &mut Vec<Check>) {
     c.push(check(
         "starfish-checkerboard",
         "§6.3",
-        "starfish under a constant ±10 V checkerboard, 120 s",
+        "starfish under a constant ±10 V checkerboard, 400 s",
         "turned over with no switching",
         "upside down at the centre with ≥ 3 ray tips on the floor at the end",
         true,
@@ -1313,6 +1313,35 @@ fn turning_over_and_curling(c: &mut Vec<Check>) {
                     } else {
                         "not turned over"
                     }
+                ),
+            )
+        },
+    ));
+    c.push(check(
+        "starfish-checkerboard-moves",
+        "§6.3",
+        "starfish under a constant ±10 V checkerboard, 400 s: where its centre goes",
+        "from under V23 to under V32, with no switching",
+        "the centre ends nearer V32 (−7.5, −7.5) than V23 (7.5, 7.5)",
+        true,
+        vec![s("starfish-checkerboard")],
+        |r| {
+            let r = r[0];
+            let (x0, y0) = (at(r, "center_x", 0.0)?, at(r, "center_y", 0.0)?);
+            let (x, y) = (last(r, "center_x")?, last(r, "center_y")?);
+            let to32 = (x + 7.5).hypot(y + 7.5);
+            let to23 = (x - 7.5).hypot(y - 7.5);
+            let strain = r
+                .final_values
+                .get("surface_strain_peak")
+                .and_then(|v| v.as_f64())
+                .unwrap_or(f64::NAN);
+            judged(
+                to23 - to32,
+                to32 < to23,
+                format!(
+                    "centre ({x0:.2}, {y0:.2}) → ({x:.2}, {y:.2}) mm, {to32:.1} mm from V32, \
+                     {to23:.1} from V23; peak surface strain {strain:.2}"
                 ),
             )
         },
