@@ -299,10 +299,7 @@ fn lattice_vtk_snapshots_follow_outputs_csv_as_documented() {
         }
         let o = gelcad(&args, dir.path());
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-        dir.path()
-            .join(out)
-            .join("snapshots/body.vtk.series")
-            .exists()
+        dir.path().join(out).join("snapshots/body.pvd").exists()
     };
     assert!(run("a", &[]));
     assert!(run("b", &["outputs.vtk=false"]));

@@ -5,14 +5,16 @@
 pub mod field;
 mod heatmap;
 mod plot;
+pub mod render;
 mod vtk;
+mod vtu;
 
 pub use heatmap::{Heatmap, plot_heatmap};
 pub use plot::{
-    ElectrodeMark, ObstacleMark, encode_png, plot_body_snapshots, plot_series, plot_snapshots,
-    register_font,
+    ElectrodeMark, ObstacleMark, encode_png, plot_series, plot_snapshots, register_font,
 };
-pub use vtk::{mesh_files, snapshot_series, vtk_surface, vtk_volume};
+pub use vtk::{mesh_files, vtk_surface, vtk_volume};
+pub use vtu::snapshot_series;
 
 use crate::body::BodyError;
 use crate::design::LoadedDesign;
@@ -44,7 +46,7 @@ pub fn result_files(loaded: &LoadedDesign, result: &SimResult) -> Result<Artifac
         if !result.snapshots.is_empty() {
             files.add("snapshots.csv", snapshots_csv(result));
         }
-        // A 3-D body's surface per snapshot, for ParaView (snapshots/body.vtk.series).
+        // A 3-D body's surface per snapshot, for ParaView (snapshots/body.pvd).
         if let Some(faces) = &result.surface {
             for (name, bytes) in snapshot_series(result, faces) {
                 files.add(name, bytes);
@@ -63,16 +65,50 @@ pub fn result_files(loaded: &LoadedDesign, result: &SimResult) -> Result<Artifac
         .map_err(plot("series.png"))?;
         files.add("series.png", series);
         if !result.snapshots.is_empty() {
-            let title = format!("{name} — shape snapshots");
-            let shapes = if result.model == ModelKind::Lattice {
+            if let (ModelKind::Lattice, Some(faces)) = (result.model, &result.surface) {
                 let marks = electrode_marks(&loaded.design, result);
                 let obstacles = obstacle_marks(&loaded.design);
-                plot_body_snapshots(result, &marks, &obstacles, &title)
+                let scene = render::Scene {
+                    result,
+                    faces,
+                    electrodes: &marks,
+                    obstacles: &obstacles,
+                };
+                let frames = render::filmstrip_frames(result.snapshots.len(), 6);
+                let views = [render::View::Iso, render::View::Side, render::View::Top];
+                let title = format!("{name} — the body at {} times", frames.len());
+                let (height, alpha) = (render::Colouring::Height, render::Colouring::Alpha);
+                files.add(
+                    "snapshots.png",
+                    render::filmstrip_png(&scene, &frames, &views, height, &title)
+                        .map_err(plot("snapshots.png"))?,
+                );
+                files.add(
+                    "snapshots.svg",
+                    render::filmstrip_svg(&scene, &frames, &views, height, &title)
+                        .map_err(plot("snapshots.svg"))?,
+                );
+                files.add(
+                    "snapshots-alpha.png",
+                    render::filmstrip_png(&scene, &frames, &views, alpha, &title)
+                        .map_err(plot("snapshots-alpha.png"))?,
+                );
+                files.add(
+                    "animation.gif",
+                    render::animation_gif(
+                        &scene,
+                        &format!("{name} — {}", result.model.name()),
+                        150,
+                    )
+                    .map_err(plot("animation.gif"))?,
+                );
             } else {
-                plot_snapshots(result, &title)
+                let title = format!("{name} — shape snapshots");
+                files.add(
+                    "snapshots.png",
+                    plot_snapshots(result, &title).map_err(plot("snapshots.png"))?,
+                );
             }
-            .map_err(plot("snapshots.png"))?;
-            files.add("snapshots.png", shapes);
         }
     }
     Ok(files)
@@ -203,44 +239,39 @@ pub fn snapshots_csv(result: &SimResult) -> Vec<u8> {
     out.into_bytes()
 }
 
-/// The electrodes above (or below) the body as the top views of [`plot_body_snapshots`] show
-/// them: every horizontal plate's outline and its potential at each snapshot of `result`.
-/// Empty when the layout has no horizontal plates, or when the program's timing is not fixed
-/// by its durations (`until` events or waveforms), so the polarity drawn is never a guess.
+/// The electrodes above (or below) the body as `render` draws them: every horizontal plate's
+/// outline and its potential when each snapshot of `result` was taken — the drive held just
+/// before it, read from the run's switch log (`control::schedule`), so `until` events,
+/// controllers and following operators are drawn as they happened. Empty when the layout has
+/// no horizontal plates.
 pub fn electrode_marks(design: &crate::design::Design, result: &SimResult) -> Vec<ElectrodeMark> {
-    use crate::field::{Potential, layout_from_design, pattern_from_step};
-    let program = &design.program;
-    if program
-        .step
-        .iter()
-        .any(|s| s.until.is_some() || s.waveform.is_some())
-    {
-        return Vec::new();
-    }
+    use crate::control::{Drive, schedule};
+    use crate::field::layout_from_design;
     let Ok(Some(layout)) = layout_from_design(design) else {
         return Vec::new();
     };
-    let patterns: Vec<Vec<Potential>> = (0..program.step.len())
-        .map_while(|k| pattern_from_step(design, k).ok())
-        .collect();
-    let period: f64 = program.step.iter().map(|s| s.duration).sum();
-    if patterns.len() != program.step.len() || period.is_nan() || period <= 0.0 {
+    let end = result.times.last().copied().unwrap_or(0.0);
+    let Ok(rows) = schedule(design, &result.switches, end) else {
         return Vec::new();
-    }
-    // The step that produced the shape at time t: the one held just before t (the first at 0).
-    let step_at = |t: f64| {
-        let mut local = (t - 1e-9).max(0.0) % period;
-        for (k, s) in program.step.iter().enumerate() {
-            if local < s.duration {
-                return k;
-            }
-            local -= s.duration;
-        }
-        program.step.len() - 1
     };
-    let steps: Vec<usize> = result.snapshots.iter().map(|s| step_at(s.time)).collect();
+    let plates = design.electrodes.plates();
+    // The potentials by plate that made the shape at time t: those held just before t.
+    let held = |t: f64| -> Option<Vec<Option<f64>>> {
+        let row = rows
+            .iter()
+            .find(|r| r.start < t - 1e-9 && t <= r.end + 1e-9)
+            .or(rows.first())?;
+        let factor = row.waveform.as_ref().map_or(1.0, |w| {
+            crate::control::program::waveform_value(w, (t - 1e-9 - row.start).max(0.0))
+        });
+        match &row.drive {
+            Drive::Potentials(v) => Some(v.iter().map(|x| x.map(|x| x * factor)).collect()),
+            _ => None,
+        }
+    };
+    let at: Vec<Option<Vec<Option<f64>>>> = result.snapshots.iter().map(|s| held(s.time)).collect();
     let mut marks = Vec::new();
-    for (e, electrode) in layout.electrodes.iter().enumerate() {
+    for electrode in &layout.electrodes {
         // Upright cylinders have no plate outline for the top view.
         let Some(plate) = electrode.as_plate() else {
             continue;
@@ -261,11 +292,13 @@ pub fn electrode_marks(design: &crate::design::Design, result: &SimResult) -> Ve
             xs.fold(f64::NEG_INFINITY, f64::max),
             ys.fold(f64::NEG_INFINITY, f64::max),
         ];
-        let volts = steps
+        let plate_index = plates.iter().position(|p| p.label == electrode.label);
+        let volts = at
             .iter()
-            .map(|&k| match patterns[k][e] {
-                Potential::Fixed(v) => Some(v),
-                Potential::Floating => None,
+            .map(|v| {
+                v.as_ref()
+                    .zip(plate_index)
+                    .and_then(|(v, k)| v.get(k).copied().flatten())
             })
             .collect();
         marks.push(ElectrodeMark {
@@ -400,6 +433,16 @@ mod tests {
         for t in [0.0, 40.0, 50.0, 60.0] {
             result.snapshots.push(snapshot(t, 1.0));
         }
+        result.times = vec![0.0, 60.0];
+        let switch = |time, from, to| crate::control::Switch {
+            time,
+            from,
+            to,
+            cause: "duration".into(),
+            placed_at: None,
+            polarity: None,
+        };
+        result.switches = vec![switch(40.0, 0, Some(1)), switch(60.0, 1, None)];
         let marks = electrode_marks(&loaded.design, &result);
         assert_eq!(marks.len(), 16);
         let get = |label: &str| marks.iter().find(|m| m.label == label).expect(label);
@@ -422,22 +465,46 @@ mod tests {
     }
 
     #[test]
-    fn body_snapshots_plot_is_a_deterministic_png() {
+    fn the_body_filmstrip_is_a_deterministic_png_and_svg() {
         let loaded = starfish();
         let mut result = SimResult::new(&loaded, ModelKind::Lattice, "test".into(), 0.1);
         for (k, t) in [0.0, 20.0, 40.0, 60.0, 80.0].iter().enumerate() {
             result.snapshots.push(snapshot(*t, k as f64));
         }
+        result.times = vec![0.0, 80.0];
+        // The 8 × 5 grid of `snapshot` as quads.
+        let faces: Vec<crate::geometry::mesh::SurfaceFace> = (0..4)
+            .flat_map(|r| (0..7).map(move |c| (r, c)))
+            .map(|(r, c)| crate::geometry::mesh::SurfaceFace {
+                nodes: [
+                    r * 8 + c,
+                    r * 8 + c + 1,
+                    (r + 1) * 8 + c + 1,
+                    (r + 1) * 8 + c,
+                ],
+                tag: crate::geometry::mesh::FaceTag::Top,
+            })
+            .collect();
         let marks = electrode_marks(&loaded.design, &result);
-        let a = plot_body_snapshots(&result, &marks, &[], "test").expect("plot");
-        let b = plot_body_snapshots(&result, &marks, &[], "test").expect("plot");
-        assert_eq!(a, b, "same result, same bytes");
-        // PNG signature, and 4 columns → two rows for five snapshots: taller than one row.
+        let scene = render::Scene {
+            result: &result,
+            faces: &faces,
+            electrodes: &marks,
+            obstacles: &[],
+        };
+        let frames = render::filmstrip_frames(result.snapshots.len(), 6);
+        let views = [render::View::Iso, render::View::Side, render::View::Top];
+        let png = |c| render::filmstrip_png(&scene, &frames, &views, c, "test").expect("png");
+        let a = png(render::Colouring::Height);
+        assert_eq!(a, png(render::Colouring::Height), "same result, same bytes");
         assert_eq!(&a[..8], b"\x89PNG\r\n\x1a\n");
-        let height = u32::from_be_bytes([a[20], a[21], a[22], a[23]]);
-        result.snapshots.truncate(4);
-        let one_row = plot_body_snapshots(&result, &marks, &[], "test").expect("plot");
-        let height_one = u32::from_be_bytes([one_row[20], one_row[21], one_row[22], one_row[23]]);
-        assert!(height > height_one, "{height} vs {height_one}");
+        assert_ne!(a, png(render::Colouring::Alpha));
+        let svg = render::filmstrip_svg(&scene, &frames, &views, render::Colouring::Height, "t")
+            .expect("svg");
+        let svg = String::from_utf8(svg).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("<polygon"));
+        let gif = render::animation_gif(&scene, "test", 100).expect("gif");
+        assert_eq!(&gif[..6], b"GIF89a");
+        assert_eq!(gif, render::animation_gif(&scene, "test", 100).unwrap());
     }
 }

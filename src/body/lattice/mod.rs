@@ -842,7 +842,11 @@ impl Model for Lattice {
     fn snapshot(&self, time: f64) -> Snapshot {
         let scene = &self.scene;
         let mut values = std::collections::BTreeMap::new();
-        values.insert("alpha".to_string(), scene.surface.node_alpha(&scene.mesh));
+        let alpha = scene.surface.node_alpha(&scene.mesh);
+        // The active surface strain p_l·α the law is read at (docs/physics.md §2.2).
+        let strain = alpha.iter().map(|a| a * scene.surface.p_l).collect();
+        values.insert("alpha".to_string(), alpha);
+        values.insert("surface_strain".to_string(), strain);
         Snapshot {
             time,
             points: scene.body.x.iter().map(|p| [p.x, p.y, p.z]).collect(),
