@@ -207,6 +207,20 @@ pub fn run(loaded: &LoadedDesign, progress: &dyn Progress) -> RunOutput {
         }
     });
     artifacts.add("run.json", run_json(loaded, &stages));
+    let rows: Vec<crate::report::page::StageRow<'_>> = stages
+        .iter()
+        .map(|s| crate::report::page::StageRow {
+            name: s.name,
+            status: match s.status {
+                StageStatus::Done => "done",
+                StageStatus::Skipped => "skipped",
+                StageStatus::Failed => "failed",
+            },
+            detail: &s.detail,
+        })
+        .collect();
+    let page = crate::report::page::run_page(loaded, &rows, result.as_ref(), &artifacts);
+    artifacts.add("index.html", page);
     RunOutput {
         stages,
         artifacts,

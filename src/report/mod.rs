@@ -4,8 +4,10 @@
 
 pub mod field;
 mod heatmap;
+pub mod page;
 mod plot;
 pub mod render;
+mod units;
 mod vtk;
 mod vtu;
 
@@ -13,6 +15,7 @@ pub use heatmap::{Heatmap, plot_heatmap};
 pub use plot::{
     ElectrodeMark, ObstacleMark, encode_png, plot_series, plot_snapshots, register_font,
 };
+pub use units::{unit_of, with_unit};
 pub use vtk::{mesh_files, vtk_surface, vtk_volume};
 pub use vtu::snapshot_series;
 

@@ -87,7 +87,7 @@ pub fn plot_series(result: &SimResult, names: &[&str], title: &str) -> Result<Ve
             chart
                 .configure_mesh()
                 .x_desc("t [s]")
-                .y_desc(unit_label(name))
+                .y_desc(super::units::with_unit(name))
                 .label_style(("sans-serif", 13))
                 .draw()
                 .map_err(|e| format!("plotting failed: {e:?}"))?;
@@ -102,20 +102,6 @@ pub fn plot_series(result: &SimResult, names: &[&str], title: &str) -> Result<Ve
             .map_err(|e| format!("plotting failed: {e:?}"))?;
     }
     encode_png(&buf, W, H)
-}
-
-/// Axis label with unit for a known observable.
-fn unit_label(name: &str) -> String {
-    let unit = match name {
-        "tip_angle" => "rad",
-        n if n.starts_with("tip_") || n.ends_with("height") || n == "end_to_end" => "mm",
-        _ => "",
-    };
-    if unit.is_empty() {
-        name.to_string()
-    } else {
-        format!("{name} [{unit}]")
-    }
 }
 
 /// The body's shape at every snapshot, coloured from early (light) to late (dark): the book's
