@@ -122,7 +122,9 @@ enum Command {
         /// Design files (TOML), two or more.
         #[arg(required = true, num_args = 2..)]
         designs: Vec<PathBuf>,
-        /// Output folder for compare.csv and each design's results.
+        /// Output folder: the table (printed, and comparison.csv, comparison.md), compare.csv
+        /// (every final value), overlay.png, filmstrips-iso.png and -side.png, index.html,
+        /// and each design's results in its own folder.
         #[arg(long)]
         out: PathBuf,
         /// Also run N seeds of each design's `simulate.scatter` and write compare-seeds.csv
@@ -902,11 +904,8 @@ fn cmd_compare(
         }
         rows.push((l.design.name.clone(), result));
     }
-    let table = final_table(&rows, "design");
-    if !quiet {
-        print!("{table}");
-    }
-    files.add("compare.csv", table.into_bytes());
+    files.add("compare.csv", final_table(&rows, "design").into_bytes());
+    let mut studies = Vec::new();
     if let Some(n) = seeds {
         let mut spread = String::from("design,observable,mean,std,min,max\n");
         for (l, (_, result)) in loaded.iter().zip(&rows) {
@@ -921,8 +920,23 @@ fn cmd_compare(
                 spread += &format!("{},turned_over_rate,{rate},,,\n", l.design.name);
             }
             add_seed_files(&mut files, &format!("{}/", l.design.name), &study)?;
+            studies.push(study);
         }
         files.add("compare-seeds.csv", spread.into_bytes());
+    }
+    let designs: Vec<&LoadedDesign> = loaded.iter().collect();
+    let results: Vec<&gelcad::sim::SimResult> = rows.iter().map(|(_, r)| r).collect();
+    let (extra, table) = gelcad::report::compare::comparison_files(
+        &designs,
+        &results,
+        seeds.map(|_| studies.as_slice()),
+    )
+    .map_err(|e| Failure::Run(format!("error: gelcad compare: {e}")))?;
+    for name in extra.names() {
+        files.add(name, extra.get(name).unwrap_or_default().to_vec());
+    }
+    if !quiet {
+        print!("{table}");
     }
     write(&files, out, quiet)
 }

@@ -2,6 +2,7 @@
 //!
 //! Everything here returns bytes; `output::Artifacts` decides when they reach the disk.
 
+pub mod compare;
 pub mod field;
 mod heatmap;
 pub mod page;
@@ -13,7 +14,8 @@ mod vtu;
 
 pub use heatmap::{Heatmap, plot_heatmap};
 pub use plot::{
-    ElectrodeMark, ObstacleMark, encode_png, plot_series, plot_snapshots, register_font,
+    ElectrodeMark, ObstacleMark, encode_png, plot_overlay, plot_series, plot_snapshots,
+    register_font,
 };
 pub use units::{unit_of, with_unit};
 pub use vtk::{mesh_files, vtk_surface, vtk_volume};

@@ -274,6 +274,42 @@ fn switches(r: &SimResult) -> String {
     b
 }
 
+/// `index.html` of `gelcad compare`: the designs, the table, and the figures (name, bytes,
+/// caption).
+pub fn compare_page(
+    designs: &[&LoadedDesign],
+    table: &str,
+    figures: &[(&str, &[u8], &str)],
+) -> Vec<u8> {
+    let names: Vec<&str> = designs.iter().map(|l| l.design.name.as_str()).collect();
+    let mut b = format!("<h1>Comparison: {}</h1>\n<ul>\n", escape(&names.join(", ")));
+    for l in designs {
+        let _ = writeln!(
+            b,
+            "<li><b>{}</b> — {} (<code>{}</code>; its files in <a href=\"{}/result.json\">{}/</a>)</li>",
+            escape(&l.design.name),
+            escape(&l.design.about),
+            escape(&l.source),
+            escape(&l.design.name),
+            escape(&l.design.name)
+        );
+    }
+    b.push_str("</ul>\n<h2>Observables</h2>\n");
+    b.push_str(table);
+    if !figures.is_empty() {
+        b.push_str("<h2>Figures</h2>\n");
+        for (name, bytes, caption) in figures {
+            b.push_str(&figure(name, bytes, caption));
+        }
+    }
+    b.push_str(
+        "<h2>Files</h2>\n<p><a href=\"comparison.csv\">comparison.csv</a>, \
+         <a href=\"comparison.md\">comparison.md</a> (this table), <a href=\"compare.csv\">\
+         compare.csv</a> (every final value).</p>\n",
+    );
+    document(&format!("gelcad — compare {}", names.join(", ")), &b)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -52,32 +52,63 @@ fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
 
 /// Observables `names` (those present) against time, one panel each, stacked.
 pub fn plot_series(result: &SimResult, names: &[&str], title: &str) -> Result<Vec<u8>, String> {
+    plot_overlay(&[("", result)], names, title)
+}
+
+/// Line colours of overlaid runs (distinct in print and for common colour blindness).
+const LINES: [RGBColor; 6] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(86, 180, 233),
+    RGBColor(230, 159, 0),
+];
+
+/// Observables `names` against time for every run of `runs` (label, result), one panel per
+/// observable that changes in some run, one line per run on a common time axis; a key of the
+/// labels when there is more than one run.
+pub fn plot_overlay(
+    runs: &[(&str, &SimResult)],
+    names: &[&str],
+    title: &str,
+) -> Result<Vec<u8>, String> {
     register_font();
     // A series that never changes (tip_z of a strip bending in x-y) would only waste a panel.
     let varies = |n: &str| {
-        result.series.get(n).is_some_and(|s| {
-            let (lo, hi) = s
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                    (a.min(*v), b.max(*v))
-                });
-            hi - lo > 1e-9
+        runs.iter().any(|(_, r)| {
+            r.series.get(n).is_some_and(|s| {
+                let (lo, hi) = s
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                        (a.min(*v), b.max(*v))
+                    });
+                hi - lo > 1e-9
+            })
         })
     };
     let names: Vec<&str> = names.iter().copied().filter(|n| varies(n)).collect();
-    let mut buf = vec![255u8; (W * H * 3) as usize];
+    let height = if runs.len() > 1 {
+        (H as usize).max(200 * names.len()) as u32
+    } else {
+        H
+    };
+    let mut buf = vec![255u8; (W * height * 3) as usize];
     {
-        let root = BitMapBackend::with_buffer(&mut buf, (W, H)).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut buf, (W, height)).into_drawing_area();
         let err = |e: DrawingAreaErrorKind<_>| format!("plotting failed: {e:?}");
         root.fill(&WHITE).map_err(err)?;
         let root = root
             .titled(title, ("sans-serif", 22))
             .map_err(|e| format!("plotting failed: {e:?}"))?;
         let panels = root.split_evenly((names.len().max(1), 1));
-        let (t0, t1) = bounds(result.times.iter().copied());
-        for (panel, name) in panels.iter().zip(&names) {
-            let ys = &result.series[*name];
-            let (y0, y1) = bounds(ys.iter().copied());
+        let (t0, t1) = bounds(runs.iter().flat_map(|(_, r)| r.times.iter().copied()));
+        for (p, (panel, name)) in panels.iter().zip(&names).enumerate() {
+            let (y0, y1) = bounds(
+                runs.iter()
+                    .filter_map(|(_, r)| r.series.get(*name))
+                    .flat_map(|s| s.iter().copied()),
+            );
             let mut chart = ChartBuilder::on(panel)
                 .margin(8)
                 .x_label_area_size(32)
@@ -91,17 +122,38 @@ pub fn plot_series(result: &SimResult, names: &[&str], title: &str) -> Result<Ve
                 .label_style(("sans-serif", 13))
                 .draw()
                 .map_err(|e| format!("plotting failed: {e:?}"))?;
-            chart
-                .draw_series(LineSeries::new(
-                    result.times.iter().copied().zip(ys.iter().copied()),
-                    BLUE.stroke_width(2),
-                ))
-                .map_err(|e| format!("plotting failed: {e:?}"))?;
+            for (k, (label, r)) in runs.iter().enumerate() {
+                let Some(ys) = r.series.get(*name) else {
+                    continue;
+                };
+                let colour = LINES[k % LINES.len()];
+                let drawn = chart
+                    .draw_series(LineSeries::new(
+                        r.times.iter().copied().zip(ys.iter().copied()),
+                        colour.stroke_width(2),
+                    ))
+                    .map_err(|e| format!("plotting failed: {e:?}"))?;
+                if runs.len() > 1 && p == 0 {
+                    drawn.label(label.to_string()).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
+                    });
+                }
+            }
+            if runs.len() > 1 && p == 0 {
+                chart
+                    .configure_series_labels()
+                    .position(SeriesLabelPosition::UpperRight)
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .label_font(("sans-serif", 12))
+                    .draw()
+                    .map_err(|e| format!("plotting failed: {e:?}"))?;
+            }
         }
         root.present()
             .map_err(|e| format!("plotting failed: {e:?}"))?;
     }
-    encode_png(&buf, W, H)
+    encode_png(&buf, W, height)
 }
 
 /// The body's shape at every snapshot, coloured from early (light) to late (dark): the book's

@@ -474,11 +474,21 @@ struct RowLayout {
 }
 
 fn row_layout(view: View, snaps: &[&Snapshot], obstacles: &[ObstacleMark], side: i32) -> RowLayout {
+    let (cam, ext) = row_extent(view, snaps, obstacles);
+    let mm_per_px = (ext[1] - ext[0]).max(ext[3] - ext[2]) / f64::from(side);
+    layout_at(cam, ext, mm_per_px, side)
+}
+
+/// The camera of a row and the screen extent of what it shows, mm.
+fn row_extent(view: View, snaps: &[&Snapshot], obstacles: &[ObstacleMark]) -> (Camera, [f64; 4]) {
     let cam = Camera::new(view, snaps);
-    let [u0, u1, v0, v1] = extent(&cam, view, snaps, obstacles);
+    let ext = extent(&cam, view, snaps, obstacles);
+    (cam, ext)
+}
+
+/// A row's panels at `mm_per_px`: the content's aspect, at least a third of `side` tall.
+fn layout_at(cam: Camera, [u0, u1, v0, v1]: [f64; 4], mm_per_px: f64, side: i32) -> RowLayout {
     let (du, dv) = (u1 - u0, v1 - v0);
-    let mm_per_px = du.max(dv) / f64::from(side);
-    // The panel keeps the content's aspect, at least a third as tall as wide.
     let w = (du / mm_per_px).ceil() as i32;
     let h = ((dv / mm_per_px).ceil() as i32).max(side / 3);
     let origin = [u0, v0 - 0.5 * (f64::from(h) * mm_per_px - dv)];
@@ -489,6 +499,115 @@ fn row_layout(view: View, snaps: &[&Snapshot], obstacles: &[ObstacleMark], side:
         origin,
         mm_per_px,
     }
+}
+
+/// The snapshot of `result` nearest time `t`.
+pub fn nearest_snapshot(result: &SimResult, t: f64) -> Option<usize> {
+    (0..result.snapshots.len()).min_by(|&a, &b| {
+        let d = |k: usize| (result.snapshots[k].time - t).abs();
+        d(a).total_cmp(&d(b)).then(a.cmp(&b))
+    })
+}
+
+/// Designs side by side: one row per `(label, scene)`, its snapshots nearest each of `times`,
+/// seen from `view`, with one colour scale and one mm-per-pixel scale for every panel, so
+/// sizes and colours compare across designs. PNG.
+pub fn comparison_png(
+    scenes: &[(&str, Scene<'_>)],
+    times: &[f64],
+    view: View,
+    colouring: Colouring,
+    title: &str,
+) -> Result<Vec<u8>, String> {
+    register_font();
+    let err = |e: &dyn std::fmt::Debug| format!("drawing failed: {e:?}");
+    let side = 200;
+    let frames: Vec<Vec<usize>> = scenes
+        .iter()
+        .map(|(_, s)| {
+            times
+                .iter()
+                .filter_map(|&t| nearest_snapshot(s.result, t))
+                .collect()
+        })
+        .collect();
+    let snaps: Vec<Vec<&Snapshot>> = scenes
+        .iter()
+        .zip(&frames)
+        .map(|((_, s), f)| f.iter().map(|&k| &s.result.snapshots[k]).collect())
+        .collect();
+    let all: Vec<&Snapshot> = snaps.iter().flatten().copied().collect();
+    let scale = Scale::new(colouring, &all);
+    let extents: Vec<(Camera, [f64; 4])> = scenes
+        .iter()
+        .zip(&snaps)
+        .map(|((_, s), sn)| row_extent(view, sn, s.obstacles))
+        .collect();
+    let mm_per_px = extents
+        .iter()
+        .map(|(_, e)| (e[1] - e[0]).max(e[3] - e[2]))
+        .fold(1e-9, f64::max)
+        / f64::from(side);
+    let rows: Vec<RowLayout> = extents
+        .into_iter()
+        .map(|(cam, ext)| layout_at(cam, ext, mm_per_px, side))
+        .collect();
+    const LABEL: i32 = 22;
+    let columns = times.len() as i32;
+    let w = rows
+        .iter()
+        .map(|r| GAP + columns * (r.w + GAP))
+        .max()
+        .unwrap_or(600)
+        .max(900);
+    let electrodes = scenes.iter().any(|(_, s)| !s.electrodes.is_empty());
+    let key = if electrodes { 74 } else { 40 };
+    let h = 36
+        + rows
+            .iter()
+            .map(|r| LABEL + CAPTION + r.h + GAP)
+            .sum::<i32>()
+        + key;
+    let (wu, hu) = (w as u32, h as u32);
+    let mut buf = vec![255u8; (wu * hu * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (wu, hu)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        root.draw(&Text::new(
+            title.to_string(),
+            (GAP, 8),
+            ("sans-serif", 18).into_font(),
+        ))
+        .map_err(|e| err(&e))?;
+        let mut y = 36;
+        for (((label, scene), row), fr) in scenes.iter().zip(&rows).zip(&frames) {
+            root.draw(&Text::new(
+                label.to_string(),
+                (GAP, y + 2),
+                ("sans-serif", 15).into_font(),
+            ))
+            .map_err(|e| err(&e))?;
+            y += LABEL + CAPTION;
+            let mut x = GAP;
+            for &k in fr {
+                draw_panel(
+                    &root,
+                    scene,
+                    k,
+                    view,
+                    &row.cam,
+                    &scale,
+                    (x, y, row.w, row.h),
+                    (row.origin, row.mm_per_px),
+                )?;
+                x += row.w + GAP;
+            }
+            y += row.h + GAP;
+        }
+        draw_key(&root, &scale, electrodes, (GAP, y))?;
+        root.present().map_err(|e| err(&e))?;
+    }
+    super::encode_png(&buf, wu, hu)
 }
 
 /// The snapshots a filmstrip shows of a run with `n`: up to `count`, evenly spread over the
