@@ -44,6 +44,17 @@ fn compare_prints_and_writes_the_table_figures_and_page() {
         cells[4] == "★" && cells.len() == 6,
         "free-a-minus's centre rises most: {greatest}"
     );
+    // The charge the anodes delivered: the two patterns are each other's reverse, so the same.
+    let charge = lines
+        .iter()
+        .find(|l| l.starts_with("charge_drawn over the run"))
+        .expect("a charge row");
+    let q: Vec<&str> = charge.split_whitespace().collect();
+    assert_eq!(q[4], "mC", "{charge}");
+    assert!(
+        q[5].parse::<f64>().unwrap() > 0.0 && q[5] == q[6],
+        "a tie, unmarked: {charge}"
+    );
     // Every line as wide as its columns: the values line up.
     let at = |l: &str, s: &str| l.find(s).map(|k| l[..k].chars().count());
     let column = at(lines[0], "free-a-plus").unwrap();
@@ -78,21 +89,7 @@ fn compare_prints_and_writes_the_table_figures_and_page() {
     assert!(html.contains("<h1>Comparison: free-a-minus, free-a-plus</h1>"));
     let images = html.matches("<img ").count();
     assert_eq!(images, 3);
-    let Ok(browser) = std::env::var("GELCAD_BROWSER") else {
-        panic!("set GELCAD_BROWSER to a Chromium binary: ./.ci/test installs one");
-    };
-    let run = std::process::Command::new(browser)
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--virtual-time-budget=10000",
-            "--dump-dom",
-        ])
-        .arg(format!("file://{}", page.display()))
-        .output()
-        .unwrap();
-    let dom = String::from_utf8_lossy(&run.stdout);
+    let (dom, _) = support::browse(&page);
     assert!(
         dom.contains("data-images-loaded=\"3/3\""),
         "not every image decoded"

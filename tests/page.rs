@@ -7,17 +7,6 @@
 
 mod support;
 
-use std::process::Command;
-
-fn browser() -> String {
-    std::env::var("GELCAD_BROWSER").unwrap_or_else(|_| {
-        panic!(
-            "set GELCAD_BROWSER to a Chromium binary: ./.ci/test installs one \
-             (Debian: apt-get install chromium)"
-        )
-    })
-}
-
 #[test]
 fn the_run_page_renders_offline_with_every_image() {
     let dir = tempfile::tempdir().unwrap();
@@ -39,24 +28,7 @@ fn the_run_page_renders_offline_with_every_image() {
     }
     // Nothing to fetch: every source is embedded.
     assert!(!html.contains("src=\"http") && !html.contains("href=\"http"));
-    let run = Command::new(browser())
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--virtual-time-budget=10000",
-            "--enable-logging=stderr",
-            "--dump-dom",
-        ])
-        .arg(format!("file://{}", page.display()))
-        .output()
-        .expect("GELCAD_BROWSER runs");
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let dom = String::from_utf8_lossy(&run.stdout);
+    let (dom, log) = support::browse(&page);
     let images = html.matches("<img ").count();
     assert!(images >= 4, "{images} images");
     assert!(
@@ -69,7 +41,6 @@ fn the_run_page_renders_offline_with_every_image() {
             .take(200)
             .collect::<String>()
     );
-    let log = String::from_utf8_lossy(&run.stderr);
     assert!(
         !log.contains("CONSOLE") && !log.contains("Uncaught"),
         "console errors: {log}"

@@ -28,8 +28,8 @@ use super::layout::{Layout, Potential};
 use super::{FieldError, FieldSolver, MILLIAMPS_PER_AMP, Sample, check_point};
 
 /// The potential and field of a unit-strength source; 2-D line charges and 3-D patches.
-pub trait Kernel: std::fmt::Debug {
-    type Source: Clone + Mirror + std::fmt::Debug;
+pub trait Kernel: std::fmt::Debug + Sync {
+    type Source: Clone + Mirror + std::fmt::Debug + Sync;
 
     /// Potential at `p` of a unit source, in the kernel's own (consistent) units.
     fn potential(&self, s: &Self::Source, p: &Point3<f64>) -> f64;

@@ -19,6 +19,7 @@ mod collocation;
 pub mod csm;
 pub mod csm2d;
 pub mod csm3d;
+pub mod currents;
 pub mod design;
 mod error;
 pub mod images;
@@ -31,6 +32,7 @@ pub mod uniform;
 pub use csm::{ChargeSystem, Kernel, PatternField};
 pub use csm2d::{Csm2d, LineKernel};
 pub use csm3d::{Csm3d, PatchKernel};
+pub use currents::{electrode_current, electrode_currents};
 pub use design::{DesignField, FieldCache, layout_from_design, pattern_from_step};
 pub use error::FieldError;
 pub use images::ImagePlanes;
@@ -58,7 +60,7 @@ pub struct Sample {
 /// The `try_` methods fail for points inside an electrode or non-finite coordinates. The
 /// infallible ones never return NaN: inside a conductor they return the conductor's own
 /// potential and zero current, which is the physical answer.
-pub trait FieldSolver {
+pub trait FieldSolver: Sync {
     /// φ and i at `p` (mm), or why not.
     fn try_sample(&self, p: &Point3<f64>) -> Result<Sample, FieldError>;
 

@@ -6,7 +6,8 @@
 //! centre height, a floor gel's tip z when it never lifts, would be noise). "Deformed most" is
 //! the largest change from the start (the greatest height for heights, the earliest time for
 //! times); the table says so in its notes. With seed studies each cell adds the spread over
-//! the seeds (±1 standard deviation of the final value) and the turned-over row its rate.
+//! the seeds (±1 standard deviation of the final value) and the turned-over row its rate. The
+//! last row is the charge each design drew from its electrodes ([`charge_drawn`]).
 
 use std::fmt::Write as _;
 
@@ -39,7 +40,7 @@ pub struct Row {
     pub values: Vec<Option<f64>>,
     /// The seeds' spread of the final value, per design, when seed studies were run.
     pub spread: Vec<Option<f64>>,
-    /// The design that deformed most on this row.
+    /// The design that deformed most on this row (none on a tie).
     pub most: Option<usize>,
 }
 
@@ -85,6 +86,26 @@ fn read(r: &SimResult, name: &str, how: Reading) -> Option<f64> {
     }
 }
 
+/// The design with the greatest amount; none with fewer than two designs or a tie at the top
+/// (to a relative 1e-9).
+fn most_of(amounts: &[Option<f64>]) -> Option<usize> {
+    let mut ranked: Vec<(usize, f64)> = amounts
+        .iter()
+        .enumerate()
+        .filter_map(|(k, a)| a.map(|a| (k, a)))
+        .collect();
+    if amounts.len() < 2 || ranked.is_empty() {
+        return None;
+    }
+    ranked.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    match ranked.get(1) {
+        Some(second) if (ranked[0].1 - second.1).abs() <= 1e-9 * ranked[0].1.abs().max(1e-300) => {
+            None
+        }
+        _ => Some(ranked[0].0),
+    }
+}
+
 fn changes(r: &SimResult, name: &str) -> bool {
     r.series.get(name).is_some_and(|s| {
         let (lo, hi) = s
@@ -97,7 +118,11 @@ fn changes(r: &SimResult, name: &str) -> bool {
 }
 
 /// The table of `runs` (label, result), with each design's seed study when run.
-pub fn rows(runs: &[(&str, &SimResult)], seeds: Option<&[SeedStudy]>) -> Vec<Row> {
+pub fn rows(
+    runs: &[(&str, &SimResult)],
+    seeds: Option<&[SeedStudy]>,
+    charges: &[Option<(f64, &'static str)>],
+) -> Vec<Row> {
     let mut out = Vec::new();
     for &(name, how) in ROWS {
         if !runs.iter().any(|(_, r)| changes(r, name)) {
@@ -117,11 +142,7 @@ pub fn rows(runs: &[(&str, &SimResult)], seeds: Option<&[SeedStudy]>) -> Vec<Row
                 Reading::TimeOfGreatest | Reading::FirstNonZero => Some(-v),
             }
         };
-        let most = (0..runs.len())
-            .filter_map(|k| amount(k).map(|a| (k, a)))
-            .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
-            .map(|(k, _)| k)
-            .filter(|_| runs.len() > 1);
+        let most = most_of(&(0..runs.len()).map(amount).collect::<Vec<_>>());
         let spread = match (seeds, how) {
             (Some(studies), Reading::Final) => studies
                 .iter()
@@ -142,6 +163,23 @@ pub fn rows(runs: &[(&str, &SimResult)], seeds: Option<&[SeedStudy]>) -> Vec<Row
             unit,
             values,
             spread,
+            most,
+        });
+    }
+    // The charge drawn: less is better here (the same deformation for less current), but the
+    // row marks like the others — the design that drew most — and says so in its name.
+    if let Some(unit) = charges.iter().flatten().map(|c| c.1).next() {
+        let values: Vec<Option<f64>> = charges
+            .iter()
+            .map(|c| c.filter(|c| c.1 == unit).map(|c| c.0))
+            .collect();
+        let most = most_of(&values);
+        out.push(Row {
+            observable: "charge_drawn".into(),
+            reading: "over the run",
+            unit,
+            spread: vec![None; values.len()],
+            values,
             most,
         });
     }
@@ -170,7 +208,8 @@ fn marked(row: &Row, k: usize) -> String {
 
 /// The notes under every form of the table.
 pub const NOTE: &str = "★ marks the design that deformed most on the row: the largest change \
-from the start (for \"greatest\", the greatest value; for times, the earliest).";
+from the start (for \"greatest\", the greatest value; for times, the earliest); on \
+charge_drawn, the design that drew the most charge.";
 
 /// Aligned text: the observable and unit, then one column per design.
 pub fn text(labels: &[&str], rows: &[Row]) -> String {
@@ -315,6 +354,69 @@ pub fn html(labels: &[&str], rows: &[Row]) -> String {
     out
 }
 
+/// What a run drew from its electrodes: for electrodes, the charge passed from anodes to
+/// cathodes, ∫ ½ Σ |I_e| dt over the program as it ran (`switches`), mC, each held pattern's
+/// currents from the solved field (`field::electrode_currents`; the gel's own presence left
+/// out, as in the field the body sees); for an ideal uniform field, which has no electrode
+/// area, the charge density ∫ |i| dt, mC/mm². Waveforms enter by ∫ |factor| dt.
+pub fn charge_drawn(
+    design: &crate::design::Design,
+    result: &SimResult,
+    fields: &crate::field::FieldCache,
+) -> Result<(f64, &'static str), String> {
+    use crate::control::{Drive, program::waveform_value, schedule};
+    let end = result.times.last().copied().unwrap_or(0.0);
+    let rows = schedule(design, &result.switches, end).map_err(|e| e.to_string())?;
+    // ∫ |waveform| dt over a held interval, by the midpoint rule on 0.01 s or finer.
+    let held = |r: &crate::control::ScheduledStep| -> f64 {
+        let span = r.end - r.start;
+        match &r.waveform {
+            None => span,
+            Some(w) => {
+                let n = ((span / 0.01).ceil() as usize).clamp(1, 1_000_000);
+                let h = span / n as f64;
+                (0..n)
+                    .map(|k| waveform_value(w, (k as f64 + 0.5) * h).abs() * h)
+                    .sum()
+            }
+        }
+    };
+    if crate::sim::is_uniform(design) {
+        let q = rows
+            .iter()
+            .map(|r| match r.drive {
+                Drive::CurrentDensity(i) => i.abs() * held(r),
+                _ => 0.0,
+            })
+            .sum();
+        return Ok((q, "mC/mm²"));
+    }
+    let field = fields.get(design).map_err(|e| e.to_string())?;
+    let layout = field.layout().ok_or("the field has no electrodes")?;
+    let mut q = 0.0;
+    let mut known: Vec<(Vec<Option<f64>>, f64)> = Vec::new();
+    for r in &rows {
+        let Drive::Potentials(v) = &r.drive else {
+            continue;
+        };
+        let delivered = match known.iter().find(|(p, _)| p == v) {
+            Some((_, i)) => *i,
+            None => {
+                let solver = field.with_potentials(v).map_err(|e| e.to_string())?;
+                let currents = crate::field::electrode_currents(solver.as_ref(), layout)
+                    .map_err(|e| e.to_string())?;
+                // What the anodes deliver and the cathodes take, averaged: the same for a
+                // pattern and its reverse (the two agree to the quadrature, 1 %).
+                let i: f64 = 0.5 * currents.iter().map(|c| c.abs()).sum::<f64>();
+                known.push((v.clone(), i));
+                i
+            }
+        };
+        q += delivered * held(r);
+    }
+    Ok((q, "mC"))
+}
+
 /// Every file of a comparison but the runs' own: `comparison.csv`, `comparison.md`,
 /// `overlay.png` (the observables against time, one line per design), `filmstrips-iso.png` and
 /// `filmstrips-side.png` (the 3-D bodies at six common times on one scale; kinematic runs have
@@ -328,7 +430,13 @@ pub fn comparison_files(
     use super::render::{Colouring, Scene, View, comparison_png};
     let labels: Vec<&str> = designs.iter().map(|l| l.design.name.as_str()).collect();
     let pairs: Vec<(&str, &SimResult)> = labels.iter().copied().zip(runs.iter().copied()).collect();
-    let table = rows(&pairs, seeds);
+    let fields = crate::field::FieldCache::new();
+    let charges: Vec<Option<(f64, &'static str)>> = designs
+        .iter()
+        .zip(runs)
+        .map(|(l, r)| charge_drawn(&l.design, r, &fields).ok())
+        .collect();
+    let table = rows(&pairs, seeds, &charges);
     let mut files = crate::output::Artifacts::new();
     files.add("comparison.csv", csv(&labels, &table).into_bytes());
     files.add("comparison.md", markdown(&labels, &table).into_bytes());

@@ -141,14 +141,14 @@ pub fn run_page(
     if let Some(r) = result {
         let _ = writeln!(
             b,
-            "<h2>Model</h2>\n<p><b>{}</b> — {}</p>\n<p>{} time steps of {} s, to t = {} s; \
-             simulated in {:.2} s.</p>",
+            "<h2>Model</h2>\n<p><b>{}</b> — {}</p>\n<p>{} time steps of {} s, to t = {} s \
+             (the wall time is in <code>result.json</code>: the page is the same for the same \
+             input).</p>",
             r.model.name(),
             escape(&r.model_reason),
             r.times.len().saturating_sub(1),
             number(r.dt),
             number(r.times.last().copied().unwrap_or(0.0)),
-            r.wall_seconds
         );
         if !r.warnings.is_empty() {
             b.push_str("<div class=\"warn\"><b>Warnings</b><ul>\n");

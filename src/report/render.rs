@@ -588,20 +588,7 @@ pub fn comparison_png(
             ))
             .map_err(|e| err(&e))?;
             y += LABEL + CAPTION;
-            let mut x = GAP;
-            for &k in fr {
-                draw_panel(
-                    &root,
-                    scene,
-                    k,
-                    view,
-                    &row.cam,
-                    &scale,
-                    (x, y, row.w, row.h),
-                    (row.origin, row.mm_per_px),
-                )?;
-                x += row.w + GAP;
-            }
+            draw_row(&root, scene, fr, view, row, &scale, y)?;
             y += row.h + GAP;
         }
         draw_key(&root, &scale, electrodes, (GAP, y))?;
@@ -625,6 +612,33 @@ pub fn filmstrip_frames(n: usize, count: usize) -> Vec<usize> {
         .collect();
     out.dedup();
     out
+}
+
+/// One row of panels from (`GAP`, `y`): `frames` of `scene` as `row` lays them out.
+fn draw_row<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    scene: &Scene<'_>,
+    frames: &[usize],
+    view: View,
+    row: &RowLayout,
+    scale: &Scale,
+    y: i32,
+) -> Result<(), String> {
+    let mut x = GAP;
+    for &k in frames {
+        draw_panel(
+            root,
+            scene,
+            k,
+            view,
+            &row.cam,
+            scale,
+            (x, y, row.w, row.h),
+            (row.origin, row.mm_per_px),
+        )?;
+        x += row.w + GAP;
+    }
+    Ok(())
 }
 
 /// Rows of `views` × columns of `frames` (snapshot indices), one scale per row, a colour bar
@@ -651,20 +665,7 @@ fn draw_filmstrip<DB: DrawingBackend>(
     let mut y = 36 + CAPTION;
     for &view in views {
         let row = row_layout(view, &snaps, scene.obstacles, side);
-        let mut x = GAP;
-        for &k in frames {
-            draw_panel(
-                root,
-                scene,
-                k,
-                view,
-                &row.cam,
-                &scale,
-                (x, y, row.w, row.h),
-                (row.origin, row.mm_per_px),
-            )?;
-            x += row.w + GAP;
-        }
+        draw_row(root, scene, frames, view, &row, &scale, y)?;
         y += row.h + GAP + CAPTION;
     }
     draw_key(root, &scale, !scene.electrodes.is_empty(), (GAP, y))

@@ -34,3 +34,29 @@ pub fn design(name: &str) -> String {
 pub fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
+
+/// `page` loaded by headless Chromium (`GELCAD_BROWSER`, which `./.ci/test` installs and
+/// sets): the DOM after the load event and the browser's log.
+pub fn browse(page: &std::path::Path) -> (String, String) {
+    let browser = std::env::var("GELCAD_BROWSER").unwrap_or_else(|_| {
+        panic!(
+            "set GELCAD_BROWSER to a Chromium binary: ./.ci/test installs one \
+             (Debian: apt-get install chromium)"
+        )
+    });
+    let run = std::process::Command::new(browser)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--virtual-time-budget=10000",
+            "--enable-logging=stderr",
+            "--dump-dom",
+        ])
+        .arg(format!("file://{}", page.display()))
+        .output()
+        .expect("GELCAD_BROWSER runs");
+    let log = String::from_utf8_lossy(&run.stderr).into_owned();
+    assert!(run.status.success(), "{log}");
+    (String::from_utf8_lossy(&run.stdout).into_owned(), log)
+}
