@@ -941,3 +941,53 @@ fn sweep_and_compare_run_in_parallel_with_the_same_bytes_whatever_the_threads() 
     let c1 = assert_same_tree(&dir.path().join("c1"), &dir.path().join("c4"));
     assert!(c1.contains_key("compare.csv") && c1.contains_key("free-a-plus/series.csv"));
 }
+
+#[test]
+fn outputs_views_and_colour_choose_the_body_pictures() {
+    let dir = tempfile::tempdir().unwrap();
+    let design = repo().join("designs/free-a-minus.toml");
+    let run = |out: &str, sets: &[&str]| {
+        let mut args = vec!["simulate", design.to_str().unwrap(), "--out", out, "-q"];
+        args.extend(["--set", "simulate.duration=2"]);
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        gelcad(&args, dir.path())
+    };
+    let png_height = |p: &std::path::Path| {
+        let b = std::fs::read(p).unwrap();
+        u32::from_be_bytes([b[20], b[21], b[22], b[23]])
+    };
+    let o = run("all", &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(dir.path().join("all/snapshots-alpha.png").exists());
+    let o = run(
+        "side",
+        &["outputs.views=[\"side\"]", "outputs.colour=\"strain\""],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(!dir.path().join("side/snapshots-alpha.png").exists());
+    // One row of panels instead of three.
+    let (one, three) = (
+        png_height(&dir.path().join("side/snapshots.png")),
+        png_height(&dir.path().join("all/snapshots.png")),
+    );
+    assert!(2 * one < three, "{one} px against {three} px");
+    for (set, needle) in [
+        (
+            "outputs.views=[\"front\"]",
+            "expected one of `iso`, `side`, `top`",
+        ),
+        ("outputs.views=[\"side\", \"side\"]", "each view once"),
+        ("outputs.views=[]", "give at least one of"),
+        (
+            "outputs.colour=\"speed\"",
+            "expected one of `height`, `alpha`, `strain`",
+        ),
+    ] {
+        let o = run("bad", &[set]);
+        assert_eq!(o.status.code(), Some(2), "{set}");
+        assert!(stderr(&o).contains(needle), "{set}: {}", stderr(&o));
+    }
+    assert!(!dir.path().join("bad").exists());
+}

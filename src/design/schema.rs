@@ -1111,6 +1111,10 @@ pub struct Outputs {
     pub vtk: bool,
     /// Mold STL files.
     pub molds: bool,
+    /// The views of the 3-D body's pictures (`snapshots.png`, `.svg`), one row each.
+    pub views: Vec<PictureView>,
+    /// What the body's colour shows in them.
+    pub colour: PictureColour,
 }
 
 impl Default for Outputs {
@@ -1120,8 +1124,34 @@ impl Default for Outputs {
             csv: true,
             vtk: false,
             molds: true,
+            views: vec![PictureView::Iso, PictureView::Side, PictureView::Top],
+            colour: PictureColour::Height,
         }
     }
+}
+
+/// A view of the body's pictures (docs/result-format.md "Plots").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PictureView {
+    /// From (+x, −y, +z).
+    Iso,
+    /// Along the horizontal axis the body spans least.
+    Side,
+    /// From above.
+    Top,
+}
+
+/// What the body's colour shows in its pictures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PictureColour {
+    /// z, mm.
+    Height,
+    /// The adsorption α.
+    Alpha,
+    /// The active surface strain p_l·α.
+    Strain,
 }
 
 /// How the mold is made.

@@ -273,6 +273,19 @@ pub fn check_values(design: &Design, c: &mut Checker) {
     if let Some(r) = m.printer_resolution {
         c.positive(&["mold.printer_resolution"], r, "mm");
     }
+    let views = &design.outputs.views;
+    if views.is_empty() {
+        c.fail(
+            p(&["outputs.views"]),
+            "give at least one of \"iso\", \"side\", \"top\" (or set outputs.plots = false)",
+        );
+    }
+    if let Some(k) = (1..views.len()).find(|&k| views[..k].contains(&views[k])) {
+        c.fail(
+            p(&["outputs", "views", &k.to_string()]),
+            "each view once: this one is listed already",
+        );
+    }
 }
 
 fn check_name(c: &mut Checker, name: &str) {

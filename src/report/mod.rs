@@ -80,24 +80,33 @@ pub fn result_files(loaded: &LoadedDesign, result: &SimResult) -> Result<Artifac
                     obstacles: &obstacles,
                 };
                 let frames = render::filmstrip_frames(result.snapshots.len(), 6);
-                let views = [render::View::Iso, render::View::Side, render::View::Top];
+                let views: Vec<render::View> = outputs.views.iter().map(|v| (*v).into()).collect();
                 let title = format!("{name} — the body at {} times", frames.len());
-                let (height, alpha) = (render::Colouring::Height, render::Colouring::Alpha);
+                let colour = outputs.colour.into();
                 files.add(
                     "snapshots.png",
-                    render::filmstrip_png(&scene, &frames, &views, height, &title)
+                    render::filmstrip_png(&scene, &frames, &views, colour, &title)
                         .map_err(plot("snapshots.png"))?,
                 );
                 files.add(
                     "snapshots.svg",
-                    render::filmstrip_svg(&scene, &frames, &views, height, &title)
+                    render::filmstrip_svg(&scene, &frames, &views, colour, &title)
                         .map_err(plot("snapshots.svg"))?,
                 );
-                files.add(
-                    "snapshots-alpha.png",
-                    render::filmstrip_png(&scene, &frames, &views, alpha, &title)
+                // With the default heights, the adsorption too.
+                if colour == render::Colouring::Height {
+                    files.add(
+                        "snapshots-alpha.png",
+                        render::filmstrip_png(
+                            &scene,
+                            &frames,
+                            &views,
+                            render::Colouring::Alpha,
+                            &title,
+                        )
                         .map_err(plot("snapshots-alpha.png"))?,
-                );
+                    );
+                }
                 files.add(
                     "animation.gif",
                     render::animation_gif(

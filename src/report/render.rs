@@ -38,6 +38,26 @@ impl View {
     }
 }
 
+impl From<crate::design::PictureView> for View {
+    fn from(v: crate::design::PictureView) -> View {
+        match v {
+            crate::design::PictureView::Iso => View::Iso,
+            crate::design::PictureView::Side => View::Side,
+            crate::design::PictureView::Top => View::Top,
+        }
+    }
+}
+
+impl From<crate::design::PictureColour> for Colouring {
+    fn from(c: crate::design::PictureColour) -> Colouring {
+        match c {
+            crate::design::PictureColour::Height => Colouring::Height,
+            crate::design::PictureColour::Alpha => Colouring::Alpha,
+            crate::design::PictureColour::Strain => Colouring::Strain,
+        }
+    }
+}
+
 /// What the surface's colour shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Colouring {
