@@ -374,14 +374,111 @@ pub fn obstacle_marks(design: &crate::design::Design) -> Vec<ObstacleMark> {
         }
     };
     shapes
-        .map(|(c, half, round)| ObstacleMark {
+        .zip(&design.environment.obstacles)
+        .map(|((c, half, round), o)| ObstacleMark {
             top: outline(c, half, (0, 1), round[0]),
             side: [
                 outline(c, half, (0, 2), round[1]),
                 outline(c, half, (1, 2), round[2]),
             ],
+            solid: solid(o, c, half),
         })
         .collect()
+}
+
+/// An obstacle's surface as quads (world mm) for the isometric view: a cylinder's side in 32
+/// strips and its caps in four rings of 32, a ball in 12 × 24 patches, a box's six faces.
+fn solid(o: &crate::design::Obstacle, c: [f64; 3], half: [f64; 3]) -> Vec<[[f64; 3]; 4]> {
+    use crate::design::Obstacle;
+    use std::f64::consts::{PI, TAU};
+    let at = |i: usize, j: usize, k: usize, a: f64, b: f64, s: f64| {
+        let mut p = c;
+        p[i] += a;
+        p[j] += b;
+        p[k] += s;
+        p
+    };
+    match o {
+        Obstacle::Cylinder(cy) => {
+            let axis = cy.axis.unit();
+            let k = (0..3).find(|&k| axis[k] != 0.0).unwrap_or(2);
+            let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+            let (r, l) = (cy.radius, half[k]);
+            let ring = |n: usize| {
+                let a = TAU * n as f64 / 32.0;
+                (r * a.cos(), r * a.sin())
+            };
+            let mut q = Vec::new();
+            for n in 0..32 {
+                let ((a0, b0), (a1, b1)) = (ring(n), ring(n + 1));
+                q.push([
+                    at(i, j, k, a0, b0, -l),
+                    at(i, j, k, a1, b1, -l),
+                    at(i, j, k, a1, b1, l),
+                    at(i, j, k, a0, b0, l),
+                ]);
+                // Caps in four rings: small quads keep the painter's order right against a
+                // strip lying on the cylinder.
+                for s in [-l, l] {
+                    for m in 0..4 {
+                        let (f0, f1) = (m as f64 / 4.0, (m + 1) as f64 / 4.0);
+                        q.push([
+                            at(i, j, k, f0 * a0, f0 * b0, s),
+                            at(i, j, k, f1 * a0, f1 * b0, s),
+                            at(i, j, k, f1 * a1, f1 * b1, s),
+                            at(i, j, k, f0 * a1, f0 * b1, s),
+                        ]);
+                    }
+                }
+            }
+            q
+        }
+        Obstacle::Sphere(sp) => {
+            let r = sp.radius;
+            let point = |lat: usize, lon: usize| {
+                let (t, f) = (PI * lat as f64 / 12.0, TAU * lon as f64 / 24.0);
+                [
+                    c[0] + r * t.sin() * f.cos(),
+                    c[1] + r * t.sin() * f.sin(),
+                    c[2] + r * t.cos(),
+                ]
+            };
+            (0..12)
+                .flat_map(|a| (0..24).map(move |b| (a, b)))
+                .map(|(a, b)| {
+                    [
+                        point(a, b),
+                        point(a + 1, b),
+                        point(a + 1, b + 1),
+                        point(a, b + 1),
+                    ]
+                })
+                .collect()
+        }
+        Obstacle::Box(_) => {
+            let corner = |sx: f64, sy: f64, sz: f64| {
+                [
+                    c[0] + sx * half[0],
+                    c[1] + sy * half[1],
+                    c[2] + sz * half[2],
+                ]
+            };
+            let mut q = Vec::new();
+            for k in 0..3 {
+                for s in [-1.0, 1.0] {
+                    let p = |u: f64, v: f64| {
+                        let mut e = [0.0; 3];
+                        e[k] = s;
+                        e[(k + 1) % 3] = u;
+                        e[(k + 2) % 3] = v;
+                        corner(e[0], e[1], e[2])
+                    };
+                    q.push([p(-1.0, -1.0), p(1.0, -1.0), p(1.0, 1.0), p(-1.0, 1.0)]);
+                }
+            }
+            q
+        }
+    }
 }
 
 #[cfg(test)]
@@ -433,6 +530,12 @@ mod tests {
             v.clone().fold(f64::NEG_INFINITY, f64::max) - v.fold(f64::INFINITY, f64::min)
         };
         assert_eq!((extent(&m.top, 0), extent(&m.top, 1)), (3.5, 5.0));
+        // Its surface for the isometric view: 32 side strips and two caps of 4 rings × 32, every
+        // corner on the cylinder (radius 1.75 about y = 0.. along y, z = 1.75) or its caps.
+        assert_eq!(m.solid.len(), 32 + 2 * 4 * 32);
+        for p in m.solid.iter().flatten() {
+            assert!(p[0].hypot(p[2] - 1.75) <= 1.75 + 1e-12 && p[1].abs() <= 2.5 + 1e-12);
+        }
         assert_eq!((extent(&m.side[1], 0), extent(&m.side[1], 1)), (5.0, 3.5));
     }
 

@@ -255,4 +255,6 @@ pub struct ObstacleMark {
     pub top: Vec<[f64; 2]>,
     /// `side[0]` in (x, z), `side[1]` in (y, z).
     pub side: [Vec<[f64; 2]>; 2],
+    /// Its surface as quads in the world (mm), for the isometric view.
+    pub solid: Vec<[[f64; 3]; 4]>,
 }

@@ -201,7 +201,7 @@ fn extent(cam: &Camera, view: View, snaps: &[&Snapshot], obstacles: &[ObstacleMa
                 let side = &o.side[usize::from(cam.along_x)];
                 side.iter().for_each(|p| grow((p[0], p[1])));
             }
-            View::Iso => {}
+            View::Iso => o.solid.iter().flatten().for_each(|p| grow(cam.project(*p))),
         }
     }
     if b[0] > b[1] {
@@ -429,29 +429,36 @@ fn draw_panel<DB: DrawingBackend>(
                 .map_err(|e| err(&e))?;
         }
     }
-    // The surface, back to front.
+    // The surface, back to front; in the isometric view the obstacles' surfaces too.
     let values = node_values(snap, scale.colouring);
     let pts = &snap.points;
-    let mut order: Vec<(f64, usize)> = scene
+    let mut quads: Vec<([[f64; 3]; 4], RGBColor)> = scene
         .faces
         .iter()
-        .enumerate()
-        .filter(|(_, f)| f.nodes.iter().all(|&n| n < pts.len()))
-        .map(|(k, f)| {
-            let depth: f64 = f.nodes.iter().map(|&n| dot(pts[n], cam.toward)).sum();
-            (depth, k)
+        .filter(|f| f.nodes.iter().all(|&n| n < pts.len()))
+        .map(|f| {
+            let mean = f.nodes.iter().map(|&n| values[n]).sum::<f64>() / 4.0;
+            (f.nodes.map(|n| pts[n]), scale.colour(mean))
         })
+        .collect();
+    if view == View::Iso {
+        for o in scene.obstacles {
+            quads.extend(o.solid.iter().map(|q| (*q, RGBColor(200, 200, 200))));
+        }
+    }
+    let mut order: Vec<(f64, usize)> = quads
+        .iter()
+        .enumerate()
+        .map(|(k, (p, _))| (p.iter().map(|q| dot(*q, cam.toward)).sum(), k))
         .collect();
     order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     for (_, k) in order {
-        let f = &scene.faces[k];
-        let p = f.nodes.map(|n| pts[n]);
+        let (p, base) = quads[k];
         let d1 = [0, 1, 2].map(|c| p[2][c] - p[0][c]);
         let d2 = [0, 1, 2].map(|c| p[3][c] - p[1][c]);
         let normal = unit(cross(d1, d2));
         let light = 0.45 + 0.55 * dot(normal, cam.toward).abs();
-        let mean = f.nodes.iter().map(|&n| values[n]).sum::<f64>() / 4.0;
-        let colour = shade(scale.colour(mean), light);
+        let colour = shade(base, light);
         let poly: Vec<(i32, i32)> = p.iter().map(|q| clip(px(cam.project(*q)))).collect();
         root.draw(&Polygon::new(poly.clone(), colour.filled()))
             .map_err(|e| err(&e))?;
