@@ -890,7 +890,8 @@ fn cmd_compare(
     }
     writable(out)?;
     let labels: Vec<String> = loaded.iter().map(|l| l.design.name.clone()).collect();
-    let runs = pipeline::simulate_files_all(&loaded, &finished_line(&labels, quiet));
+    let fields = gelcad::field::FieldCache::new();
+    let runs = pipeline::simulate_files_all(&loaded, &fields, &finished_line(&labels, quiet));
     let mut files = Artifacts::new();
     let mut rows = Vec::new();
     for (l, run) in loaded.iter().zip(runs) {
@@ -930,6 +931,7 @@ fn cmd_compare(
         &designs,
         &results,
         seeds.map(|_| studies.as_slice()),
+        &fields,
     )
     .map_err(|e| Failure::Run(format!("error: gelcad compare: {e}")))?;
     for name in extra.names() {
@@ -965,7 +967,11 @@ fn cmd_sweep(
         .collect::<Result<Vec<_>, _>>()?;
     writable(out)?;
     let labels: Vec<String> = values.iter().map(|v| format!("{param}={v}")).collect();
-    let runs = pipeline::simulate_files_all(&variants, &finished_line(&labels, quiet));
+    let runs = pipeline::simulate_files_all(
+        &variants,
+        &gelcad::field::FieldCache::new(),
+        &finished_line(&labels, quiet),
+    );
     let mut files = Artifacts::new();
     let mut rows = Vec::new();
     for ((v, l), (label, run)) in values.iter().zip(&variants).zip(labels.iter().zip(runs)) {

@@ -75,19 +75,20 @@ pub fn simulate_files(
 /// [`simulate_files`] for each of `designs` (a sweep's variants, a comparison's designs), in
 /// parallel over the cores (rayon) and returned in the designs' order, so the files are the
 /// same bytes whatever the thread count. Designs under the same electrodes share one field
-/// (`field::FieldCache`: the same factorisation, so the same results as run alone).
-/// `finished(k, wall_s)` is called as design k completes, in completion order.
+/// (`fields`: the same factorisation, so the same results as run alone; the caller keeps it for
+/// what it computes from the fields afterwards). `finished(k, wall_s)` is called as design k
+/// completes, in completion order.
 pub fn simulate_files_all(
     designs: &[LoadedDesign],
+    fields: &crate::field::FieldCache,
     finished: &(dyn Fn(usize, f64) + Sync),
 ) -> Vec<Result<(SimResult, Artifacts), SimulateError>> {
     use rayon::prelude::*;
-    let fields = crate::field::FieldCache::new();
     designs
         .par_iter()
         .enumerate()
         .map(|(k, loaded)| {
-            let run = sim::simulate_shared(loaded, &fields, &sim::Silent)
+            let run = sim::simulate_shared(loaded, fields, &sim::Silent)
                 .map_err(SimulateError::from)
                 .and_then(|result| {
                     let files = report::result_files(loaded, &result)?;

@@ -108,11 +108,7 @@ fn most_of(amounts: &[Option<f64>]) -> Option<usize> {
 
 fn changes(r: &SimResult, name: &str) -> bool {
     r.series.get(name).is_some_and(|s| {
-        let (lo, hi) = s
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                (a.min(*v), b.max(*v))
-            });
+        let (lo, hi) = super::min_max(s.iter().copied());
         hi - lo > 1e-6
     })
 }
@@ -421,20 +417,21 @@ pub fn charge_drawn(
 /// `overlay.png` (the observables against time, one line per design), `filmstrips-iso.png` and
 /// `filmstrips-side.png` (the 3-D bodies at six common times on one scale; kinematic runs have
 /// no surface and are left out of them) and `index.html`. Returns the files and the terminal
-/// table.
+/// table. `fields` holds the runs' factorised fields (`pipeline::simulate_files_all`), which
+/// the charge row reuses.
 pub fn comparison_files(
     designs: &[&crate::design::LoadedDesign],
     runs: &[&SimResult],
     seeds: Option<&[SeedStudy]>,
+    fields: &crate::field::FieldCache,
 ) -> Result<(crate::output::Artifacts, String), super::ReportError> {
     use super::render::{Colouring, Scene, View, comparison_png};
     let labels: Vec<&str> = designs.iter().map(|l| l.design.name.as_str()).collect();
     let pairs: Vec<(&str, &SimResult)> = labels.iter().copied().zip(runs.iter().copied()).collect();
-    let fields = crate::field::FieldCache::new();
     let charges: Vec<Option<(f64, &'static str)>> = designs
         .iter()
         .zip(runs)
-        .map(|(l, r)| charge_drawn(&l.design, r, &fields).ok())
+        .map(|(l, r)| charge_drawn(&l.design, r, fields).ok())
         .collect();
     let table = rows(&pairs, seeds, &charges);
     let mut files = crate::output::Artifacts::new();

@@ -39,14 +39,13 @@ pub fn plot_heatmap(map: &Heatmap<'_>) -> Result<Vec<u8>, String> {
     } else {
         1
     };
-    let (lo, hi) = map
-        .values
-        .iter()
-        .flatten()
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
+    let (lo, hi) = super::min_max(
+        map.values
+            .iter()
+            .flatten()
+            .copied()
+            .filter(|v| v.is_finite()),
+    );
     let (lo, hi) = if lo > hi {
         (0.0, 1.0)
     } else if hi - lo < 1e-12 {

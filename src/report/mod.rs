@@ -128,6 +128,15 @@ pub fn result_files(loaded: &LoadedDesign, result: &SimResult) -> Result<Artifac
     Ok(files)
 }
 
+/// The least and greatest of `values` ((∞, −∞) when there are none; NaN is passed over).
+pub(crate) fn min_max(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
+    values
+        .into_iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        })
+}
+
 /// `result.json`: the result contract of ARCHITECTURE.md, schema in docs/result-format.md.
 pub fn result_json(result: &SimResult) -> Vec<u8> {
     let mut bytes = serde_json::to_vec_pretty(result).unwrap_or_else(|e| {

@@ -224,11 +224,7 @@ fn key_numbers(r: &SimResult) -> String {
     );
     for (name, series) in &r.series {
         let Some(last) = series.last() else { continue };
-        let (lo, hi) = series
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-                (l.min(*v), h.max(*v))
-            });
+        let (lo, hi) = super::min_max(series.iter().copied());
         let _ = writeln!(
             b,
             "<tr><td>{}</td><td>{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>\

@@ -38,11 +38,7 @@ pub fn encode_png(buf: &[u8], w: u32, h: u32) -> Result<Vec<u8>, String> {
 }
 
 fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for v in values.filter(|v| v.is_finite()) {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
+    let (lo, hi) = super::min_max(values.filter(|v| v.is_finite()));
     if lo > hi {
         return (0.0, 1.0);
     }
@@ -78,11 +74,7 @@ pub fn plot_overlay(
     let varies = |n: &str| {
         runs.iter().any(|(_, r)| {
             r.series.get(n).is_some_and(|s| {
-                let (lo, hi) = s
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                        (a.min(*v), b.max(*v))
-                    });
+                let (lo, hi) = super::min_max(s.iter().copied());
                 hi - lo > 1e-9
             })
         })

@@ -130,12 +130,11 @@ fn unit(a: [f64; 3]) -> [f64; 3] {
 impl Camera {
     fn new(view: View, snaps: &[&Snapshot]) -> Camera {
         let span = |k: usize| {
-            let v = snaps
-                .iter()
-                .flat_map(|s| s.points.iter().map(move |p| p[k]));
-            let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
-                (l.min(x), h.max(x))
-            });
+            let (lo, hi) = super::min_max(
+                snaps
+                    .iter()
+                    .flat_map(|s| s.points.iter().map(move |p| p[k])),
+            );
             hi - lo
         };
         match view {
@@ -212,7 +211,7 @@ fn extent(cam: &Camera, view: View, snaps: &[&Snapshot], obstacles: &[ObstacleMa
 }
 
 /// Colour of `f` in [0, 1] on a viridis-like ramp (readable in grey scale too).
-pub(crate) fn ramp(f: f64) -> RGBColor {
+fn ramp(f: f64) -> RGBColor {
     const STOPS: [(f64, [f64; 3]); 5] = [
         (0.00, [68.0, 1.0, 84.0]),
         (0.25, [59.0, 82.0, 139.0]),
@@ -279,10 +278,7 @@ struct Scale {
 
 impl Scale {
     fn new(colouring: Colouring, snaps: &[&Snapshot]) -> Scale {
-        let values = snaps.iter().flat_map(|s| node_values(s, colouring));
-        let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-            (l.min(v), h.max(v))
-        });
+        let (lo, hi) = super::min_max(snaps.iter().flat_map(|s| node_values(s, colouring)));
         let (lo, hi) = if lo > hi { (0.0, 1.0) } else { (lo, hi) };
         let (lo, hi) = if colouring.diverging() {
             let m = lo.abs().max(hi.abs()).max(1e-12);

@@ -128,11 +128,15 @@ fn vtk_point_data(s: &mut String, n: usize, scalars: &[(&str, &[f64])]) {
     }
 }
 
-fn scalar_block(s: &mut String, name: &str, values: &[f64]) {
-    let name: String = name
-        .chars()
+/// A value's name as VTK readers take it, legacy and XML alike: letters, digits and `_`.
+pub(super) fn array_name(name: &str) -> String {
+    name.chars()
         .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-        .collect();
+        .collect()
+}
+
+fn scalar_block(s: &mut String, name: &str, values: &[f64]) {
+    let name = array_name(name);
     s.push_str(&format!("SCALARS {name} double 1\nLOOKUP_TABLE default\n"));
     for v in values {
         s.push_str(&format!("{v:.6e}\n"));

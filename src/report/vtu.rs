@@ -87,7 +87,13 @@ fn surface_vtu(
     );
     s.push_str("      <PointData Vectors=\"velocity\">\n");
     for (name, v) in values {
-        array(&mut s, "Float64", &xml_name(name), 1, v.iter());
+        array(
+            &mut s,
+            "Float64",
+            &super::vtk::array_name(name),
+            1,
+            v.iter(),
+        );
     }
     array(
         &mut s,
@@ -161,19 +167,6 @@ fn array<T: std::fmt::Display>(
         s.push('\n');
     }
     s.push_str("        </DataArray>\n");
-}
-
-/// A value's name as an XML attribute and a ParaView array name.
-fn xml_name(name: &str) -> String {
-    name.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
 }
 
 #[cfg(test)]
