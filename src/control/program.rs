@@ -428,14 +428,11 @@ fn tip(
     step: usize,
     model: &str,
 ) -> Result<[f64; 2], ProgramError> {
-    let get = |name: &str| {
-        observe(name).ok_or_else(|| ProgramError::UnknownObservable {
-            step,
-            observable: name.to_string(),
-            model: model.to_string(),
-        })
-    };
-    Ok([get("tip_x")?, get("tip_y")?])
+    super::tip::observed_tip(observe).map_err(|name| ProgramError::UnknownObservable {
+        step,
+        observable: name.to_string(),
+        model: model.to_string(),
+    })
 }
 
 /// One held interval of a run's program, as hardware would play it.

@@ -26,6 +26,13 @@ pub trait Plant<'a> {
     fn tip(&self) -> Result<[f64; 2], String>;
 }
 
+/// The tip [tip_x, tip_y] a controller reads, from observables by name; the name that is
+/// missing otherwise.
+pub fn observed_tip(observe: &dyn Fn(&str) -> Option<f64>) -> Result<[f64; 2], &'static str> {
+    let get = |name: &'static str| observe(name).ok_or(name);
+    Ok([get("tip_x")?, get("tip_y")?])
+}
+
 /// One way to the goal the plan considered: the polarity, the crossing of the goal height the
 /// adjustment starts from (or, `on_the_way`, the crossings passed before the path itself comes
 /// within the tolerance), and the predicted total time J.

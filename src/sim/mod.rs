@@ -542,13 +542,10 @@ impl<'f> Plant<'f> for Lookahead<'f> {
 
     fn tip(&self) -> Result<[f64; 2], String> {
         let o = self.model.observables(&Drive::Off);
-        let get = |name: &str| {
-            o.iter()
-                .find(|(n, _)| *n == name)
-                .map(|(_, v)| *v)
-                .ok_or_else(|| format!("the {} model has no {name}", self.model.name()))
-        };
-        Ok([get("tip_x")?, get("tip_y")?])
+        crate::control::tip::observed_tip(&|name| {
+            o.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
+        })
+        .map_err(|name| format!("the {} model has no {name}", self.model.name()))
     }
 }
 
