@@ -145,6 +145,14 @@ fn bad_controllers_are_reported_at_their_key() {
         &["program.step[0].until={ observable = \"tip_y\", above = 6.0 }"],
         "a controller step ends when its goal is reached",
     );
+    bad(
+        &["program.step[0].controller.lookahead=0"],
+        "program.step[0].controller.lookahead",
+    );
+    bad(
+        &["program.step[0].waveform={ shape = \"square\", frequency = 0.5, duty = 0.5 }"],
+        "a controller switches the step's polarity itself",
+    );
     bad(&["program.step[0].controller.kind=\"tip\""], "tip_position");
     bad(
         &["simulate.model=\"lattice\""],
